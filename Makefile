@@ -1,0 +1,27 @@
+# The two set-up commands of the README. Each installs what it needs through
+# deploy/install-deps.sh, so both work on a fresh Debian 12 machine as root.
+BUILD ?= build
+JOBS ?= 2
+SHARED ?= $(abspath ../shared)
+DEMO_OUT ?= demo_out
+
+.PHONY: deps build demo test bench clean
+
+deps:
+	./deploy/install-deps.sh
+
+build: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DARTICULA_SHARED_DIR=$(SHARED)
+	cmake --build $(BUILD) -j$(JOBS)
+
+demo: build
+	./$(BUILD)/clients/cli/articula demo --shared $(SHARED) -o $(DEMO_OUT)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+bench: build
+	./$(BUILD)/bench/articula_bench_reconstruct --benchmark_min_time=1
+
+clean:
+	rm -rf $(BUILD) $(DEMO_OUT)

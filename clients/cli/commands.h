@@ -1,0 +1,10 @@
+// The subcommands of the `articula` CLI. Each returns the process exit code:
+// 0 success, 2 bad input (one clear line on stderr), 1 internal failure.
+#pragma once
+
+namespace articula::cli {
+
+int ReconstructCommand(int argc, char** argv);  // argv[0] is "reconstruct"
+int DemoCommand(int argc, char** argv);
+
+}  // namespace articula::cli

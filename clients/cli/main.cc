@@ -1,0 +1,43 @@
+// articula: the offline command-line tool.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+
+#include "clients/cli/commands.h"
+
+namespace {
+
+void Usage(FILE* to) {
+  std::fprintf(to,
+               "usage: articula COMMAND [options]\n\n"
+               "commands:\n"
+               "  reconstruct  --calibration FILE --codec NAME [codec options] -o OUT [-o OUT2 ...] IMAGE...\n"
+               "               one pattern group to .pcd / .ply / .png\n"
+               "  demo         [--shared DIR] -o DIR   render, reconstruct and picture the built-in scene\n"
+               "               (and the SLStudio skull when DIR/data/slstudio exists)\n\n"
+               "run 'articula COMMAND --help' for a command's options\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    Usage(stderr);
+    return 2;
+  }
+  const char* cmd = argv[1];
+  try {
+    if (std::strcmp(cmd, "reconstruct") == 0) return articula::cli::ReconstructCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "demo") == 0) return articula::cli::DemoCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "--help") == 0 || std::strcmp(cmd, "-h") == 0 || std::strcmp(cmd, "help") == 0) {
+      Usage(stdout);
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "articula %s: internal error: %s\n", cmd, e.what());
+    return 1;
+  }
+  std::fprintf(stderr, "articula: unknown command '%s'\n", cmd);
+  Usage(stderr);
+  return 2;
+}

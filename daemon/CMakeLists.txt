@@ -1,0 +1,2 @@
+# articulad, the live capture-and-process daemon, arrives with the live daemon
+# issue (roadmap step 2); nothing is built here yet.

@@ -1,0 +1,26 @@
+# The algorithms as plain libraries: no threads of their own (TBB parallel
+# loops only), no sockets, no globals. One library per module.
+add_library(articula_core STATIC core/calibration.cc)
+target_include_directories(articula_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(articula_core PUBLIC OpenCV::core Eigen3::Eigen)
+
+add_library(articula_codec STATIC
+  codec/codec_factory.cc codec/phase_shift_3_plus_2.cc codec/phase_shift_2x3.cc
+  codec/phase_shift_3.cc codec/gray_code.cc codec/pattern_util.cc)
+target_link_libraries(articula_codec PUBLIC articula_core TBB::tbb)
+
+add_library(articula_triangulate STATIC triangulate/triangulator.cc)
+target_link_libraries(articula_triangulate PUBLIC articula_core articula_codec
+  OpenCV::imgproc OpenCV::calib3d TBB::tbb)
+
+add_library(articula_mesh STATIC mesh/grid_mesh.cc)
+target_link_libraries(articula_mesh PUBLIC articula_core TBB::tbb)
+
+add_library(articula_io STATIC
+  io/calibration_io.cc io/calibration_proto.cc io/image_io.cc io/pcd.cc io/ply.cc
+  io/surface_picture.cc io/atomic_file.cc io/output_files.cc)
+target_link_libraries(articula_io PUBLIC articula_core articula_mesh articula_proto
+  OpenCV::imgproc OpenCV::imgcodecs)
+
+add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc)
+target_link_libraries(articula_sim PUBLIC articula_core OpenCV::imgproc OpenCV::calib3d TBB::tbb)

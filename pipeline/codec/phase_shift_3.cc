@@ -1,0 +1,60 @@
+#include "pipeline/codec/phase_shift_3.h"
+
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "pipeline/codec/pattern_util.h"
+
+namespace articula::codec {
+
+PhaseShift3::PhaseShift3(cv::Size projector, int periods, double threshold)
+    : projector_(projector), periods_(periods), threshold_(static_cast<float>(threshold)) {}
+
+std::vector<cv::Mat1b> PhaseShift3::GeneratePatterns() const {
+  std::vector<cv::Mat1b> patterns;
+  const double pitch = static_cast<double>(projector_.width) / periods_;
+  for (int i = 0; i < 3; ++i) patterns.push_back(SinusoidPattern(projector_, pitch, kTwoPi * i / 3));
+  return patterns;
+}
+
+Status PhaseShift3::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) const {
+  if (Status s = CheckFrames(frames); !s) return s;
+  const cv::Size size = frames[0].size();
+  out->column.create(size);
+  out->texture.create(size);
+  out->mask.create(size);
+  out->quality.create(size);
+  const float scale = static_cast<float>(projector_.width) / (static_cast<float>(periods_) * kTwoPiF);
+  const float threshold = threshold_;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    float phi[kBlock], mod[kBlock], mean[kBlock];
+    for (int y = rows.begin(); y != rows.end(); ++y) {
+      const uint8_t* f0 = frames[0].ptr<uint8_t>(y);
+      const uint8_t* f1 = frames[1].ptr<uint8_t>(y);
+      const uint8_t* f2 = frames[2].ptr<uint8_t>(y);
+      float* column = out->column.ptr<float>(y);
+      uint8_t* texture = out->texture.ptr<uint8_t>(y);
+      uint8_t* mask = out->mask.ptr<uint8_t>(y);
+      float* quality = out->quality.ptr<float>(y);
+      for (int x0 = 0; x0 < size.width; x0 += kBlock) {
+        const int n = std::min(kBlock, size.width - x0);
+        ThreeStepBlock(f0 + x0, f1 + x0, f2 + x0, n, phi, mod, mean);
+        for (int k = 0; k < n; ++k) {
+          const bool ok = mod[k] > threshold;
+          const int i = x0 + k;
+          column[i] = ok ? phi[k] * scale : nan;
+          mask[i] = ok ? 255 : 0;
+          quality[i] = mod[k];
+          texture[i] = cv::saturate_cast<uint8_t>(mean[k] + mod[k] * (1.0f / 3.0f));
+        }
+      }
+    }
+  });
+  return Status::Ok();
+}
+
+}  // namespace articula::codec

@@ -1,0 +1,34 @@
+// Output files that appear whole or not at all: data goes to a temporary file
+// beside the target (same extension, so extension-driven writers still work)
+// and is renamed over it on Commit(). Destroying an uncommitted AtomicFile
+// removes the temporary, so an error never leaves partial output behind.
+#pragma once
+
+#include <string>
+
+#include "pipeline/core/status.h"
+
+namespace articula::io {
+
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::string target);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  AtomicFile(AtomicFile&& other) noexcept;
+
+  const std::string& target() const { return target_; }
+  const std::string& temp_path() const { return temp_; }
+  Status Commit();
+
+ private:
+  std::string target_;
+  std::string temp_;
+  bool done_ = false;
+};
+
+// Writes bytes to path atomically.
+Status WriteFileAtomically(const std::string& path, const std::string& bytes);
+
+}  // namespace articula::io

@@ -1,0 +1,122 @@
+#include "pipeline/io/calibration_io.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/core/persistence.hpp>
+
+#include "pipeline/io/atomic_file.h"
+
+namespace articula::io {
+
+namespace {
+
+std::string Shape(const cv::Mat& m) { return std::to_string(m.rows) + "x" + std::to_string(m.cols); }
+
+Status ReadMatrix(const cv::FileStorage& fs, const std::string& path, const char* field, cv::Mat* out) {
+  const cv::FileNode node = fs[field];
+  if (node.empty() || node.isNone()) return Status::Error(path + ": missing field '" + field + "'");
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception&) {
+    m.release();
+  }
+  if (m.empty() || m.channels() != 1)
+    return Status::Error(path + ": field '" + field + "' is not a matrix (expected an opencv-matrix)");
+  m.convertTo(*out, CV_64F);
+  return Status::Ok();
+}
+
+Status ReadMatx33(const cv::FileStorage& fs, const std::string& path, const char* field, cv::Matx33d* out) {
+  cv::Mat m;
+  if (Status s = ReadMatrix(fs, path, field, &m); !s) return s;
+  if (m.rows != 3 || m.cols != 3)
+    return Status::Error(path + ": field '" + field + "' is " + Shape(m) + ", expected 3x3");
+  *out = cv::Matx33d(m);
+  return Status::Ok();
+}
+
+Status ReadVector(const cv::FileStorage& fs, const std::string& path, const char* field, std::vector<double>* out) {
+  cv::Mat m;
+  if (Status s = ReadMatrix(fs, path, field, &m); !s) return s;
+  if (m.rows != 1 && m.cols != 1)
+    return Status::Error(path + ": field '" + field + "' is " + Shape(m) + ", expected a vector (Nx1)");
+  const size_t n = m.total();
+  if (!IsSupportedDistortionLength(n))
+    return Status::Error(path + ": field '" + field + "' has " + std::to_string(n) +
+                         " coefficients, expected 4, 5, 8, 12 or 14");
+  out->assign(m.ptr<double>(), m.ptr<double>() + n);
+  return Status::Ok();
+}
+
+Status ReadInt(const cv::FileStorage& fs, const std::string& path, const char* field, int* out) {
+  const cv::FileNode node = fs[field];
+  if (node.empty() || node.isNone()) return Status::Error(path + ": missing field '" + field + "'");
+  if (!node.isInt() && !node.isReal())
+    return Status::Error(path + ": field '" + field + "' is not a number (expected a positive integer)");
+  const double v = node.real();
+  if (!(v > 0) || v != static_cast<int>(v))
+    return Status::Error(path + ": field '" + field + "' is " + std::to_string(v) + ", expected a positive integer");
+  *out = static_cast<int>(v);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Expected<Calibration> ReadCalibration(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    return Status::Error(path + ": calibration file not found");
+  if (!std::ifstream(path)) return Status::Error(path + ": calibration file is not readable");
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ))
+      return Status::Error(path + ": not an OpenCV FileStorage file (expected XML or YAML)");
+  } catch (const cv::Exception& e) {
+    return Status::Error(path + ": not a valid OpenCV FileStorage file (expected XML or YAML): parse error");
+  }
+  Calibration c;
+  cv::Mat t;
+  Status s = ReadMatx33(fs, path, "Kc", &c.camera_matrix);
+  if (s) s = ReadVector(fs, path, "kc", &c.camera_distortion);
+  if (s) s = ReadMatx33(fs, path, "Kp", &c.projector_matrix);
+  if (s) s = ReadVector(fs, path, "kp", &c.projector_distortion);
+  if (s) s = ReadMatx33(fs, path, "Rp", &c.proj_from_cam_rotation);
+  if (s) s = ReadMatrix(fs, path, "Tp", &t);
+  if (s && t.total() != 3) s = Status::Error(path + ": field 'Tp' is " + Shape(t) + ", expected 3x1");
+  if (s) c.proj_from_cam_translation_mm = cv::Vec3d(t.ptr<double>()[0], t.ptr<double>()[1], t.ptr<double>()[2]);
+  if (s) s = ReadInt(fs, path, "frameWidth", &c.camera_size.width);
+  if (s) s = ReadInt(fs, path, "frameHeight", &c.camera_size.height);
+  if (s) s = ReadInt(fs, path, "screenResX", &c.projector_size.width);
+  if (s) s = ReadInt(fs, path, "screenResY", &c.projector_size.height);
+  if (!s) return s;
+  if (Status v = c.Validate(); !v) return Status::Error(path + ": " + v.message());
+  return c;
+}
+
+Status WriteCalibration(const Calibration& c, const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext != ".xml" && ext != ".yml" && ext != ".yaml")
+    return Status::Error(path + ": calibration output must end in .xml, .yml or .yaml");
+  if (Status v = c.Validate(); !v) return Status::Error(path + ": refusing to write: " + v.message());
+  AtomicFile file(path);
+  try {
+    cv::FileStorage fs(file.temp_path(), cv::FileStorage::WRITE);
+    if (!fs.isOpened()) return Status::Error(path + ": cannot create file");
+    fs << "Kc" << cv::Mat(c.camera_matrix);
+    fs << "kc" << cv::Mat(c.camera_distortion, true);
+    fs << "Kp" << cv::Mat(c.projector_matrix);
+    fs << "kp" << cv::Mat(c.projector_distortion, true);
+    fs << "Rp" << cv::Mat(c.proj_from_cam_rotation);
+    fs << "Tp" << cv::Mat(c.proj_from_cam_translation_mm);
+    fs << "frameWidth" << c.camera_size.width << "frameHeight" << c.camera_size.height;
+    fs << "screenResX" << c.projector_size.width << "screenResY" << c.projector_size.height;
+    fs.release();
+  } catch (const cv::Exception& e) {
+    return Status::Error(path + ": cannot write calibration: " + e.err);
+  }
+  return file.Commit();
+}
+
+}  // namespace articula::io

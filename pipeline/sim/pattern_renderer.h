@@ -1,0 +1,54 @@
+// Renders projector patterns onto an analytic scene as the camera of a
+// calibrated rig sees them, with the ground truth to score a reconstruction.
+//
+// Image formation per raw camera pixel (the lens's distorted grid): the ray
+// through the pixel (undistorted with the camera's distortion) hits the scene
+// at X with normal n and albedo rho. If the projector sees X (in front, inside
+// its image, no surface between), it lights X with the pattern value P at X's
+// projector coordinates (bilinear over projector pixels, i.e. a slightly
+// defocused projector; projector distortion is not modelled, matching the
+// triangulator which ignores kp). The camera reads
+//   I = rho * (ambient + gain * cos(n, to projector) * P / 255)
+// plus Gaussian noise of variance read_noise^2 + shot_noise * I, then
+// rounding to 8 bits with clipping.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/core/calibration.h"
+#include "pipeline/sim/analytic_scene.h"
+
+namespace articula::sim {
+
+struct RenderOptions {
+  double ambient = 20.0;          // grey levels at albedo 1
+  double projector_gain = 200.0;  // grey levels of a full-white pattern, albedo 1, normal incidence
+  double read_noise = 1.0;        // grey levels RMS
+  double shot_noise = 0.01;       // variance per grey level of signal
+  uint64_t seed = 1;
+};
+
+// Ground truth on the ideal pinhole grid of Kc, the grid of DepthField.
+struct GroundTruth {
+  cv::Mat3f points_mm;  // NaN where the ray hits nothing
+  cv::Mat1b lit;        // 255 where the projector lights the point
+  cv::Mat1b edge;       // 255 within 2 px of a depth discontinuity or a shadow border
+  cv::Mat1i primitive;  // index of the surface hit, -1 for none
+};
+
+struct RenderedGroup {
+  std::vector<cv::Mat1b> frames;
+  GroundTruth truth;
+};
+
+RenderedGroup RenderPatterns(const Scene& scene, const Calibration& calibration,
+                             const std::vector<cv::Mat1b>& patterns, const RenderOptions& options);
+
+// Variance (grey levels^2) of the camera noise at a noise-free intensity,
+// before 8-bit rounding; tests use it to predict the decode noise.
+double PixelVariance(const RenderOptions& options, double intensity);
+
+}  // namespace articula::sim

@@ -1,0 +1,144 @@
+#include "pipeline/triangulate/triangulator.h"
+
+#include <cmath>
+#include <limits>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace articula {
+
+bool Triangulator::Options::IsValid(std::string* error) const {
+  if (!(min_ray_plane_angle_deg >= 0 && min_ray_plane_angle_deg < 90)) {
+    if (error) *error = "triangulator: min_ray_plane_angle_deg must be in [0, 90)";
+    return false;
+  }
+  if (!(projector_row_margin_px >= 0)) {
+    if (error) *error = "triangulator: projector_row_margin_px must be >= 0";
+    return false;
+  }
+  return true;
+}
+
+Expected<Triangulator> Triangulator::Create(const Calibration& calibration, const Options& options) {
+  if (Status s = calibration.Validate(); !s) return s;
+  std::string error;
+  if (!options.IsValid(&error)) return Status::Error(error);
+
+  Triangulator t;
+  t.calibration_ = calibration;
+  t.options_ = options;
+  const cv::Size size = calibration.camera_size;
+  const cv::Matx33d& kp = calibration.projector_matrix;
+  const cv::Matx33d& r = calibration.proj_from_cam_rotation;
+  t.t_ = calibration.proj_from_cam_translation_mm;
+  t.kp00_ = kp(0, 0);
+  t.kp01_ = kp(0, 1);
+  t.kp02_ = kp(0, 2);
+  t.kp11_ = kp(1, 1);
+  t.kp12_ = kp(1, 2);
+  t.a_dot_t_ = t.kp00_ * t.t_[0] + t.kp01_ * t.t_[1] + t.kp02_ * t.t_[2];
+  t.kc_inv_ = calibration.camera_matrix.inv();
+  const double s = std::sin(options.min_ray_plane_angle_deg * CV_PI / 180.0);
+  t.sin2_min_angle_ = s * s;
+
+  t.den_a_.create(size);
+  t.rd_y_.create(size);
+  t.rd_z_.create(size);
+  t.d2_.create(size);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      const cv::Vec3d d = t.kc_inv_ * cv::Vec3d(x, y, 1.0);
+      const cv::Vec3d rd = r * d;
+      t.den_a_(y, x) = static_cast<float>(t.kp00_ * rd[0] + t.kp01_ * rd[1] + t.kp02_ * rd[2]);
+      t.rd_y_(y, x) = static_cast<float>(rd[1]);
+      t.rd_z_(y, x) = static_cast<float>(rd[2]);
+      t.d2_(y, x) = static_cast<float>(d.dot(d));
+    }
+  }
+
+  t.resample_ = calibration.HasCameraDistortion();
+  if (t.resample_) {
+    cv::Mat map_x, map_y;
+    cv::initUndistortRectifyMap(calibration.camera_matrix, calibration.camera_distortion, cv::noArray(),
+                                calibration.camera_matrix, size, CV_32FC1, map_x, map_y);
+    cv::convertMaps(map_x, map_y, t.map_fixed_, t.map_interp_, CV_16SC2);
+  }
+  return t;
+}
+
+Status Triangulator::Triangulate(const codec::DecodedGroup& decoded, DepthField* out) const {
+  const cv::Size size = calibration_.camera_size;
+  if (decoded.column.size() != size || decoded.mask.size() != size || decoded.texture.size() != size ||
+      decoded.quality.size() != size)
+    return Status::Error("triangulator: decoded maps are " + std::to_string(decoded.column.cols) + "x" +
+                         std::to_string(decoded.column.rows) + ", the calibration's camera is " +
+                         std::to_string(size.width) + "x" + std::to_string(size.height));
+  if (resample_) {
+    // Columns of undecoded pixels are NaN, so a blend with one is NaN; the
+    // mask is resampled with the same weights and must come out fully set.
+    cv::remap(decoded.column, out->proj_column, map_fixed_, map_interp_, cv::INTER_LINEAR,
+              cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+    cv::remap(decoded.mask, out->valid, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+    cv::remap(decoded.texture, out->texture, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+    cv::remap(decoded.quality, out->quality, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  } else {
+    decoded.column.copyTo(out->proj_column);
+    decoded.mask.copyTo(out->valid);
+    decoded.texture.copyTo(out->texture);
+    decoded.quality.copyTo(out->quality);
+  }
+  out->points_mm.create(size);
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height),
+                    [&](const tbb::blocked_range<int>& rows) { IntersectRows(rows.begin(), rows.end(), out); });
+  return Status::Ok();
+}
+
+void Triangulator::IntersectRows(int row_begin, int row_end, DepthField* out) const {
+  const int width = calibration_.camera_size.width;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float kp00 = static_cast<float>(kp00_), kp01 = static_cast<float>(kp01_);
+  const float kp02 = static_cast<float>(kp02_), kp11 = static_cast<float>(kp11_), kp12 = static_cast<float>(kp12_);
+  const float tz = static_cast<float>(t_[2]), ty = static_cast<float>(t_[1]);
+  const float a_dot_t = static_cast<float>(a_dot_t_);
+  const float n_fixed2 = kp00 * kp00 + kp01 * kp01;
+  const float sin2 = static_cast<float>(sin2_min_angle_);
+  const float col_max = static_cast<float>(calibration_.projector_size.width) - 0.5f;
+  const float margin = static_cast<float>(options_.projector_row_margin_px);
+  const float row_min = -0.5f - margin;
+  const float row_max = static_cast<float>(calibration_.projector_size.height) - 0.5f + margin;
+  const float ki00 = static_cast<float>(kc_inv_(0, 0)), ki01 = static_cast<float>(kc_inv_(0, 1));
+  const float ki02 = static_cast<float>(kc_inv_(0, 2)), ki11 = static_cast<float>(kc_inv_(1, 1));
+  const float ki12 = static_cast<float>(kc_inv_(1, 2));
+
+  for (int y = row_begin; y < row_end; ++y) {
+    const float* up = out->proj_column.ptr<float>(y);
+    uint8_t* valid = out->valid.ptr<uint8_t>(y);
+    cv::Vec3f* p = out->points_mm.ptr<cv::Vec3f>(y);
+    const float* den_a = den_a_.ptr<float>(y);
+    const float* rd_y = rd_y_.ptr<float>(y);
+    const float* rd_z = rd_z_.ptr<float>(y);
+    const float* d2 = d2_.ptr<float>(y);
+    const float yn = ki11 * static_cast<float>(y) + ki12;
+    const float xrow = ki01 * static_cast<float>(y) + ki02;
+    for (int x = 0; x < width; ++x) {
+      const float u = up[x];
+      const float den = den_a[x] - u * rd_z[x];
+      const float s = (u * tz - a_dot_t) / den;  // depth along the ray, z = s
+      const float c = kp02 - u;
+      const float n2 = n_fixed2 + c * c;
+      const float pz = s * rd_z[x] + tz;
+      const float row = kp11 * (s * rd_y[x] + ty) / pz + kp12;
+      // Written so that NaN columns fail every comparison.
+      const bool ok = valid[x] == 255 && u >= -0.5f && u <= col_max && den * den >= sin2 * n2 * d2[x] &&
+                      s > 0.0f && pz > 0.0f && row >= row_min && row <= row_max;
+      const float xn = ki00 * static_cast<float>(x) + xrow;
+      p[x] = ok ? cv::Vec3f(s * xn, s * yn, s) : cv::Vec3f(nan, nan, nan);
+      valid[x] = ok ? 255 : 0;
+    }
+  }
+}
+
+}  // namespace articula

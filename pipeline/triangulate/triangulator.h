@@ -1,0 +1,73 @@
+// Camera ray / projector column plane intersection.
+//
+// The plane of projector column u, in projector coordinates, is
+// n(u) . x = 0 with n(u) = (Kp00, Kp01, Kp02 - u). In camera coordinates a
+// pixel's ray is s * d, d = Kc^-1 [x y 1]^T, and x_proj = R x_cam + t, so
+//   s = -n(u) . t / (n(u) . R d) = (u tz - a . t) / (a . R d - u (R d)_z),  a = n(0).
+// Everything but u is fixed by the calibration, so Create() precomputes per
+// pixel a . R d, (R d)_y, (R d)_z and |d|^2; a frame then costs a few
+// multiply-adds and two divisions per pixel (the second checks the projector row).
+//
+// Lens distortion (the SLStudio convention, shared/data/slstudio/README.md):
+// the decoded column map, mask, texture and quality are resampled from the raw
+// camera grid onto the ideal pinhole grid of Kc (cv::initUndistortRectifyMap
+// with Kc as the new camera matrix, bilinear cv::remap). A resampled pixel is
+// valid only if all four raw neighbours it interpolates were decoded, so no
+// column is ever blended with an undecoded one. Projector distortion kp is
+// ignored, as the reference scanner does. Without camera distortion the
+// resampling is skipped.
+//
+// A pixel is invalid where the ray meets the plane at less than
+// min_ray_plane_angle_deg (depth there is unbounded by a tiny column error),
+// behind the camera or projector, or outside the projector image (column
+// outside [-0.5, W - 0.5] or row outside [-0.5 - margin, H - 0.5 + margin]).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/codec/codec.h"
+#include "pipeline/core/calibration.h"
+#include "pipeline/core/depth_field.h"
+#include "pipeline/core/status.h"
+
+namespace articula {
+
+class Triangulator {
+ public:
+  struct Options {
+    double min_ray_plane_angle_deg = 4.0;
+    // Tolerance on the projector row test, px: the row is not decoded, only
+    // predicted, and ignoring kp shifts it by a few pixels near the corners.
+    double projector_row_margin_px = 8.0;
+    bool IsValid(std::string* error) const;
+  };
+
+  static Expected<Triangulator> Create(const Calibration& calibration, const Options& options);
+  static Expected<Triangulator> Create(const Calibration& calibration) { return Create(calibration, Options()); }
+
+  // decoded must be on the camera grid of the calibration. Reuses out's buffers.
+  Status Triangulate(const codec::DecodedGroup& decoded, DepthField* out) const;
+
+  const Calibration& calibration() const { return calibration_; }
+
+ private:
+  Triangulator() = default;
+  void IntersectRows(int row_begin, int row_end, DepthField* out) const;
+
+  Calibration calibration_;
+  Options options_;
+  bool resample_ = false;
+  cv::Mat map_fixed_, map_interp_;  // cv::convertMaps output for fast remap
+  // Per pixel, on the output grid.
+  cv::Mat1f den_a_;  // a . R d
+  cv::Mat1f rd_y_, rd_z_;
+  cv::Mat1f d2_;     // |d|^2
+  // Constants.
+  double kp00_ = 0, kp01_ = 0, kp02_ = 0, kp11_ = 0, kp12_ = 0;
+  double a_dot_t_ = 0;
+  cv::Vec3d t_;
+  cv::Matx33d kc_inv_;
+  double sin2_min_angle_ = 0;
+};
+
+}  // namespace articula
