@@ -1,1 +1,25 @@
+# GoogleTest suites, one executable per module, mirroring pipeline/<module>.
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+function(articula_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}"
+    ARTICULA_CLI="$<TARGET_FILE:articula>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+articula_test(core_test SOURCES core/calibration_test.cc LIBS articula_core articula_sim)
+articula_test(codec_test SOURCES codec/pattern_util_test.cc codec/codec_test.cc LIBS articula_codec)
+articula_test(triangulate_test SOURCES triangulate/triangulator_test.cc triangulate/roundtrip_test.cc
+  LIBS articula_triangulate articula_sim)
+articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
+articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc
+  LIBS articula_io articula_sim)
+articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
+articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc LIBS articula_io articula_sim articula_codec)
+add_dependencies(cli_test articula)

@@ -37,9 +37,11 @@ class PhaseShift3Plus2 final : public Codec {
   static constexpr double kDefaultThreshold = 55.0;
   // Residual of the period order, in periods, above which a pixel is rejected.
   static constexpr float kMaxUnwrapResidual = 0.4f;
-  // Allowed ratio between coarse and fine amplitudes (defocus lowers the fine
-  // one; motion and desync break the relation entirely).
-  static constexpr float kMaxAmplitudeRatio = 2.0f;
+  // Allowed ratio between coarse and fine amplitudes. Both see the same
+  // albedo and light; defocus barely lowers the fine one at a 160-column
+  // pitch; at the threshold (B = 18) noise moves the ratio by ~10%, so 1.5 is
+  // a 5 sigma bound. Motion and desync break the relation.
+  static constexpr float kMaxAmplitudeRatio = 1.5f;
 
   PhaseShift3Plus2(cv::Size projector, int periods, double threshold);
   const std::string& Name() const override { return name_; }

@@ -15,6 +15,10 @@ bool Triangulator::Options::IsValid(std::string* error) const {
     if (error) *error = "triangulator: min_ray_plane_angle_deg must be in [0, 90)";
     return false;
   }
+  if (!(max_column_step_px > 0)) {
+    if (error) *error = "triangulator: max_column_step_px must be positive";
+    return false;
+  }
   if (!(projector_row_margin_px >= 0)) {
     if (error) *error = "triangulator: projector_row_margin_px must be >= 0";
     return false;
@@ -81,7 +85,9 @@ Status Triangulator::Triangulate(const codec::DecodedGroup& decoded, DepthField*
     // mask is resampled with the same weights and must come out fully set.
     cv::remap(decoded.column, out->proj_column, map_fixed_, map_interp_, cv::INTER_LINEAR,
               cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-    cv::remap(decoded.mask, out->valid, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+    thread_local cv::Mat1b raw_mask;
+    MaskForResampling(decoded, &raw_mask);
+    cv::remap(raw_mask, out->valid, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
     cv::remap(decoded.texture, out->texture, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
     cv::remap(decoded.quality, out->quality, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
   } else {
@@ -94,6 +100,30 @@ Status Triangulator::Triangulate(const codec::DecodedGroup& decoded, DepthField*
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height),
                     [&](const tbb::blocked_range<int>& rows) { IntersectRows(rows.begin(), rows.end(), out); });
   return Status::Ok();
+}
+
+void Triangulator::MaskForResampling(const codec::DecodedGroup& decoded, cv::Mat1b* mask) const {
+  const cv::Size size = decoded.mask.size();
+  mask->create(size);
+  const float col_max = static_cast<float>(calibration_.projector_size.width) - 0.5f;
+  const float step = static_cast<float>(options_.max_column_step_px);
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y) {
+      const uint8_t* m = decoded.mask.ptr<uint8_t>(y);
+      const float* c = decoded.column.ptr<float>(y);
+      const float* below = y + 1 < size.height ? decoded.column.ptr<float>(y + 1) : nullptr;
+      const uint8_t* mbelow = y + 1 < size.height ? decoded.mask.ptr<uint8_t>(y + 1) : nullptr;
+      uint8_t* out = mask->ptr<uint8_t>(y);
+      for (int x = 0; x < size.width; ++x) {
+        bool ok = m[x] && c[x] >= -0.5f && c[x] <= col_max;
+        // Marking the left/top pixel of every jumping pair is enough: each
+        // 2x2 interpolation cell containing the pair contains that pixel.
+        if (ok && x + 1 < size.width && m[x + 1] && !(std::abs(c[x + 1] - c[x]) <= step)) ok = false;
+        if (ok && below && mbelow[x] && !(std::abs(below[x] - c[x]) <= step)) ok = false;
+        out[x] = ok ? 255 : 0;
+      }
+    }
+  });
 }
 
 void Triangulator::IntersectRows(int row_begin, int row_end, DepthField* out) const {

@@ -15,7 +15,11 @@
 // valid only if all four raw neighbours it interpolates were decoded, so no
 // column is ever blended with an undecoded one. Projector distortion kp is
 // ignored, as the reference scanner does. Without camera distortion the
-// resampling is skipped.
+// resampling is skipped. Before resampling, raw pixels whose column lies
+// outside the projector, or jumps by more than max_column_step_px to its right
+// or lower neighbour, are dropped: bilinear weights across a discontinuity (an
+// occlusion, the wrap of a single-period phase) would invent columns between
+// two surfaces that belong to neither.
 //
 // A pixel is invalid where the ray meets the plane at less than
 // min_ray_plane_angle_deg (depth there is unbounded by a tiny column error),
@@ -39,6 +43,12 @@ class Triangulator {
     // Tolerance on the projector row test, px: the row is not decoded, only
     // predicted, and ignoring kp shifts it by a few pixels near the corners.
     double projector_row_margin_px = 8.0;
+    // Largest column change between raw neighbours that is still one surface
+    // (only used when resampling). Steep surfaces move 4-7 projector columns
+    // per camera pixel on these rigs, and single-period ps3 noise differs by
+    // ~10 columns between neighbours; a wrong period order of ps2x3 jumps by
+    // 114 (1824 / 16). 48 keeps the first two and catches the third.
+    double max_column_step_px = 48.0;
     bool IsValid(std::string* error) const;
   };
 
@@ -53,6 +63,7 @@ class Triangulator {
  private:
   Triangulator() = default;
   void IntersectRows(int row_begin, int row_end, DepthField* out) const;
+  void MaskForResampling(const codec::DecodedGroup& decoded, cv::Mat1b* mask) const;
 
   Calibration calibration_;
   Options options_;
