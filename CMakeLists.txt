@@ -13,6 +13,28 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 add_compile_options(-Wall -Wextra)
 
+# Instruction set. The hot loops (decode, triangulate) are vectorised by the
+# compiler; AVX2 + FMA roughly halves them against the x86-64 baseline (SSE2).
+# "auto" uses x86-64-v3 (Haswell, 2013, and later) when the build machine has
+# it, which a rig PC building its own daemon always runs; set
+# -DARTICULA_ARCH=x86-64 for binaries that must run on older CPUs.
+set(ARTICULA_ARCH "auto" CACHE STRING "auto, or a -march value (x86-64, x86-64-v3, native)")
+if(ARTICULA_ARCH STREQUAL "auto")
+  set(_arch "")
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND EXISTS /proc/cpuinfo)
+    file(READ /proc/cpuinfo _cpuinfo)
+    if(_cpuinfo MATCHES " avx2" AND _cpuinfo MATCHES " fma" AND _cpuinfo MATCHES " bmi2")
+      set(_arch "x86-64-v3")
+    endif()
+  endif()
+else()
+  set(_arch "${ARTICULA_ARCH}")
+endif()
+if(_arch)
+  add_compile_options(-march=${_arch})
+endif()
+message(STATUS "Articula: instruction set ${_arch}")
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 find_package(OpenCVParts REQUIRED)           # cmake/FindOpenCVParts.cmake
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

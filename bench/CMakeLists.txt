@@ -1,1 +1,6 @@
-
+# Google Benchmark micro benchmarks; numbers are recorded in docs/PERFORMANCE.md.
+find_package(benchmark REQUIRED)
+add_executable(articula_bench_reconstruct bench_reconstruct.cc)
+target_link_libraries(articula_bench_reconstruct PRIVATE articula_triangulate articula_mesh articula_io articula_sim
+  benchmark::benchmark)
+target_compile_definitions(articula_bench_reconstruct PRIVATE ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}")

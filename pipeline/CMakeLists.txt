@@ -1,5 +1,10 @@
 # The algorithms as plain libraries: no threads of their own (TBB parallel
 # loops only), no sockets, no globals. One library per module.
+# Hot loops use sqrt, compares and selects per pixel. Without errno and
+# floating-point trap semantics (never used here) GCC if-converts and
+# vectorises them; with them it keeps branches (measured: 2x slower decode).
+set(ARTICULA_HOT_FLAGS -fno-math-errno -fno-trapping-math)
+
 add_library(articula_core STATIC core/calibration.cc)
 target_include_directories(articula_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_core PUBLIC OpenCV::core Eigen3::Eigen)
@@ -8,13 +13,16 @@ add_library(articula_codec STATIC
   codec/codec_factory.cc codec/phase_shift_3_plus_2.cc codec/phase_shift_2x3.cc
   codec/phase_shift_3.cc codec/gray_code.cc codec/pattern_util.cc)
 target_link_libraries(articula_codec PUBLIC articula_core TBB::tbb)
+target_compile_options(articula_codec PRIVATE ${ARTICULA_HOT_FLAGS})
 
 add_library(articula_triangulate STATIC triangulate/triangulator.cc)
 target_link_libraries(articula_triangulate PUBLIC articula_core articula_codec
   OpenCV::imgproc OpenCV::calib3d TBB::tbb)
+target_compile_options(articula_triangulate PRIVATE ${ARTICULA_HOT_FLAGS})
 
 add_library(articula_mesh STATIC mesh/grid_mesh.cc)
 target_link_libraries(articula_mesh PUBLIC articula_core TBB::tbb)
+target_compile_options(articula_mesh PRIVATE ${ARTICULA_HOT_FLAGS})
 
 add_library(articula_io STATIC
   io/calibration_io.cc io/calibration_proto.cc io/image_io.cc io/pcd.cc io/ply.cc

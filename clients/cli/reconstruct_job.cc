@@ -66,7 +66,7 @@ Expected<ReconstructSummary> RunReconstructJob(const ReconstructJob& job, const 
   if (Status s = (*codec)->Decode(frames, &decoded); !s) return s;
   summary.decode_ms = MsSince(t0);
   t0 = std::chrono::steady_clock::now();
-  if (Status s = triangulator->Triangulate(decoded, &summary.depth); !s) return s;
+  if (Status s = triangulator->Triangulate(&decoded, &summary.depth); !s) return s;
   summary.triangulate_ms = MsSince(t0);
   summary.valid_points = summary.depth.CountValid();
   summary.pixels = summary.depth.width() * summary.depth.height();

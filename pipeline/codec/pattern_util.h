@@ -2,7 +2,9 @@
 // estimate on a row, and frame checks. Internal to pipeline/codec.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include <opencv2/core.hpp>
@@ -16,6 +18,13 @@ inline constexpr float kSqrt3F = 1.7320508075688772f;
 // A projector image of vertical stripes: 255 * 0.5 * (1 + cos(2 pi x / pitch - shift)),
 // rounded to 8 bits (the SLStudio convention, pixel centres at integer x).
 cv::Mat1b SinusoidPattern(cv::Size projector, double pitch_px, double shift_rad);
+
+// A non-negative grey value rounded and clipped to 8 bits, branch-free.
+// (Written as an integer clamp: the float std::min form does not vectorise.)
+inline uint8_t ToGrey(float v) {
+  const int i = static_cast<int>(v + 0.5f);
+  return static_cast<uint8_t>(i > 255 ? 255 : i);
+}
 
 // Pixels of one row are processed in blocks of this many, with stack buffers,
 // so decoding allocates nothing.

@@ -54,7 +54,7 @@ Status PhaseShift2x3::Decode(std::span<const cv::Mat> frames, DecodedGroup* out)
           column[i] = ok ? (phi[k] + kTwoPiF * order) * scale : nan;
           mask[i] = ok ? 255 : 0;
           quality[i] = mod[k];
-          texture[i] = cv::saturate_cast<uint8_t>(mean[k] + mod[k] * (1.0f / 3.0f));
+          texture[i] = ToGrey(mean[k] + mod[k] * (1.0f / 3.0f));
         }
       }
     }

@@ -49,7 +49,7 @@ Status PhaseShift3::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) c
           column[i] = ok ? phi[k] * scale : nan;
           mask[i] = ok ? 255 : 0;
           quality[i] = mod[k];
-          texture[i] = cv::saturate_cast<uint8_t>(mean[k] + mod[k] * (1.0f / 3.0f));
+          texture[i] = ToGrey(mean[k] + mod[k] * (1.0f / 3.0f));
         }
       }
     }

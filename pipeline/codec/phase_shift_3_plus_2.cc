@@ -11,6 +11,40 @@
 
 namespace articula::codec {
 
+namespace {
+
+// Period order, column, validity and texture for one block of pixels; a
+// separate function with restrict pointers so that GCC vectorises it.
+void FinishBlock(const float* __restrict phi, const float* __restrict mod, const float* __restrict mean,
+                 const float* __restrict cx, const float* __restrict cy, const float* __restrict phic, int n,
+                 float f_periods, float pitch, float threshold, float* __restrict column, uint8_t* __restrict mask,
+                 float* __restrict quality, uint8_t* __restrict texture) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inv_two_pi = 1.0f / kTwoPiF;
+  const float max_residual = PhaseShift3Plus2::kMaxUnwrapResidual;
+  const float max_ratio = PhaseShift3Plus2::kMaxAmplitudeRatio;
+  for (int k = 0; k < n; ++k) {
+    const float t = (f_periods * phic[k] - phi[k]) * inv_two_pi;  // in (-1, F)
+    // Round to nearest by truncating t + 1.5 (> 0), which vectorises.
+    const float order = static_cast<float>(static_cast<int>(t + 1.5f) - 1);
+    const float residual = t - order;
+    // Modulo F with selects (SSE2 has no 32-bit integer multiply).
+    const float wrapped = order + (order < 0.0f ? f_periods : 0.0f) - (order >= f_periods ? f_periods : 0.0f);
+    const float col = (phi[k] * inv_two_pi + wrapped) * pitch;
+    // Coarse amplitude hypot(cx, cy) against the fine one, B = mod / 3.
+    const float coarse3 = 3.0f * std::sqrt(cx[k] * cx[k] + cy[k] * cy[k]);
+    // Bitwise & instead of && keeps the loop branch-free.
+    const bool ok = (mod[k] > threshold) & (std::abs(residual) < max_residual) & (coarse3 < max_ratio * mod[k]) &
+                    (mod[k] < max_ratio * coarse3);
+    column[k] = ok ? col : nan;
+    mask[k] = ok ? 255 : 0;
+    quality[k] = mod[k];
+    texture[k] = ToGrey(mean[k] + mod[k] * (1.0f / 3.0f));
+  }
+}
+
+}  // namespace
+
 PhaseShift3Plus2::PhaseShift3Plus2(cv::Size projector, int periods, double threshold)
     : projector_(projector), periods_(periods), threshold_(static_cast<float>(threshold)) {}
 
@@ -33,22 +67,15 @@ Status PhaseShift3Plus2::Decode(std::span<const cv::Mat> frames, DecodedGroup* o
   out->mask.create(size);
   out->quality.create(size);
 
-  const int periods = periods_;
   const float f_periods = static_cast<float>(periods_);
   const float pitch = static_cast<float>(projector_.width) / f_periods;
   const float threshold = threshold_;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  const float inv_two_pi = 1.0f / kTwoPiF;
 
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     float phi[kBlock], mod[kBlock], mean[kBlock], cx[kBlock], cy[kBlock], phic[kBlock];
     for (int y = rows.begin(); y != rows.end(); ++y) {
       const uint8_t* f[5];
       for (int i = 0; i < 5; ++i) f[i] = frames[i].ptr<uint8_t>(y);
-      float* column = out->column.ptr<float>(y);
-      uint8_t* texture = out->texture.ptr<uint8_t>(y);
-      uint8_t* mask = out->mask.ptr<uint8_t>(y);
-      float* quality = out->quality.ptr<float>(y);
       for (int x0 = 0; x0 < size.width; x0 += kBlock) {
         const int n = std::min(kBlock, size.width - x0);
         ThreeStepBlock(f[0] + x0, f[1] + x0, f[2] + x0, n, phi, mod, mean);
@@ -57,23 +84,8 @@ Status PhaseShift3Plus2::Decode(std::span<const cv::Mat> frames, DecodedGroup* o
           cy[k] = f[4][x0 + k] - mean[k];
         }
         cv::hal::fastAtan32f(cy, cx, phic, n, false);
-        for (int k = 0; k < n; ++k) {
-          const float t = (f_periods * phic[k] - phi[k]) * inv_two_pi;  // in (-1, F)
-          const float order = std::nearbyint(t);
-          const float residual = t - order;
-          int ki = static_cast<int>(order);
-          ki = ki < 0 ? ki + periods : (ki >= periods ? ki - periods : ki);
-          const float col = (phi[k] * inv_two_pi + static_cast<float>(ki)) * pitch;
-          // Coarse amplitude hypot(cx, cy) against the fine one, B = mod / 3.
-          const float coarse3 = 3.0f * std::sqrt(cx[k] * cx[k] + cy[k] * cy[k]);
-          const bool ok = mod[k] > threshold && std::abs(residual) < kMaxUnwrapResidual &&
-                          coarse3 < kMaxAmplitudeRatio * mod[k] && mod[k] < kMaxAmplitudeRatio * coarse3;
-          const int i = x0 + k;
-          column[i] = ok ? col : nan;
-          mask[i] = ok ? 255 : 0;
-          quality[i] = mod[k];
-          texture[i] = cv::saturate_cast<uint8_t>(mean[k] + mod[k] * (1.0f / 3.0f));
-        }
+        FinishBlock(phi, mod, mean, cx, cy, phic, n, f_periods, pitch, threshold, out->column.ptr<float>(y) + x0,
+                    out->mask.ptr<uint8_t>(y) + x0, out->quality.ptr<float>(y) + x0, out->texture.ptr<uint8_t>(y) + x0);
       }
     }
   });

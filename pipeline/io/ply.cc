@@ -21,14 +21,14 @@ std::string EncodePly(const Mesh& mesh) {
   bytes.resize(at + nv * 15 + nf * 13);
   char* out = bytes.data() + at;
   for (int64_t i = 0; i < nv; ++i) {
-    std::memcpy(out, mesh.vertices_mm.row(i).data(), 12);
+    std::memcpy(out, mesh.vertices_mm[i].data(), 12);
     const uint8_t g = mesh.grey.empty() ? 200 : mesh.grey[i];
     out[12] = out[13] = out[14] = static_cast<char>(g);
     out += 15;
   }
   for (int64_t i = 0; i < nf; ++i) {
     out[0] = 3;
-    std::memcpy(out + 1, mesh.faces.row(i).data(), 12);
+    std::memcpy(out + 1, mesh.faces[i].data(), 12);
     out += 13;
   }
   return bytes;
@@ -93,25 +93,25 @@ Expected<Mesh> ReadPly(const std::string& path) {
       if (ox < 0 || oy < 0 || oz < 0) return Status::Error(path + ": vertices need float x y z");
       std::vector<char> buf(e.count * stride);
       if (!in.read(buf.data(), static_cast<std::streamsize>(buf.size()))) return Status::Error(path + ": truncated vertices");
-      mesh.vertices_mm.resize(e.count, 3);
+      mesh.vertices_mm.resize(e.count);
       mesh.grey.resize(e.count);
       for (int64_t i = 0; i < e.count; ++i) {
         const char* r = buf.data() + i * stride;
-        std::memcpy(&mesh.vertices_mm(i, 0), r + ox, 4);
-        std::memcpy(&mesh.vertices_mm(i, 1), r + oy, 4);
-        std::memcpy(&mesh.vertices_mm(i, 2), r + oz, 4);
+        std::memcpy(&mesh.vertices_mm[i][0], r + ox, 4);
+        std::memcpy(&mesh.vertices_mm[i][1], r + oy, 4);
+        std::memcpy(&mesh.vertices_mm[i][2], r + oz, 4);
         mesh.grey[i] = og >= 0 ? static_cast<uint8_t>(r[og]) : 0;
       }
     } else if (e.name == "face") {
       if (e.props.size() != 1 || e.props[0].count_type.empty()) return Status::Error(path + ": faces need one list property");
       const int cs = TypeSize(e.props[0].count_type), is = TypeSize(e.props[0].type);
       if (cs != 1 || is != 4) return Status::Error(path + ": faces need list uchar int");
-      mesh.faces.resize(e.count, 3);
+      mesh.faces.resize(e.count);
       for (int64_t i = 0; i < e.count; ++i) {
         unsigned char n = 0;
         in.read(reinterpret_cast<char*>(&n), 1);
         if (!in || n != 3) return Status::Error(path + ": face " + std::to_string(i) + " is not a triangle or is truncated");
-        if (!in.read(reinterpret_cast<char*>(mesh.faces.row(i).data()), 12)) return Status::Error(path + ": truncated faces");
+        if (!in.read(reinterpret_cast<char*>(mesh.faces[i].data()), 12)) return Status::Error(path + ": truncated faces");
       }
     } else {
       return Status::Error(path + ": unsupported element '" + e.name + "'");

@@ -18,10 +18,13 @@ bool GridMeshOptions::IsValid(std::string* error) const {
 
 namespace {
 
-inline bool CellOk(const cv::Vec3f& a, const cv::Vec3f& b, const cv::Vec3f& c, const cv::Vec3f& d, float jump) {
-  const float lo = std::min(std::min(a[2], b[2]), std::min(c[2], d[2]));
-  const float hi = std::max(std::max(a[2], b[2]), std::max(c[2], d[2]));
-  return hi - lo <= jump;
+// Whether the cell with top-left pixel x between rows p0/v0 and p1/v1 is meshed.
+// Branch-free, so the counting pass vectorises.
+inline bool CellOk(const uint8_t* v0, const uint8_t* v1, const cv::Vec3f* p0, const cv::Vec3f* p1, int x, float jump) {
+  const float a = p0[x][2], b = p0[x + 1][2], c = p1[x][2], d = p1[x + 1][2];
+  const float lo = std::min(std::min(a, b), std::min(c, d));
+  const float hi = std::max(std::max(a, b), std::max(c, d));
+  return ((v0[x] & v0[x + 1] & v1[x] & v1[x + 1]) != 0) & (hi - lo <= jump);
 }
 
 }  // namespace
@@ -29,7 +32,7 @@ inline bool CellOk(const cv::Vec3f& a, const cv::Vec3f& b, const cv::Vec3f& c, c
 void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh* mesh) {
   const int w = depth.width(), h = depth.height();
   const float jump = static_cast<float>(options.max_depth_jump_mm);
-  // Pass 1: per row, the number of vertices and of faces starting there.
+  // Pass 1: per row, the number of vertices and of faces whose cell starts there.
   std::vector<int64_t> row_vertices(h + 1, 0), row_faces(h + 1, 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
@@ -40,8 +43,7 @@ void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh
         const uint8_t* v1 = depth.valid.ptr<uint8_t>(y + 1);
         const cv::Vec3f* p0 = depth.points_mm.ptr<cv::Vec3f>(y);
         const cv::Vec3f* p1 = depth.points_mm.ptr<cv::Vec3f>(y + 1);
-        for (int x = 0; x + 1 < w; ++x)
-          nf += (v0[x] && v0[x + 1] && v1[x] && v1[x + 1] && CellOk(p0[x], p0[x + 1], p1[x], p1[x + 1], jump)) ? 2 : 0;
+        for (int x = 0; x + 1 < w; ++x) nf += CellOk(v0, v1, p0, p1, x, jump) ? 2 : 0;
       }
       row_vertices[y + 1] = nv;
       row_faces[y + 1] = nf;
@@ -51,45 +53,44 @@ void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh
     row_vertices[y + 1] += row_vertices[y];
     row_faces[y + 1] += row_faces[y];
   }
-  mesh->vertices_mm.resize(row_vertices[h], 3);
+  mesh->vertices_mm.resize(row_vertices[h]);
   mesh->grey.resize(row_vertices[h]);
-  mesh->faces.resize(row_faces[h], 3);
+  mesh->faces.resize(row_faces[h]);
+  mesh->vertex_of_pixel.create(h, w);
 
-  // Pass 2: vertices with their indices per pixel (-1 where invalid)...
-  cv::Mat1i index(h, w);
+  // Pass 2, one sweep per row: its vertices, the pixel -> vertex map, and the
+  // faces of its cells. The vertex index of a pixel is its row's first index
+  // plus the valid pixels before it, so the faces need no finished map.
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
-      const uint8_t* v = depth.valid.ptr<uint8_t>(y);
-      const cv::Vec3f* p = depth.points_mm.ptr<cv::Vec3f>(y);
-      const uint8_t* g = depth.texture.ptr<uint8_t>(y);
-      int* idx = index.ptr<int>(y);
-      int64_t next = row_vertices[y];
-      for (int x = 0; x < w; ++x) {
-        if (!v[x]) {
-          idx[x] = -1;
-          continue;
-        }
-        mesh->vertices_mm(next, 0) = p[x][0];
-        mesh->vertices_mm(next, 1) = p[x][1];
-        mesh->vertices_mm(next, 2) = p[x][2];
-        mesh->grey[next] = g[x];
-        idx[x] = static_cast<int>(next++);
-      }
-    }
-  });
-  // ...then the faces, in the order pass 1 counted them.
-  tbb::parallel_for(tbb::blocked_range<int>(0, std::max(h - 1, 0)), [&](const tbb::blocked_range<int>& rows) {
-    for (int y = rows.begin(); y != rows.end(); ++y) {
-      const int* i0 = index.ptr<int>(y);
-      const int* i1 = index.ptr<int>(y + 1);
+      const uint8_t* v0 = depth.valid.ptr<uint8_t>(y);
       const cv::Vec3f* p0 = depth.points_mm.ptr<cv::Vec3f>(y);
+      const uint8_t* g = depth.texture.ptr<uint8_t>(y);
+      int* idx = mesh->vertex_of_pixel.ptr<int>(y);
+      Eigen::Vector3f* out_v = mesh->vertices_mm.data();
+      uint8_t* out_g = mesh->grey.data();
+      int next = static_cast<int>(row_vertices[y]);
+      for (int x = 0; x < w; ++x) {
+        idx[x] = v0[x] ? next : -1;
+        if (!v0[x]) continue;
+        out_v[next] = Eigen::Vector3f(p0[x][0], p0[x][1], p0[x][2]);
+        out_g[next] = g[x];
+        ++next;
+      }
+      if (y + 1 >= h) continue;
+      const uint8_t* v1 = depth.valid.ptr<uint8_t>(y + 1);
       const cv::Vec3f* p1 = depth.points_mm.ptr<cv::Vec3f>(y + 1);
-      int64_t f = row_faces[y];
+      Eigen::Vector3i* f = mesh->faces.data() + row_faces[y];
+      int top = static_cast<int>(row_vertices[y]), bottom = static_cast<int>(row_vertices[y + 1]);
       for (int x = 0; x + 1 < w; ++x) {
-        const int tl = i0[x], tr = i0[x + 1], bl = i1[x], br = i1[x + 1];
-        if (tl < 0 || tr < 0 || bl < 0 || br < 0 || !CellOk(p0[x], p0[x + 1], p1[x], p1[x + 1], jump)) continue;
-        mesh->faces.row(f++) << tl, bl, tr;
-        mesh->faces.row(f++) << tr, bl, br;
+        // top / bottom: indices of pixels (x, y) and (x, y + 1) if valid.
+        if (CellOk(v0, v1, p0, p1, x, jump)) {
+          const int tl = top, tr = top + 1, bl = bottom, br = bottom + 1;
+          *f++ = Eigen::Vector3i(tl, bl, tr);
+          *f++ = Eigen::Vector3i(tr, bl, br);
+        }
+        top += v0[x] != 0;
+        bottom += v1[x] != 0;
       }
     }
   });

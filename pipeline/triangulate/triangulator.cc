@@ -51,7 +51,6 @@ Expected<Triangulator> Triangulator::Create(const Calibration& calibration, cons
   t.den_a_.create(size);
   t.rd_y_.create(size);
   t.rd_z_.create(size);
-  t.d2_.create(size);
   for (int y = 0; y < size.height; ++y) {
     for (int x = 0; x < size.width; ++x) {
       const cv::Vec3d d = t.kc_inv_ * cv::Vec3d(x, y, 1.0);
@@ -59,7 +58,6 @@ Expected<Triangulator> Triangulator::Create(const Calibration& calibration, cons
       t.den_a_(y, x) = static_cast<float>(t.kp00_ * rd[0] + t.kp01_ * rd[1] + t.kp02_ * rd[2]);
       t.rd_y_(y, x) = static_cast<float>(rd[1]);
       t.rd_z_(y, x) = static_cast<float>(rd[2]);
-      t.d2_(y, x) = static_cast<float>(d.dot(d));
     }
   }
 
@@ -73,7 +71,8 @@ Expected<Triangulator> Triangulator::Create(const Calibration& calibration, cons
   return t;
 }
 
-Status Triangulator::Triangulate(const codec::DecodedGroup& decoded, DepthField* out) const {
+Status Triangulator::Triangulate(codec::DecodedGroup* decoded_in, DepthField* out) const {
+  codec::DecodedGroup& decoded = *decoded_in;
   const cv::Size size = calibration_.camera_size;
   if (decoded.column.size() != size || decoded.mask.size() != size || decoded.texture.size() != size ||
       decoded.quality.size() != size)
@@ -91,10 +90,10 @@ Status Triangulator::Triangulate(const codec::DecodedGroup& decoded, DepthField*
     cv::remap(decoded.texture, out->texture, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
     cv::remap(decoded.quality, out->quality, map_fixed_, map_interp_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
   } else {
-    decoded.column.copyTo(out->proj_column);
-    decoded.mask.copyTo(out->valid);
-    decoded.texture.copyTo(out->texture);
-    decoded.quality.copyTo(out->quality);
+    cv::swap(out->proj_column, decoded.column);
+    cv::swap(out->valid, decoded.mask);
+    cv::swap(out->texture, decoded.texture);
+    cv::swap(out->quality, decoded.quality);
   }
   out->points_mm.create(size);
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height),
@@ -126,7 +125,19 @@ void Triangulator::MaskForResampling(const codec::DecodedGroup& decoded, cv::Mat
   });
 }
 
+namespace {
+
+struct RowTerms {
+  const float* up;
+  const float* den_a;
+  const float* rd_y;
+  const float* rd_z;
+};
+
+}  // namespace
+
 void Triangulator::IntersectRows(int row_begin, int row_end, DepthField* out) const {
+  constexpr int kBlock = 256;
   const int width = calibration_.camera_size.width;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float kp00 = static_cast<float>(kp00_), kp01 = static_cast<float>(kp01_);
@@ -143,30 +154,40 @@ void Triangulator::IntersectRows(int row_begin, int row_end, DepthField* out) co
   const float ki02 = static_cast<float>(kc_inv_(0, 2)), ki11 = static_cast<float>(kc_inv_(1, 1));
   const float ki12 = static_cast<float>(kc_inv_(1, 2));
 
+  float depth[kBlock], xs[kBlock];
+  uint8_t ok[kBlock];
   for (int y = row_begin; y < row_end; ++y) {
-    const float* up = out->proj_column.ptr<float>(y);
+    const RowTerms row{out->proj_column.ptr<float>(y), den_a_.ptr<float>(y), rd_y_.ptr<float>(y), rd_z_.ptr<float>(y)};
     uint8_t* valid = out->valid.ptr<uint8_t>(y);
     cv::Vec3f* p = out->points_mm.ptr<cv::Vec3f>(y);
-    const float* den_a = den_a_.ptr<float>(y);
-    const float* rd_y = rd_y_.ptr<float>(y);
-    const float* rd_z = rd_z_.ptr<float>(y);
-    const float* d2 = d2_.ptr<float>(y);
     const float yn = ki11 * static_cast<float>(y) + ki12;
     const float xrow = ki01 * static_cast<float>(y) + ki02;
-    for (int x = 0; x < width; ++x) {
-      const float u = up[x];
-      const float den = den_a[x] - u * rd_z[x];
-      const float s = (u * tz - a_dot_t) / den;  // depth along the ray, z = s
-      const float c = kp02 - u;
-      const float n2 = n_fixed2 + c * c;
-      const float pz = s * rd_z[x] + tz;
-      const float row = kp11 * (s * rd_y[x] + ty) / pz + kp12;
-      // Written so that NaN columns fail every comparison.
-      const bool ok = valid[x] == 255 && u >= -0.5f && u <= col_max && den * den >= sin2 * n2 * d2[x] &&
-                      s > 0.0f && pz > 0.0f && row >= row_min && row <= row_max;
-      const float xn = ki00 * static_cast<float>(x) + xrow;
-      p[x] = ok ? cv::Vec3f(s * xn, s * yn, s) : cv::Vec3f(nan, nan, nan);
-      valid[x] = ok ? 255 : 0;
+    for (int x0 = 0; x0 < width; x0 += kBlock) {
+      const int n = std::min(kBlock, width - x0);
+      // Vectorised: depth and validity for the block.
+      for (int k = 0; k < n; ++k) {
+        const int x = x0 + k;
+        const float u = row.up[x];
+        const float rdz = row.rd_z[x];
+        const float den = row.den_a[x] - u * rdz;
+        const float s = (u * tz - a_dot_t) / den;  // depth along the ray, z = s
+        const float c = kp02 - u;
+        const float n2 = n_fixed2 + c * c;
+        const float xn = ki00 * static_cast<float>(x) + xrow;
+        const float d2 = xn * xn + yn * yn + 1.0f;
+        const float pz = s * rdz + tz;
+        const float prow = kp11 * (s * row.rd_y[x] + ty) / pz + kp12;
+        // Bitwise & keeps it branch-free; NaN columns fail every comparison.
+        ok[k] = (valid[x] == 255) & (u >= -0.5f) & (u <= col_max) & (den * den >= sin2 * n2 * d2) & (s > 0.0f) &
+                (pz > 0.0f) & (prow >= row_min) & (prow <= row_max);
+        depth[k] = s;
+        xs[k] = xn;
+      }
+      for (int k = 0; k < n; ++k) {
+        const float s = depth[k];
+        p[x0 + k] = ok[k] ? cv::Vec3f(s * xs[k], s * yn, s) : cv::Vec3f(nan, nan, nan);
+        valid[x0 + k] = ok[k] ? 255 : 0;
+      }
     }
   }
 }

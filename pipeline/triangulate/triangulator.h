@@ -5,8 +5,9 @@
 // pixel's ray is s * d, d = Kc^-1 [x y 1]^T, and x_proj = R x_cam + t, so
 //   s = -n(u) . t / (n(u) . R d) = (u tz - a . t) / (a . R d - u (R d)_z),  a = n(0).
 // Everything but u is fixed by the calibration, so Create() precomputes per
-// pixel a . R d, (R d)_y, (R d)_z and |d|^2; a frame then costs a few
-// multiply-adds and two divisions per pixel (the second checks the projector row).
+// pixel a . R d, (R d)_y and (R d)_z; a frame then costs a few multiply-adds
+// and two divisions per pixel (the second checks the projector row), in
+// vectorised blocks.
 //
 // Lens distortion (the SLStudio convention, shared/data/slstudio/README.md):
 // the decoded column map, mask, texture and quality are resampled from the raw
@@ -55,8 +56,11 @@ class Triangulator {
   static Expected<Triangulator> Create(const Calibration& calibration, const Options& options);
   static Expected<Triangulator> Create(const Calibration& calibration) { return Create(calibration, Options()); }
 
-  // decoded must be on the camera grid of the calibration. Reuses out's buffers.
-  Status Triangulate(const codec::DecodedGroup& decoded, DepthField* out) const;
+  // decoded must be on the camera grid of the calibration. Consumes *decoded:
+  // without resampling its maps move into *out by swapping buffers, so both
+  // objects keep their allocations for the next group and nothing is copied;
+  // afterwards *decoded holds unspecified contents.
+  Status Triangulate(codec::DecodedGroup* decoded, DepthField* out) const;
 
   const Calibration& calibration() const { return calibration_; }
 
@@ -72,7 +76,6 @@ class Triangulator {
   // Per pixel, on the output grid.
   cv::Mat1f den_a_;  // a . R d
   cv::Mat1f rd_y_, rd_z_;
-  cv::Mat1f d2_;     // |d|^2
   // Constants.
   double kp00_ = 0, kp01_ = 0, kp02_ = 0, kp11_ = 0, kp12_ = 0;
   double a_dot_t_ = 0;

@@ -62,9 +62,11 @@ class ReconstructCli : public ::testing::Test {
     ASSERT_TRUE(codec);
     const auto group = sim::RenderPatterns(sim::SphereScene(), c, (*codec)->GeneratePatterns(), sim::RenderOptions());
     for (size_t i = 0; i < group.frames.size(); ++i) {
-      const fs::path p = dir_ / ("f" + std::to_string(i) + ".png");
+      std::string name = "f";
+      name.append(std::to_string(i)).append(".png");  // not "f" + ...: GCC 12 false -Wrestrict
+      const fs::path p = dir_ / name;
       ASSERT_TRUE(cv::imwrite(p.string(), group.frames[i]));
-      images_ += " " + p.string();
+      images_.append(" ").append(p.string());
     }
     out_ = dir_ / "out";
     fs::create_directories(out_);

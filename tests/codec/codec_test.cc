@@ -28,6 +28,8 @@ struct Expectation {
   double max_column_error;  // px, from 8-bit pattern rounding (see below)
 };
 
+void PrintTo(const Expectation& e, std::ostream* os) { *os << e.name; }
+
 // Rounding a pattern to 8 bits perturbs each frame by <= 0.5 level on a
 // modulation B = 127.5: phase error <= sqrt(2/3) * 0.5 * sqrt(3) / 127.5 = 0.0055 rad,
 // times pitch / 2 pi columns: ps3+2 (pitch 1824/8): 0.20; ps2x3 (1824/16): 0.10;
@@ -168,8 +170,12 @@ TEST(PhaseShift3Plus2, MostOfADesynchronisedGroupIsRejected) {
     ASSERT_TRUE(codec->Decode(bad[i], &out));
     const int still = cv::countNonZero(out.mask.row(1));
     std::printf("corruption %zu: %d of %d columns still decode\n", i, still, good_valid);
-    if (i == 1 || i == 2) EXPECT_LT(still, good_valid / 2) << "group shifted by one frame";
-    if (i == 0) EXPECT_LT(still, good_valid * 3 / 5) << "coarse pair replaced";
+    if (i == 1 || i == 2) {
+      EXPECT_LT(still, good_valid / 2) << "group shifted by one frame";
+    }
+    if (i == 0) {
+      EXPECT_LT(still, good_valid * 3 / 5) << "coarse pair replaced";
+    }
   }
 }
 

@@ -91,6 +91,8 @@ struct Broken {
   std::string expected;   // substring of the error
 };
 
+void PrintTo(const Broken& b, std::ostream* os) { *os << b.name; }
+
 class CalibrationErrors : public ::testing::TestWithParam<Broken> {};
 
 TEST_P(CalibrationErrors, NameTheFieldAndWhatWasExpected) {

@@ -67,8 +67,8 @@ TEST(Ply, BinaryMeshRoundTrip) {
   ASSERT_TRUE(back) << back.message();
   EXPECT_EQ(back->VertexCount(), 5);
   EXPECT_EQ(back->FaceCount(), 2);
-  EXPECT_TRUE(back->vertices_mm.isApprox(mesh.vertices_mm));
-  EXPECT_EQ(back->faces, mesh.faces);
+  EXPECT_TRUE(back->VertexMatrix().isApprox(mesh.VertexMatrix()));
+  EXPECT_EQ(back->FaceMatrix(), mesh.FaceMatrix());
   EXPECT_EQ(back->grey, mesh.grey);
 }
 

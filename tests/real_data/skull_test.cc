@@ -40,7 +40,7 @@ DepthField Reconstruct(const std::string& set, const std::string& codec_name, in
   auto tri = Triangulator::Create(*calib);
   EXPECT_TRUE(tri) << tri.message();
   DepthField depth;
-  EXPECT_TRUE(tri->Triangulate(decoded, &depth));
+  EXPECT_TRUE(tri->Triangulate(&decoded, &depth));
   return depth;
 }
 

@@ -46,6 +46,8 @@ struct Case {
   bool distorted;
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.codec << "/" << c.scene << (c.distorted ? "/distorted" : ""); }
+
 sim::Scene MakeScene(const std::string& name) {
   if (name == "plane") return sim::PlaneScene();
   if (name == "sphere") return sim::SphereScene();
@@ -78,7 +80,7 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   auto tri = Triangulator::Create(calib);
   ASSERT_TRUE(tri) << tri.message();
   DepthField depth;
-  ASSERT_TRUE(tri->Triangulate(decoded, &depth));
+  ASSERT_TRUE(tri->Triangulate(&decoded, &depth));
 
   // dp/du on the output grid: triangulate the (already resampled) columns and
   // columns + 0.5 with a distortion-free copy of the calibration.
@@ -89,10 +91,10 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   codec::DecodedGroup shifted;
   shifted.column = depth.proj_column + 0.5f;
   shifted.mask = depth.valid.clone();
-  shifted.texture = depth.texture;
-  shifted.quality = depth.quality;
+  shifted.texture = depth.texture.clone();
+  shifted.quality = depth.quality.clone();
   DepthField depth_shifted;
-  ASSERT_TRUE(tri_pinhole->Triangulate(shifted, &depth_shifted));
+  ASSERT_TRUE(tri_pinhole->Triangulate(&shifted, &depth_shifted));
 
   const double width = calib.projector_size.width;
   const bool gray = c.codec == "gray";

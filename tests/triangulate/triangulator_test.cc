@@ -58,7 +58,8 @@ TEST(Triangulator, ExactColumnsGiveExactPoints) {
   auto tri = Triangulator::Create(c);
   ASSERT_TRUE(tri) << tri.message();
   DepthField depth;
-  ASSERT_TRUE(tri->Triangulate(ExactColumns(c, scene, false), &depth));
+  codec::DecodedGroup g = ExactColumns(c, scene, false);
+  ASSERT_TRUE(tri->Triangulate(&g, &depth));
   double worst = 0;
   int n = 0;
   for (int y = 0; y < 480; y += 3)
@@ -79,7 +80,8 @@ TEST(Triangulator, LensDistortionIsUndone) {
   auto tri = Triangulator::Create(c);
   ASSERT_TRUE(tri);
   DepthField depth;
-  ASSERT_TRUE(tri->Triangulate(ExactColumns(c, scene, true), &depth));
+  codec::DecodedGroup g = ExactColumns(c, scene, true);
+  ASSERT_TRUE(tri->Triangulate(&g, &depth));
   double worst = 0;
   int n = 0;
   for (int y = 0; y < 480; y += 2)
@@ -99,14 +101,16 @@ TEST(Triangulator, LensDistortionIsUndone) {
   auto naive = Triangulator::Create(ignored);
   ASSERT_TRUE(naive);
   DepthField wrong;
-  ASSERT_TRUE(naive->Triangulate(ExactColumns(c, scene, true), &wrong));
+  g = ExactColumns(c, scene, true);
+  ASSERT_TRUE(naive->Triangulate(&g, &wrong));
   ASSERT_TRUE(wrong.valid(10, 10));
   EXPECT_GT(cv::norm(cv::Vec3d(wrong.points_mm(10, 10)) - PinholeTruth(c, scene, 10, 10)), 1.0);
 }
 
 TEST(Triangulator, GrazingRaysAreRejected) {
   const Calibration c = sim::DefaultRigCalibration();
-  codec::DecodedGroup g = ExactColumns(c, sim::PlaneScene(), false);
+  const codec::DecodedGroup exact = ExactColumns(c, sim::PlaneScene(), false);
+  const codec::DecodedGroup& g = exact;
   // The angle between the centre pixel's ray and its column plane.
   const int x = 320, y = 240;
   const double u = g.column(y, x);
@@ -120,7 +124,8 @@ TEST(Triangulator, GrazingRaysAreRejected) {
     auto tri = Triangulator::Create(c, o);
     ASSERT_TRUE(tri);
     DepthField depth;
-    ASSERT_TRUE(tri->Triangulate(g, &depth));
+    codec::DecodedGroup copy = ExactColumns(c, sim::PlaneScene(), false);
+    ASSERT_TRUE(tri->Triangulate(&copy, &depth));
     EXPECT_EQ(depth.valid(y, x) != 0, delta < 0) << "threshold " << o.min_ray_plane_angle_deg << " deg";
   }
 }
@@ -131,11 +136,12 @@ TEST(Triangulator, OutsideTheProjectorIsInvalid) {
   auto tri = Triangulator::Create(c);
   ASSERT_TRUE(tri);
   DepthField depth;
-  ASSERT_TRUE(tri->Triangulate(g, &depth));
+  ASSERT_TRUE(tri->Triangulate(&g, &depth));
   ASSERT_TRUE(depth.valid(240, 320));
+  g = ExactColumns(c, sim::PlaneScene(), false);
   g.column(240, 320) = -1.0f;
   g.column(240, 321) = c.projector_size.width + 0.0f;
-  ASSERT_TRUE(tri->Triangulate(g, &depth));
+  ASSERT_TRUE(tri->Triangulate(&g, &depth));
   EXPECT_FALSE(depth.valid(240, 320));
   EXPECT_FALSE(depth.valid(240, 321));
   EXPECT_TRUE(std::isnan(depth.points_mm(240, 320)[2]));
@@ -146,7 +152,8 @@ TEST(Triangulator, OutsideTheProjectorIsInvalid) {
   off.projector_matrix(1, 2) += 3000;
   auto tri_off = Triangulator::Create(off);
   ASSERT_TRUE(tri_off);
-  ASSERT_TRUE(tri_off->Triangulate(ExactColumns(off, sim::PlaneScene(), false), &depth));
+  g = ExactColumns(off, sim::PlaneScene(), false);
+  ASSERT_TRUE(tri_off->Triangulate(&g, &depth));
   EXPECT_EQ(depth.CountValid(), 0);
 }
 
@@ -160,7 +167,7 @@ TEST(Triangulator, RejectsMismatchedSizeAndBadOptions) {
   g.texture = g.mask;
   g.quality = g.column;
   DepthField depth;
-  const Status s = tri->Triangulate(g, &depth);
+  const Status s = tri->Triangulate(&g, &depth);
   EXPECT_FALSE(s);
   EXPECT_NE(s.message().find("640x480"), std::string::npos) << s.message();
   Triangulator::Options o;
