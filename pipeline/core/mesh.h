@@ -11,7 +11,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 namespace articula {
 
@@ -19,8 +18,6 @@ struct Mesh {
   std::vector<Eigen::Vector3f> vertices_mm;
   std::vector<uint8_t> grey;
   std::vector<Eigen::Vector3i> faces;
-  // For meshes built from a depth grid: the vertex of each pixel, -1 for none.
-  cv::Mat1i vertex_of_pixel;
 
   int64_t VertexCount() const { return static_cast<int64_t>(vertices_mm.size()); }
   int64_t FaceCount() const { return static_cast<int64_t>(faces.size()); }

@@ -1,6 +1,7 @@
 #include "pipeline/mesh/grid_mesh.h"
 
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -56,24 +57,21 @@ void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh
   mesh->vertices_mm.resize(row_vertices[h]);
   mesh->grey.resize(row_vertices[h]);
   mesh->faces.resize(row_faces[h]);
-  mesh->vertex_of_pixel.create(h, w);
 
-  // Pass 2, one sweep per row: its vertices, the pixel -> vertex map, and the
-  // faces of its cells. The vertex index of a pixel is its row's first index
-  // plus the valid pixels before it, so the faces need no finished map.
+  // Pass 2, one sweep per row: its vertices and the faces of its cells. The
+  // vertex index of a pixel is its row's first index plus the valid pixels
+  // before it, so faces need no pixel -> vertex map.
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
       const uint8_t* v0 = depth.valid.ptr<uint8_t>(y);
       const cv::Vec3f* p0 = depth.points_mm.ptr<cv::Vec3f>(y);
       const uint8_t* g = depth.texture.ptr<uint8_t>(y);
-      int* idx = mesh->vertex_of_pixel.ptr<int>(y);
       Eigen::Vector3f* out_v = mesh->vertices_mm.data();
       uint8_t* out_g = mesh->grey.data();
       int next = static_cast<int>(row_vertices[y]);
       for (int x = 0; x < w; ++x) {
-        idx[x] = v0[x] ? next : -1;
         if (!v0[x]) continue;
-        out_v[next] = Eigen::Vector3f(p0[x][0], p0[x][1], p0[x][2]);
+        std::memcpy(out_v[next].data(), &p0[x][0], sizeof(Eigen::Vector3f));
         out_g[next] = g[x];
         ++next;
       }

@@ -18,8 +18,9 @@ struct GridMeshOptions {
   bool IsValid(std::string* error) const;
 };
 
-// Builds into *mesh, reusing its storage. Row-parallel; faces are ordered by
-// cell, (top-left, bottom-left, top-right) then (top-right, bottom-left,
+// Builds into *mesh, reusing its storage. Row-parallel. Vertices are the
+// valid pixels in row-major order (so pixel -> vertex is a prefix count of the
+// valid mask); faces are ordered by cell, (top-left, bottom-left, top-right) then (top-right, bottom-left,
 // bottom-right), counter-clockwise as seen from the camera.
 void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh* mesh);
 

@@ -25,7 +25,6 @@ TEST(GridMesh, TwoTrianglesPerValidCell) {
   EXPECT_EQ(m.VertexCount(), 20);
   EXPECT_EQ(m.FaceCount(), 2 * 4 * 3);
   EXPECT_EQ(m.grey[7], 77);
-  EXPECT_EQ(m.vertex_of_pixel(1, 2), 7);
   EXPECT_EQ(m.VertexMatrix().rows(), 20);
   EXPECT_FLOAT_EQ(m.VertexMatrix()(7, 0), 1.0f);  // pixel (2, 1) at x = 2 * 0.5 mm
   EXPECT_EQ(m.FaceMatrix()(0, 1), 5);             // first face: top-left, bottom-left (0, 1), top-right
@@ -37,7 +36,6 @@ TEST(GridMesh, InvalidPixelRemovesItsCellsAndVertex) {
   Mesh m;
   BuildGridMesh(d, GridMeshOptions(), &m);
   EXPECT_EQ(m.VertexCount(), 19);
-  EXPECT_EQ(m.vertex_of_pixel(1, 2), -1);
   EXPECT_EQ(m.FaceCount(), 2 * (12 - 4));
   for (int64_t f = 0; f < m.FaceCount(); ++f)
     for (int k = 0; k < 3; ++k) ASSERT_LT(m.faces[f][k], m.VertexCount());
