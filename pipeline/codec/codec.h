@@ -40,7 +40,9 @@ class Codec {
   virtual Status Decode(std::span<const cv::Mat> frames, DecodedGroup* out) const = 0;
 
  protected:
-  Status CheckFrames(std::span<const cv::Mat> frames) const;
+  // Checks count, type and sizes of frames (errors name the frame) and sizes
+  // out's maps to the frames, reusing their buffers.
+  Status BeginDecode(std::span<const cv::Mat> frames, DecodedGroup* out) const;
 };
 
 }  // namespace articula::codec

@@ -36,12 +36,8 @@ std::vector<cv::Mat1b> GrayCode::GeneratePatterns() const {
 }
 
 Status GrayCode::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) const {
-  if (Status s = CheckFrames(frames); !s) return s;
+  if (Status s = BeginDecode(frames, out); !s) return s;
   const cv::Size size = frames[0].size();
-  out->column.create(size);
-  out->texture.create(size);
-  out->mask.create(size);
-  out->quality.create(size);
 
   const int bits = bits_;
   const int shift = column_bits_ - bits_;

@@ -17,6 +17,10 @@ cv::Mat1b SinusoidPattern(cv::Size projector, double pitch_px, double shift_rad)
   return pattern;
 }
 
+void AppendThreeStep(cv::Size projector, double pitch_px, std::vector<cv::Mat1b>* patterns) {
+  for (int i = 0; i < 3; ++i) patterns->push_back(SinusoidPattern(projector, pitch_px, kTwoPi * i / 3));
+}
+
 void ThreeStepBlock(const uint8_t* i0, const uint8_t* i1, const uint8_t* i2, int n,
                     float* phase, float* modulation, float* mean) {
   float c[kBlock], s[kBlock];
@@ -30,7 +34,7 @@ void ThreeStepBlock(const uint8_t* i0, const uint8_t* i1, const uint8_t* i2, int
   cv::hal::fastAtan32f(s, c, phase, n, /*angleInDegrees=*/false);
 }
 
-Status Codec::CheckFrames(std::span<const cv::Mat> frames) const {
+Status Codec::BeginDecode(std::span<const cv::Mat> frames, DecodedGroup* out) const {
   if (static_cast<int>(frames.size()) != PatternCount())
     return Status::Error("codec " + Name() + ": expected " + std::to_string(PatternCount()) +
                          " frames, got " + std::to_string(frames.size()));
@@ -44,6 +48,11 @@ Status Codec::CheckFrames(std::span<const cv::Mat> frames) const {
                            ", frame 0 is " + std::to_string(frames[0].cols) + "x" +
                            std::to_string(frames[0].rows));
   }
+  const cv::Size size = frames[0].size();
+  out->column.create(size);
+  out->texture.create(size);
+  out->mask.create(size);
+  out->quality.create(size);
   return Status::Ok();
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -18,6 +19,8 @@ inline constexpr float kSqrt3F = 1.7320508075688772f;
 // A projector image of vertical stripes: 255 * 0.5 * (1 + cos(2 pi x / pitch - shift)),
 // rounded to 8 bits (the SLStudio convention, pixel centres at integer x).
 cv::Mat1b SinusoidPattern(cv::Size projector, double pitch_px, double shift_rad);
+// The three patterns of a three-step set (shifts 0, 2 pi / 3, 4 pi / 3).
+void AppendThreeStep(cv::Size projector, double pitch_px, std::vector<cv::Mat1b>* patterns);
 
 // A non-negative grey value rounded and clipped to 8 bits, branch-free.
 // (Written as an integer clamp: the float std::min form does not vectorise.)

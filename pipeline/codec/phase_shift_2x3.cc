@@ -16,18 +16,14 @@ PhaseShift2x3::PhaseShift2x3(cv::Size projector, int periods, double threshold)
 std::vector<cv::Mat1b> PhaseShift2x3::GeneratePatterns() const {
   std::vector<cv::Mat1b> patterns;
   const double fine_pitch = static_cast<double>(projector_.width) / periods_;
-  for (int i = 0; i < 3; ++i) patterns.push_back(SinusoidPattern(projector_, fine_pitch, kTwoPi * i / 3));
-  for (int i = 0; i < 3; ++i) patterns.push_back(SinusoidPattern(projector_, projector_.width, kTwoPi * i / 3));
+  AppendThreeStep(projector_, fine_pitch, &patterns);
+  AppendThreeStep(projector_, projector_.width, &patterns);
   return patterns;
 }
 
 Status PhaseShift2x3::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) const {
-  if (Status s = CheckFrames(frames); !s) return s;
+  if (Status s = BeginDecode(frames, out); !s) return s;
   const cv::Size size = frames[0].size();
-  out->column.create(size);
-  out->texture.create(size);
-  out->mask.create(size);
-  out->quality.create(size);
 
   const float f_periods = static_cast<float>(periods_);
   const float scale = static_cast<float>(projector_.width) / (f_periods * kTwoPiF);

@@ -15,17 +15,13 @@ PhaseShift3::PhaseShift3(cv::Size projector, int periods, double threshold)
 std::vector<cv::Mat1b> PhaseShift3::GeneratePatterns() const {
   std::vector<cv::Mat1b> patterns;
   const double pitch = static_cast<double>(projector_.width) / periods_;
-  for (int i = 0; i < 3; ++i) patterns.push_back(SinusoidPattern(projector_, pitch, kTwoPi * i / 3));
+  AppendThreeStep(projector_, pitch, &patterns);
   return patterns;
 }
 
 Status PhaseShift3::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) const {
-  if (Status s = CheckFrames(frames); !s) return s;
+  if (Status s = BeginDecode(frames, out); !s) return s;
   const cv::Size size = frames[0].size();
-  out->column.create(size);
-  out->texture.create(size);
-  out->mask.create(size);
-  out->quality.create(size);
   const float scale = static_cast<float>(projector_.width) / (static_cast<float>(periods_) * kTwoPiF);
   const float threshold = threshold_;
   const float nan = std::numeric_limits<float>::quiet_NaN();

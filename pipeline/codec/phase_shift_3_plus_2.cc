@@ -52,7 +52,7 @@ std::vector<cv::Mat1b> PhaseShift3Plus2::GeneratePatterns() const {
   const double fine_pitch = static_cast<double>(projector_.width) / periods_;
   const double coarse_pitch = projector_.width;
   std::vector<cv::Mat1b> patterns;
-  for (int i = 0; i < 3; ++i) patterns.push_back(SinusoidPattern(projector_, fine_pitch, kTwoPi * i / 3));
+  AppendThreeStep(projector_, fine_pitch, &patterns);
   patterns.push_back(SinusoidPattern(projector_, coarse_pitch, 0.0));
   // sin(a) = cos(a - pi/2)
   patterns.push_back(SinusoidPattern(projector_, coarse_pitch, kTwoPi / 4));
@@ -60,12 +60,8 @@ std::vector<cv::Mat1b> PhaseShift3Plus2::GeneratePatterns() const {
 }
 
 Status PhaseShift3Plus2::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) const {
-  if (Status s = CheckFrames(frames); !s) return s;
+  if (Status s = BeginDecode(frames, out); !s) return s;
   const cv::Size size = frames[0].size();
-  out->column.create(size);
-  out->texture.create(size);
-  out->mask.create(size);
-  out->quality.create(size);
 
   const float f_periods = static_cast<float>(periods_);
   const float pitch = static_cast<float>(projector_.width) / f_periods;

@@ -23,10 +23,10 @@ std::string Extension(const std::string& path) {
 
 Status WriteBytes(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return Status::Error(path + ": cannot create file");
+  if (!out) return Status::Error("cannot create file");
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   out.flush();
-  return out ? Status::Ok() : Status::Error(path + ": write failed");
+  return out ? Status::Ok() : Status::Error("write failed (disk full?)");
 }
 
 }  // namespace
@@ -70,7 +70,7 @@ Status WriteOutputs(const DepthField& depth, const mesh::GridMeshOptions& mesh_o
       } catch (const cv::Exception&) {
         ok = false;
       }
-      if (!ok) s = Status::Error(p + ": cannot write picture");
+      if (!ok) s = Status::Error("cannot write picture");
     }
     if (!s) return Status::Error(p + ": " + s.message());  // destructors remove every temporary
   }

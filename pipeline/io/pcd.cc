@@ -41,7 +41,21 @@ Status WritePcd(const DepthField& depth, const std::string& path) {
   return WriteFileAtomically(path, EncodePcd(depth));
 }
 
+namespace {
+Expected<PointCloud> ReadPcdUnchecked(const std::string& path);
+}
+
 Expected<PointCloud> ReadPcd(const std::string& path) {
+  try {
+    return ReadPcdUnchecked(path);
+  } catch (const std::exception&) {  // std::stoi / std::stof on a malformed header or value
+    return Status::Error(path + ": malformed PCD file (a header or data value is not a number)");
+  }
+}
+
+namespace {
+
+Expected<PointCloud> ReadPcdUnchecked(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::Error(path + ": cannot open point cloud");
   std::vector<std::string> fields, types;
@@ -115,5 +129,7 @@ Expected<PointCloud> ReadPcd(const std::string& path) {
   }
   return cloud;
 }
+
+}  // namespace
 
 }  // namespace articula::io

@@ -50,6 +50,19 @@ TEST(Pcd, OrganizedBinaryWithNanForInvalid) {
   EXPECT_FLOAT_EQ(cloud->intensity(1, 2), 50.0f);  // grey kept for viewing
 }
 
+TEST(Pcd, MalformedFilesGiveAnError) {
+  const fs::path dir = ::articula::testing::TempDir("pcd_bad");
+  const std::string path = (dir / "bad.pcd").string();
+  std::ofstream(path) << "VERSION 0.7\nFIELDS x y z\nSIZE four 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nDATA binary\n";
+  auto cloud = ReadPcd(path);
+  ASSERT_FALSE(cloud);
+  EXPECT_NE(cloud.message().find("malformed PCD"), std::string::npos) << cloud.message();
+  std::ofstream(path) << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nDATA binary\n1234";
+  cloud = ReadPcd(path);
+  ASSERT_FALSE(cloud);
+  EXPECT_NE(cloud.message().find("truncated"), std::string::npos) << cloud.message();
+}
+
 TEST(Ply, BinaryMeshRoundTrip) {
   Mesh mesh;
   mesh::BuildGridMesh(Small(), mesh::GridMeshOptions(), &mesh);

@@ -126,7 +126,6 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
       const double sigma_p = dpdu * sigma_u;
       if (!std::isfinite(sigma_p)) continue;
       if (e > 6.0 * sigma_p) {
-        if (getenv("ARTICULA_DEBUG") && outliers < 20) std::printf("outlier at %d %d: e %.3f sigma %.3f col %.2f q %.1f\n", x, y, e, sigma_p, depth.proj_column(y, x), depth.quality(y, x));
         ++outliers;
         continue;
       }
