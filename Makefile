@@ -5,7 +5,7 @@ JOBS ?= 2
 SHARED ?= $(abspath ../shared)
 DEMO_OUT ?= demo_out
 
-.PHONY: deps build demo test bench clean
+.PHONY: deps build demo test bench clean interop
 
 deps:
 	./deploy/install-deps.sh
@@ -17,7 +17,12 @@ build: deps
 demo: build
 	./$(BUILD)/clients/cli/articula demo --shared $(SHARED) -o $(DEMO_OUT)
 
-test: build
+# The interop test reads our MCAP files with the official TypeScript reader,
+# a test-side tool installed from npm (versions pinned by package-lock.json).
+interop:
+	npm ci --prefix tests/interop --no-audit --no-fund --loglevel=error
+
+test: build interop
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
 bench: build

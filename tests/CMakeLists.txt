@@ -9,7 +9,8 @@ function(articula_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}"
-    ARTICULA_CLI="$<TARGET_FILE:articula>")
+    ARTICULA_CLI="$<TARGET_FILE:articula>"
+    ARTICULA_INTEROP_DIR="${PROJECT_SOURCE_DIR}/tests/interop")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 

@@ -207,5 +207,34 @@ TEST(Mcap, NonMcapInputIsRefused) {
   EXPECT_NE(r.message().find("not found"), std::string::npos);
 }
 
+std::string RunCapture(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  pclose(p);
+  return out;
+}
+
+TEST(Mcap, OfficialTypeScriptReaderAgrees) {
+  const fs::path interop = ARTICULA_INTEROP_DIR;
+  if (!fs::is_directory(interop / "node_modules" / "@mcap" / "core") || RunCapture("command -v node").empty())
+    GTEST_SKIP() << "@mcap/core not installed: run 'make test' or 'npm ci --prefix " << interop.string() << "'";
+  const fs::path dir = ::articula::testing::TempDir("mcap_interop");
+  const std::string path = (dir / "sample.mcap").string();
+  WriteSample(path, "zstd");
+  const std::string json = RunCapture("node " + (interop / "read_mcap.mjs").string() + " " + path + " 2>&1");
+  // 300 messages: i % 3 == 0 on /audio (100), the rest on /camera/frames.
+  for (const char* expected :
+       {"\"name\":\"articula.proto.CameraFrame\",\"encoding\":\"protobuf\",\"bytes\":5",
+        "\"topic\":\"/camera/frames\",\"schemaId\":1,\"encoding\":\"protobuf\"", "\"/audio\":100",
+        "\"/camera/frames\":200", "\"name\":\"calibration.xml\",\"mediaType\":\"application/xml\",\"bytes\":17",
+        "\"name\":\"rig\",\"keys\":[\"codec\",\"rig_id\"]", "\"statisticsMessages\":300", "\"streamMessages\":300",
+        "\"streamDone\":true"})
+    EXPECT_NE(json.find(expected), std::string::npos) << "missing " << expected << " in\n" << json;
+}
+
 }  // namespace
 }  // namespace articula::io::mcap

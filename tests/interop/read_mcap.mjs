@@ -1,0 +1,42 @@
+// Opens an MCAP file with the official TypeScript reader (@mcap/core), both
+// through its indexed reader (summary, chunk indexes, the path Foxglove takes)
+// and its stream reader (every record, CRCs validated), and prints what it
+// found as one JSON line for the C++ test to check.
+import { open, readFile } from "node:fs/promises";
+import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import { loadDecompressHandlers } from "@mcap/support";
+
+const path = process.argv[2];
+const decompressHandlers = await loadDecompressHandlers();
+const fh = await open(path, "r");
+const readable = {
+  size: async () => BigInt((await fh.stat()).size),
+  read: async (offset, size) => {
+    const buf = Buffer.alloc(Number(size));
+    await fh.read(buf, 0, Number(size), Number(offset));
+    return new Uint8Array(buf.buffer, buf.byteOffset, buf.byteLength);
+  },
+};
+const out = { schemas: [], channels: [], counts: {}, attachments: [], metadata: [] };
+const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
+for (const s of reader.schemasById.values())
+  out.schemas.push({ id: s.id, name: s.name, encoding: s.encoding, bytes: s.data.byteLength });
+for (const c of reader.channelsById.values())
+  out.channels.push({ id: c.id, topic: c.topic, schemaId: c.schemaId, encoding: c.messageEncoding });
+for await (const m of reader.readMessages()) {
+  const topic = reader.channelsById.get(m.channelId).topic;
+  out.counts[topic] = (out.counts[topic] ?? 0) + 1;
+}
+for await (const a of reader.readAttachments()) out.attachments.push({ name: a.name, mediaType: a.mediaType, bytes: a.data.byteLength });
+for await (const m of reader.readMetadata()) out.metadata.push({ name: m.name, keys: [...m.metadata.keys()] });
+out.chunks = reader.chunkIndexes.length;
+out.statisticsMessages = reader.statistics ? Number(reader.statistics.messageCount) : -1;
+await fh.close();
+
+const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+stream.append(new Uint8Array(await readFile(path)));
+let streamMessages = 0;
+for (let rec; (rec = stream.nextRecord()); ) if (rec.type === "Message") streamMessages++;
+out.streamMessages = streamMessages;
+out.streamDone = stream.done();
+console.log(JSON.stringify(out));
