@@ -1,14 +1,15 @@
 # Protobuf schemas shared by the pipeline, the daemon and the clients.
-set(ARTICULA_PROTOS articula/calibration.proto articula/frame.proto)
+set(ARTICULA_PROTOS articula/calibration.proto articula/frame.proto articula/session.proto foxglove/RawImage.proto)
 set(_srcs)
 set(_hdrs)
 foreach(p IN LISTS ARTICULA_PROTOS)
   get_filename_component(stem ${p} NAME_WE)
-  set(out_cc ${CMAKE_CURRENT_BINARY_DIR}/articula/${stem}.pb.cc)
-  set(out_h ${CMAKE_CURRENT_BINARY_DIR}/articula/${stem}.pb.h)
+  get_filename_component(pkg ${p} DIRECTORY)
+  set(out_cc ${CMAKE_CURRENT_BINARY_DIR}/${pkg}/${stem}.pb.cc)
+  set(out_h ${CMAKE_CURRENT_BINARY_DIR}/${pkg}/${stem}.pb.h)
   add_custom_command(
     OUTPUT ${out_cc} ${out_h}
-    COMMAND protobuf::protoc --cpp_out=${CMAKE_CURRENT_BINARY_DIR} -I ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${p}
+    COMMAND protobuf::protoc --cpp_out=${CMAKE_CURRENT_BINARY_DIR} -I ${CMAKE_CURRENT_SOURCE_DIR} -I ${Protobuf_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/${p}
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${p}
     COMMENT "protoc ${p}")
   list(APPEND _srcs ${out_cc})

@@ -13,6 +13,7 @@ void Usage(FILE* to) {
                "commands:\n"
                "  reconstruct  --calibration FILE --codec NAME [codec options] -o OUT [-o OUT2 ...] IMAGE...\n"
                "               one pattern group to .pcd / .ply / .png\n"
+               "  inspect      SESSION.mcap [--json]   channels, counts, duration, frame rate, gaps, rig\n"
                "  demo         [--shared DIR] -o DIR   render, reconstruct and picture the built-in scene\n"
                "               (and the SLStudio skull when DIR/data/slstudio exists)\n\n"
                "run 'articula COMMAND --help' for a command's options\n");
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   try {
     if (std::strcmp(cmd, "reconstruct") == 0) return articula::cli::ReconstructCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "demo") == 0) return articula::cli::DemoCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "inspect") == 0) return articula::cli::InspectCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "--help") == 0 || std::strcmp(cmd, "-h") == 0 || std::strcmp(cmd, "help") == 0) {
       Usage(stdout);
       return 0;

@@ -62,20 +62,7 @@ Status ReadInt(const cv::FileStorage& fs, const std::string& path, const char* f
   return Status::Ok();
 }
 
-}  // namespace
-
-Expected<Calibration> ReadCalibration(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    return Status::Error(path + ": calibration file not found");
-  if (!std::ifstream(path)) return Status::Error(path + ": calibration file is not readable");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ))
-      return Status::Error(path + ": not an OpenCV FileStorage file (expected XML or YAML)");
-  } catch (const cv::Exception& e) {
-    return Status::Error(path + ": not a valid OpenCV FileStorage file (expected XML or YAML): parse error");
-  }
+Expected<Calibration> FromStorage(const cv::FileStorage& fs, const std::string& path) {
   Calibration c;
   cv::Mat t;
   Status s = ReadMatx33(fs, path, "Kc", &c.camera_matrix);
@@ -95,15 +82,38 @@ Expected<Calibration> ReadCalibration(const std::string& path) {
   return c;
 }
 
-Status WriteCalibration(const Calibration& c, const std::string& path) {
-  const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext != ".xml" && ext != ".yml" && ext != ".yaml")
-    return Status::Error(path + ": calibration output must end in .xml, .yml or .yaml");
-  if (Status v = c.Validate(); !v) return Status::Error(path + ": refusing to write: " + v.message());
-  AtomicFile file(path);
+}  // namespace
+
+Expected<Calibration> ReadCalibration(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    return Status::Error(path + ": calibration file not found");
+  if (!std::ifstream(path)) return Status::Error(path + ": calibration file is not readable");
+  cv::FileStorage fs;
   try {
-    cv::FileStorage fs(file.temp_path(), cv::FileStorage::WRITE);
-    if (!fs.isOpened()) return Status::Error(path + ": cannot create file");
+    if (!fs.open(path, cv::FileStorage::READ))
+      return Status::Error(path + ": not an OpenCV FileStorage file (expected XML or YAML)");
+  } catch (const cv::Exception&) {
+    return Status::Error(path + ": not a valid OpenCV FileStorage file (expected XML or YAML): parse error");
+  }
+  return FromStorage(fs, path);
+}
+
+Expected<Calibration> ParseCalibration(const std::string& text, const std::string& name) {
+  cv::FileStorage fs;
+  try {
+    if (text.empty() || !fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
+      return Status::Error(name + ": not an OpenCV FileStorage calibration (expected XML or YAML)");
+  } catch (const cv::Exception&) {
+    return Status::Error(name + ": not a valid OpenCV FileStorage calibration: parse error");
+  }
+  return FromStorage(fs, name);
+}
+
+Expected<std::string> EncodeCalibration(const Calibration& c, bool yaml) {
+  if (Status v = c.Validate(); !v) return Status::Error("refusing to encode calibration: " + v.message());
+  try {
+    cv::FileStorage fs(yaml ? ".yml" : ".xml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fs << "Kc" << cv::Mat(c.camera_matrix);
     fs << "kc" << cv::Mat(c.camera_distortion, true);
     fs << "Kp" << cv::Mat(c.projector_matrix);
@@ -112,11 +122,19 @@ Status WriteCalibration(const Calibration& c, const std::string& path) {
     fs << "Tp" << cv::Mat(c.proj_from_cam_translation_mm);
     fs << "frameWidth" << c.camera_size.width << "frameHeight" << c.camera_size.height;
     fs << "screenResX" << c.projector_size.width << "screenResY" << c.projector_size.height;
-    fs.release();
+    return fs.releaseAndGetString();
   } catch (const cv::Exception& e) {
-    return Status::Error(path + ": cannot write calibration: " + e.err);
+    return Status::Error(std::string("cannot encode calibration: ") + e.err);
   }
-  return file.Commit();
+}
+
+Status WriteCalibration(const Calibration& c, const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext != ".xml" && ext != ".yml" && ext != ".yaml")
+    return Status::Error(path + ": calibration output must end in .xml, .yml or .yaml");
+  auto text = EncodeCalibration(c, ext != ".xml");
+  if (!text) return Status::Error(path + ": " + text.message());
+  return WriteFileAtomically(path, *text);
 }
 
 }  // namespace articula::io

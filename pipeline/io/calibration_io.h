@@ -17,7 +17,11 @@
 namespace articula::io {
 
 Expected<Calibration> ReadCalibration(const std::string& path);
+// The same from text in memory (a session's attachment); `name` names the
+// source in errors.
+Expected<Calibration> ParseCalibration(const std::string& text, const std::string& name);
 // .xml, .yml or .yaml; written atomically, matrices in double precision.
 Status WriteCalibration(const Calibration& calibration, const std::string& path);
+Expected<std::string> EncodeCalibration(const Calibration& calibration, bool yaml);
 
 }  // namespace articula::io

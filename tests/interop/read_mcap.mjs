@@ -4,7 +4,7 @@
 // found as one JSON line for the C++ test to check.
 import { open, readFile } from "node:fs/promises";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
-import { loadDecompressHandlers } from "@mcap/support";
+import { loadDecompressHandlers, protobufFromBinaryDescriptor } from "@mcap/support";
 
 const path = process.argv[2];
 const decompressHandlers = await loadDecompressHandlers();
@@ -23,9 +23,24 @@ for (const s of reader.schemasById.values())
   out.schemas.push({ id: s.id, name: s.name, encoding: s.encoding, bytes: s.data.byteLength });
 for (const c of reader.channelsById.values())
   out.channels.push({ id: c.id, topic: c.topic, schemaId: c.schemaId, encoding: c.messageEncoding });
+// The first message of each protobuf channel, decoded with protobufjs from the
+// schema's FileDescriptorSet (bytes fields replaced by their length).
+out.first = {};
 for await (const m of reader.readMessages()) {
-  const topic = reader.channelsById.get(m.channelId).topic;
+  const channel = reader.channelsById.get(m.channelId);
+  const topic = channel.topic;
   out.counts[topic] = (out.counts[topic] ?? 0) + 1;
+  const schema = reader.schemasById.get(channel.schemaId);
+  if (out.first[topic] === undefined && schema.encoding === "protobuf" && schema.data.byteLength > 8) {
+    try {
+      const type = protobufFromBinaryDescriptor(schema.data).lookupType(schema.name);
+      const obj = type.toObject(type.decode(m.data), { longs: String });
+      for (const [k, v] of Object.entries(obj)) if (v instanceof Uint8Array) obj[k] = `bytes:${v.byteLength}`;
+      out.first[topic] = obj;
+    } catch (e) {
+      out.first[topic] = { error: String(e) };
+    }
+  }
 }
 for await (const a of reader.readAttachments()) out.attachments.push({ name: a.name, mediaType: a.mediaType, bytes: a.data.byteLength });
 for await (const m of reader.readMetadata()) out.metadata.push({ name: m.name, keys: [...m.metadata.keys()] });

@@ -1,0 +1,142 @@
+// articula inspect: what a session holds: channels, counts, duration, frame
+// rate, gaps in the camera's sequence numbers and the rig description.
+#include <cinttypes>
+#include <cstdio>
+#include <sstream>
+
+#include "clients/cli/args.h"
+#include "clients/cli/commands.h"
+#include "pipeline/io/session.h"
+
+namespace articula::cli {
+
+namespace {
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "articula inspect: error: %s\n", message.c_str());
+  return 2;
+}
+
+// Collects the camera's sequence numbers and pattern indices.
+struct FrameStats final : io::SessionVisitor {
+  uint64_t frames = 0, first_seq = 0, last_seq = 0, missing = 0, triggers = 0, audio_samples = 0;
+  int audio_rate = 0;
+  std::vector<std::pair<uint64_t, uint64_t>> gaps;  // (last sequence before, frames missing)
+  std::vector<std::string> transcript;
+  void OnFrame(const CameraFrame& f) override {
+    if (frames > 0 && f.sequence > last_seq + 1) {
+      missing += f.sequence - last_seq - 1;
+      gaps.emplace_back(last_seq, f.sequence - last_seq - 1);
+    }
+    if (frames == 0) first_seq = f.sequence;
+    last_seq = f.sequence;
+    ++frames;
+  }
+  void OnTrigger(const io::TriggerEvent&) override { ++triggers; }
+  void OnAudio(const io::AudioBlock& a) override {
+    audio_rate = a.sample_rate_hz;
+    audio_samples += a.samples.size() / std::max(a.channels, 1);
+  }
+  void OnTranscript(const io::TranscriptEntry& t) override { transcript.push_back(t.text); }
+};
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+int InspectCommand(int argc, char** argv) {
+  auto args = ParseArgs(argc, argv, 1, {}, {"--json", "--help", "-h"}, {});
+  if (!args) return Fail(args.message());
+  if (args->Has("--help") || args->Has("-h")) {
+    std::printf("usage: articula inspect SESSION.mcap [--json]\n");
+    return 0;
+  }
+  if (args->positional.size() != 1) return Fail("expected one session file (usage: articula inspect SESSION.mcap [--json])");
+  const std::string path = args->positional[0];
+  FrameStats stats;
+  auto info = io::ReadSession(path, &stats);
+  if (!info) return Fail(info.message());
+  if (!info->file.warning.empty()) std::fprintf(stderr, "articula inspect: warning: %s\n", info->file.warning.c_str());
+
+  uint64_t t0 = UINT64_MAX, t1 = 0;
+  for (const auto& c : info->channels)
+    if (c.messages) {
+      t0 = std::min(t0, c.first_time_ns);
+      t1 = std::max(t1, c.last_time_ns);
+    }
+  const double duration_s = t1 > t0 && t0 != UINT64_MAX ? (t1 - t0) * 1e-9 : 0.0;
+  uint64_t image_t0 = 0, image_t1 = 0;
+  for (const auto& c : info->channels)
+    if (c.topic == io::kImageTopic) {
+      image_t0 = c.first_time_ns;
+      image_t1 = c.last_time_ns;
+    }
+  const double frame_rate = stats.frames > 1 && image_t1 > image_t0 ? (stats.frames - 1) / ((image_t1 - image_t0) * 1e-9) : 0.0;
+  const auto& rig = info->rig;
+  const double baseline = info->has_rig ? cv::norm(rig.calibration.ProjectorCentreInCam()) : 0.0;
+
+  if (args->Has("--json")) {
+    std::ostringstream j;
+    j << "{\"file\":" << JsonString(path) << ",\"complete\":" << (info->file.complete ? "true" : "false")
+      << ",\"warning\":" << JsonString(info->file.warning) << ",\"duration_s\":" << duration_s
+      << ",\"frames\":" << stats.frames << ",\"frame_rate_hz\":" << frame_rate << ",\"first_sequence\":" << stats.first_seq
+      << ",\"last_sequence\":" << stats.last_seq << ",\"missing_frames\":" << stats.missing << ",\"gaps\":[";
+    for (size_t i = 0; i < stats.gaps.size(); ++i)
+      j << (i ? "," : "") << "{\"after\":" << stats.gaps[i].first << ",\"missing\":" << stats.gaps[i].second << "}";
+    j << "],\"triggers\":" << stats.triggers << ",\"audio_samples\":" << stats.audio_samples
+      << ",\"audio_rate_hz\":" << stats.audio_rate << ",\"channels\":[";
+    for (size_t i = 0; i < info->channels.size(); ++i) {
+      const auto& c = info->channels[i];
+      j << (i ? "," : "") << "{\"topic\":" << JsonString(c.topic) << ",\"schema\":" << JsonString(c.schema)
+        << ",\"messages\":" << c.messages << "}";
+    }
+    j << "],\"rig\":";
+    if (info->has_rig) {
+      j << "{\"rig_id\":" << JsonString(rig.rig_id) << ",\"codec\":" << JsonString(rig.codec.name)
+        << ",\"periods\":" << rig.codec.periods << ",\"bits\":" << rig.codec.bits << ",\"threshold\":" << rig.codec.threshold
+        << ",\"camera\":[" << rig.calibration.camera_size.width << "," << rig.calibration.camera_size.height << "]"
+        << ",\"projector\":[" << rig.calibration.projector_size.width << "," << rig.calibration.projector_size.height << "]"
+        << ",\"baseline_mm\":" << baseline << "}";
+    } else {
+      j << "null";
+    }
+    j << "}";
+    std::printf("%s\n", j.str().c_str());
+    return 0;
+  }
+  std::printf("%s: %s, %.3f s\n", path.c_str(), info->file.complete ? "complete" : "INCOMPLETE (see warning)", duration_s);
+  std::printf("  camera: %" PRIu64 " frames at %.1f Hz, sequence %" PRIu64 "..%" PRIu64 ", %" PRIu64 " missing in %zu gaps\n",
+              stats.frames, frame_rate, stats.first_seq, stats.last_seq, stats.missing, stats.gaps.size());
+  for (size_t i = 0; i < std::min<size_t>(stats.gaps.size(), 10); ++i)
+    std::printf("    gap after sequence %" PRIu64 ": %" PRIu64 " frames\n", stats.gaps[i].first, stats.gaps[i].second);
+  std::printf("  projector triggers: %" PRIu64 "; audio: %.2f s at %d Hz; transcript: %zu entries\n", stats.triggers,
+              stats.audio_rate ? static_cast<double>(stats.audio_samples) / stats.audio_rate : 0.0, stats.audio_rate,
+              stats.transcript.size());
+  if (info->has_rig)
+    std::printf("  rig %s: camera %dx%d, projector %dx%d, baseline %.1f mm, codec %s (periods %d, bits %d, threshold %g)\n",
+                rig.rig_id.c_str(), rig.calibration.camera_size.width, rig.calibration.camera_size.height,
+                rig.calibration.projector_size.width, rig.calibration.projector_size.height, baseline, rig.codec.name.c_str(),
+                rig.codec.periods, rig.codec.bits, rig.codec.threshold);
+  else
+    std::printf("  rig: no rig description (metadata '%s' and attachment '%s')\n", io::kRigMetadata,
+                io::kCalibrationAttachment);
+  std::printf("  channels:\n");
+  for (const auto& c : info->channels)
+    std::printf("    %-20s %-30s %8" PRIu64 " messages\n", c.topic.c_str(), c.schema.c_str(), c.messages);
+  return 0;
+}
+
+}  // namespace articula::cli
