@@ -20,6 +20,7 @@ int Fail(const std::string& message) {
 // Collects the camera's sequence numbers and pattern indices.
 struct FrameStats final : io::SessionVisitor {
   uint64_t frames = 0, first_seq = 0, last_seq = 0, missing = 0, triggers = 0, audio_samples = 0;
+  int64_t first_time = 0, last_time = 0;
   int audio_rate = 0;
   std::vector<std::pair<uint64_t, uint64_t>> gaps;  // (last sequence before, frames missing)
   std::vector<std::string> transcript;
@@ -28,8 +29,12 @@ struct FrameStats final : io::SessionVisitor {
       missing += f.sequence - last_seq - 1;
       gaps.emplace_back(last_seq, f.sequence - last_seq - 1);
     }
-    if (frames == 0) first_seq = f.sequence;
+    if (frames == 0) {
+      first_seq = f.sequence;
+      first_time = f.sensor_time_ns;
+    }
     last_seq = f.sequence;
+    last_time = f.sensor_time_ns;
     ++frames;
   }
   void OnTrigger(const io::TriggerEvent&) override { ++triggers; }
@@ -78,13 +83,11 @@ int InspectCommand(int argc, char** argv) {
       t1 = std::max(t1, c.last_time_ns);
     }
   const double duration_s = t1 > t0 && t0 != UINT64_MAX ? (t1 - t0) * 1e-9 : 0.0;
-  uint64_t image_t0 = 0, image_t1 = 0;
-  for (const auto& c : info->channels)
-    if (c.topic == io::kImageTopic) {
-      image_t0 = c.first_time_ns;
-      image_t1 = c.last_time_ns;
-    }
-  const double frame_rate = stats.frames > 1 && image_t1 > image_t0 ? (stats.frames - 1) / ((image_t1 - image_t0) * 1e-9) : 0.0;
+  // The camera's rate from its own counter and clock, so dropped frames do
+  // not lower it: (last - first sequence) / (last - first sensor time).
+  const double frame_rate = stats.frames > 1 && stats.last_time > stats.first_time
+                                ? (stats.last_seq - stats.first_seq) / ((stats.last_time - stats.first_time) * 1e-9)
+                                : 0.0;
   const auto& rig = info->rig;
   const double baseline = info->has_rig ? cv::norm(rig.calibration.ProjectorCentreInCam()) : 0.0;
 

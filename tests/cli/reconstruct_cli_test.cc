@@ -1,8 +1,6 @@
 // `articula reconstruct` as a user runs it: the real binary, real files.
 // Bad input gives exit code 2, one error line naming the problem, and no
 // output file.
-#include <sys/wait.h>
-
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -16,6 +14,7 @@
 #include "pipeline/sim/analytic_scene.h"
 #include "pipeline/sim/default_rig.h"
 #include "pipeline/sim/pattern_renderer.h"
+#include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
 
 namespace articula {
@@ -23,32 +22,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-CliRun Cli(const std::string& args, const fs::path& dir) {
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(ARTICULA_CLI) + " " + args + " >" + out.string() + " 2>" + err.string();
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+using ::articula::testing::CliRun;
+CliRun Cli(const std::string& args, const fs::path& dir) { return ::articula::testing::RunCli(args, dir); }
+int Lines(const std::string& s) { return ::articula::testing::CountLines(s); }
 
 class ReconstructCli : public ::testing::Test {
  protected:
