@@ -33,3 +33,6 @@ target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_m
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc)
 target_link_libraries(articula_sim PUBLIC articula_core OpenCV::imgproc OpenCV::calib3d TBB::tbb)
+
+add_library(articula_sync STATIC sync/group_assembler.cc)
+target_link_libraries(articula_sync PUBLIC articula_core)

@@ -18,6 +18,7 @@ articula_test(core_test SOURCES core/calibration_test.cc LIBS articula_core arti
 articula_test(codec_test SOURCES codec/pattern_util_test.cc codec/codec_test.cc LIBS articula_codec)
 articula_test(triangulate_test SOURCES triangulate/triangulator_test.cc triangulate/roundtrip_test.cc
   LIBS articula_triangulate articula_sim)
+articula_test(sync_test SOURCES sync/group_assembler_test.cc LIBS articula_sync)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc
   LIBS articula_io articula_sim)
