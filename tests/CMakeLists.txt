@@ -23,5 +23,5 @@ articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc
   LIBS articula_io articula_sim)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
-articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc LIBS articula_io articula_sim articula_codec)
+articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc LIBS articula_io articula_sim articula_codec articula_sync)
 add_dependencies(cli_test articula)

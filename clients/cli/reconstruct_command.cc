@@ -1,9 +1,12 @@
 // articula reconstruct: one pattern group of images to point cloud, mesh and picture.
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
 
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/reconstruct_job.h"
+#include "clients/cli/reconstruct_session.h"
 #include "pipeline/io/calibration_io.h"
 #include "pipeline/io/output_files.h"
 
@@ -12,7 +15,10 @@ namespace articula::cli {
 namespace {
 
 constexpr const char* kHelp =
-    "usage: articula reconstruct --calibration FILE --codec NAME [codec options] -o OUT [-o OUT2 ...] IMAGE...\n\n"
+    "usage: articula reconstruct --calibration FILE --codec NAME [codec options] -o OUT [-o OUT2 ...] IMAGE...\n"
+    "       articula reconstruct SESSION.mcap -o DIR [--every N] [--format pcd,ply,png]\n\n"
+    "  SESSION.mcap         a recorded session: every 3D frame (or every Nth) to DIR/000123.pcd ...\n"
+    "                       and DIR/summary.json, with the session's own calibration and codec\n"
     "  --calibration FILE   OpenCV FileStorage calibration (.xml/.yml, SLStudio field names)\n"
     "  --codec NAME         ps3+2 (5 images), ps2x3 (6), ps3 (3), gray (2 + bits)\n"
     "  --periods N          fine periods across the projector (ps3+2: 8, ps2x3: 16, ps3: 1)\n"
@@ -28,19 +34,48 @@ int Fail(const std::string& message) {
   return 2;
 }
 
+int ReconstructSessionCommand(const Args& args) {
+  SessionJob job;
+  job.session = args.positional[0];
+  if (args.All("-o").size() != 1) return Fail("session mode needs exactly one -o DIR");
+  job.output_dir = args.Get("-o");
+  auto every = args.GetInt("--every", 1);
+  if (!every) return Fail(every.message());
+  job.every = *every;
+  if (args.Has("--format")) {
+    job.formats.clear();
+    std::stringstream list(args.Get("--format"));
+    for (std::string f; std::getline(list, f, ',');)
+      if (!f.empty()) job.formats.push_back(f);
+  }
+  auto summary = ReconstructSession(job);
+  if (!summary) return Fail(summary.message());
+  if (!summary->warning.empty()) std::fprintf(stderr, "articula reconstruct: warning: %s\n", summary->warning.c_str());
+  std::printf("%llu 3D frames reconstructed of %llu complete groups (%llu dropped), mean valid %.1f%%, "
+              "%.2f ms per frame decode+triangulate; wrote %s/summary.json\n",
+              static_cast<unsigned long long>(summary->reconstructed), static_cast<unsigned long long>(summary->groups),
+              static_cast<unsigned long long>(summary->groups_dropped), 100 * summary->valid_fraction,
+              summary->reconstructed ? summary->compute_ms / summary->reconstructed : 0.0, job.output_dir.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int ReconstructCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1,
                         {"--calibration", "--codec", "--periods", "--bits", "--threshold", "--min-angle",
-                         "--max-depth-jump", "-o"},
+                         "--max-depth-jump", "-o", "--every", "--format"},
                         {"--help", "-h"}, {"-o"});
   if (!args) return Fail(args.message() + " (see articula reconstruct --help)");
   if (args->Has("--help") || args->Has("-h")) {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  if (!args->Has("--calibration")) return Fail("missing --calibration FILE");
+  const bool session_mode = !args->Has("--calibration") && args->positional.size() == 1 &&
+                            std::filesystem::path(args->positional[0]).extension() == ".mcap";
+  if (session_mode) return ReconstructSessionCommand(*args);
+  if (args->Has("--every") || args->Has("--format")) return Fail("--every and --format apply to a SESSION.mcap input");
+  if (!args->Has("--calibration")) return Fail("missing --calibration FILE (or give one SESSION.mcap)");
   if (!args->Has("--codec")) return Fail("missing --codec NAME (ps3+2, ps2x3, ps3, gray)");
   if (args->positional.empty()) return Fail("no images given");
 

@@ -60,7 +60,7 @@ bool ParseRecords(std::string_view bytes, bool inside_chunk, Visitor* v, uint64_
 
 }  // namespace
 
-Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor) {
+Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const ReadOptions& options) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return Status::Error(path + ": session file not found");
   std::ifstream in(path, std::ios::binary);
@@ -113,6 +113,11 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor) {
     }
     const uint64_t available = result.file_size > offset + 9 ? result.file_size - offset - 9 : 0;
     const bool cut = len > available;
+    if (op == kChunk && options.skip_chunks && !cut) {
+      in.seekg(static_cast<std::streamoff>(len), std::ios::cur);
+      offset += 9 + len;
+      continue;
+    }
     const uint64_t take = cut ? available : len;
     if (take > (1ull << 34)) return Status::Error(path + ": record at byte " + std::to_string(offset) + " claims " +
                                                   std::to_string(len) + " bytes; not an MCAP file or corrupt");

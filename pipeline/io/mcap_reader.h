@@ -34,8 +34,14 @@ struct ReadResult {
   std::string warning;         // empty when nothing was lost
 };
 
+struct ReadOptions {
+  // Skip chunks (their schemas, channels and messages) without reading them:
+  // a fast pass over metadata, attachments and data-section records.
+  bool skip_chunks = false;
+};
+
 // Fails (nothing readable) on a missing file, a file that is not MCAP, or one
 // cut before its header ends.
-Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor);
+Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const ReadOptions& options = {});
 
 }  // namespace articula::io::mcap

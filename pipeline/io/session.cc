@@ -257,4 +257,18 @@ Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visit
   return info;
 }
 
+Expected<SessionInfo> ReadSessionHeader(const std::string& path) {
+  SessionVisitor none;
+  SessionInfo info;
+  Decoder decoder(path, &none, &info);
+  mcap::ReadOptions options;
+  options.skip_chunks = true;
+  auto result = mcap::ReadFile(path, &decoder, options);
+  if (!result) return result.status();
+  if (!decoder.error().empty()) return Status::Error(decoder.error());
+  decoder.Finish();
+  info.file = *result;
+  return info;
+}
+
 }  // namespace articula::io

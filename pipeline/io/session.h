@@ -106,5 +106,7 @@ struct SessionInfo {
 // on a message that does not decode; a truncated file reads up to the cut,
 // with info.file.warning saying what was lost.
 Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor);
+// Only the rig description and channel list, skipping every chunk (fast).
+Expected<SessionInfo> ReadSessionHeader(const std::string& path);
 
 }  // namespace articula::io
