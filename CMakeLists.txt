@@ -43,6 +43,8 @@ find_package(Protobuf REQUIRED)
 find_package(Threads REQUIRED)
 find_package(zstd REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)  # Debian ships no CMake config for lz4
 
 # Test material lives beside the repository, never inside it.
 set(ARTICULA_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH

@@ -4,3 +4,7 @@ add_executable(articula_bench_reconstruct bench_reconstruct.cc)
 target_link_libraries(articula_bench_reconstruct PRIVATE articula_triangulate articula_mesh articula_io articula_sim
   benchmark::benchmark)
 target_compile_definitions(articula_bench_reconstruct PRIVATE ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}")
+
+add_executable(articula_bench_session bench_session.cc)
+target_link_libraries(articula_bench_session PRIVATE articula_cli_lib articula_sim benchmark::benchmark)
+target_include_directories(articula_bench_session PRIVATE ${PROJECT_SOURCE_DIR})

@@ -29,7 +29,7 @@ add_library(articula_io STATIC
   io/surface_picture.cc io/atomic_file.cc io/output_files.cc io/mcap_writer.cc io/mcap_reader.cc
   io/proto_schema.cc io/session.cc)
 target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_mesh articula_proto
-  OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared ZLIB::ZLIB)
+  OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 ZLIB::ZLIB)
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc)
 target_link_libraries(articula_sim PUBLIC articula_core OpenCV::imgproc OpenCV::calib3d TBB::tbb)

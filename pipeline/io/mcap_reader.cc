@@ -1,5 +1,6 @@
 #include "pipeline/io/mcap_reader.h"
 
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <filesystem>
@@ -13,6 +14,23 @@ namespace {
 struct ZstdDctxFree {
   void operator()(ZSTD_DCtx* c) const { ZSTD_freeDCtx(c); }
 };
+
+// Decompresses an LZ4 frame as far as its bytes go (a cut frame yields its
+// complete 64 KiB blocks); returns the bytes produced.
+size_t Lz4FrameDecompress(std::string_view in, std::string* out) {
+  LZ4F_dctx* ctx = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) return 0;
+  size_t produced = 0, consumed = 0;
+  while (consumed < in.size() && produced < out->size()) {
+    size_t dst = out->size() - produced, src = in.size() - consumed;
+    const size_t rc = LZ4F_decompress(ctx, out->data() + produced, &dst, in.data() + consumed, &src, nullptr);
+    produced += dst;
+    consumed += src;
+    if (LZ4F_isError(rc) || rc == 0 || (dst == 0 && src == 0)) break;
+  }
+  LZ4F_freeDecompressionContext(ctx);
+  return produced;
+}
 
 // Delivers the records of a data section or chunk body; returns false at the
 // first incomplete record (the rest is lost), with *consumed the bytes used.
@@ -147,7 +165,7 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
         truncated("a chunk at byte " + std::to_string(offset) + " lost before its header ended");
         break;
       }
-      if (compression != "" && compression != "zstd") {
+      if (compression != "" && compression != "zstd" && compression != "lz4") {
         result.warning = path + ": chunk at byte " + std::to_string(offset) + " uses compression '" + compression +
                          "', which this reader does not support; skipped";
       } else if (uncompressed_size > (1ull << 32)) {
@@ -158,6 +176,9 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
         std::string records;
         if (compression.empty()) {
           records.assign(payload);
+        } else if (compression == "lz4") {
+          records.resize(uncompressed_size);
+          records.resize(Lz4FrameDecompress(payload, &records));
         } else {
           records.resize(uncompressed_size);
           ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);

@@ -1,7 +1,7 @@
 // Reads MCAP files front to back, so it works on files cut short by a crash
-// as well as on complete ones. Chunks are decompressed (zstd or none) and
+// as well as on complete ones. Chunks are decompressed (zstd, lz4 frames or none) and
 // their CRCs checked; a chunk cut by the end of the file is decompressed as
-// far as its bytes go (zstd yields whole blocks, up to 128 KiB of records) and
+// far as its bytes go (zstd and lz4 yield whole blocks: up to 128 KiB, 64 KiB of records) and
 // every complete message recovered is delivered. What was lost is said in one
 // warning. The summary is not needed and not trusted for
 // reading; its presence (with the footer and closing magic) marks the file

@@ -1,6 +1,7 @@
 #include "pipeline/io/mcap_writer.h"
 
 #include <zlib.h>
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <cerrno>
@@ -24,8 +25,8 @@ uint32_t Crc32(uint32_t crc, std::string_view bytes) {
 }
 
 bool WriterOptions::IsValid(std::string* error) const {
-  if (compression != "zstd" && compression != "") {
-    if (error) *error = "mcap writer: compression must be \"zstd\" or \"\", got \"" + compression + "\"";
+  if (compression != "zstd" && compression != "lz4" && compression != "") {
+    if (error) *error = "mcap writer: compression must be \"zstd\", \"lz4\" or \"\", got \"" + compression + "\"";
     return false;
   }
   if (chunk_size < 1024) {
@@ -149,6 +150,17 @@ Status Writer::FlushChunk() {
     const size_t n = ZSTD_compress(compressed.data(), compressed.size(), chunk_records_.data(), chunk_records_.size(),
                                    options_.zstd_level);
     if (ZSTD_isError(n)) return Status::Error(path_ + ": zstd compression failed: " + ZSTD_getErrorName(n));
+    compressed.resize(n);
+    payload = compressed;
+  } else if (options_.compression == "lz4") {
+    // The LZ4 frame format (lz4frame.h), as MCAP requires; 64 KiB blocks.
+    LZ4F_preferences_t prefs{};
+    prefs.frameInfo.blockSizeID = LZ4F_max64KB;
+    prefs.frameInfo.contentSize = chunk_records_.size();
+    compressed.resize(LZ4F_compressFrameBound(chunk_records_.size(), &prefs));
+    const size_t n = LZ4F_compressFrame(compressed.data(), compressed.size(), chunk_records_.data(),
+                                        chunk_records_.size(), &prefs);
+    if (LZ4F_isError(n)) return Status::Error(path_ + ": lz4 compression failed: " + LZ4F_getErrorName(n));
     compressed.resize(n);
     payload = compressed;
   }

@@ -19,7 +19,7 @@
 namespace articula::io::mcap {
 
 struct WriterOptions {
-  std::string compression = "zstd";    // "zstd" or "" (none)
+  std::string compression = "zstd";    // "zstd", "lz4" (frame format) or "" (none)
   size_t chunk_size = 1 << 20;         // uncompressed bytes per chunk
   int zstd_level = 3;
   std::string profile;                 // Header profile ("" = none)

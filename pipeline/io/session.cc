@@ -29,6 +29,12 @@ std::map<std::string, std::string> RigMetadata(const RigDescription& rig) {
 
 }  // namespace
 
+mcap::WriterOptions SessionWriterOptions() {
+  mcap::WriterOptions o;
+  o.compression = "lz4";
+  return o;
+}
+
 Expected<std::unique_ptr<SessionWriter>> SessionWriter::Create(const std::string& path, const RigDescription& rig,
                                                                const mcap::WriterOptions& options) {
   auto calibration = EncodeCalibration(rig.calibration, true);

@@ -60,10 +60,15 @@ struct TranscriptEntry {
   int64_t start_ns = 0, end_ns = 0;
 };
 
+// Sessions use lz4-framed chunks: camera noise leaves zstd little to gain
+// (about 30%) while its decompression limits whole-session reconstruction
+// (docs/PERFORMANCE.md); lz4 decompresses several times faster.
+mcap::WriterOptions SessionWriterOptions();
+
 class SessionWriter {
  public:
   static Expected<std::unique_ptr<SessionWriter>> Create(const std::string& path, const RigDescription& rig,
-                                                         const mcap::WriterOptions& options = {});
+                                                         const mcap::WriterOptions& options = SessionWriterOptions());
   Status WriteFrame(const CameraFrame& frame);
   Status WriteTrigger(const TriggerEvent& trigger);
   Status WriteAudio(const AudioBlock& audio);

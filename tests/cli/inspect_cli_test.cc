@@ -22,7 +22,7 @@ std::string WriteSessionWithGaps(const fs::path& dir) {
   rig.calibration = sim::DefaultRigCalibration();
   rig.codec.name = "ps3+2";
   const std::string path = (dir / "gaps.mcap").string();
-  io::mcap::WriterOptions o;
+  io::mcap::WriterOptions o = io::SessionWriterOptions();
   o.chunk_size = 64 * 1024;
   auto w = io::SessionWriter::Create(path, rig, o);
   EXPECT_TRUE(w) << w.message();

@@ -45,7 +45,7 @@ size_t FindRecord(const std::string& bytes, uint8_t opcode) {
 // Writes 300 messages on two channels, 20-3000 bytes each, in ~8 KiB chunks.
 std::vector<std::string> WriteSample(const std::string& path, const std::string& compression) {
   WriterOptions o;
-  o.compression = compression;
+  o.compression = compression == "none" ? "" : compression;
   o.chunk_size = 8192;
   auto w = Writer::Open(path, o);
   EXPECT_TRUE(w) << w.message();
@@ -69,7 +69,7 @@ std::vector<std::string> WriteSample(const std::string& path, const std::string&
 
 TEST(Mcap, RoundTrip) {
   const fs::path dir = ::articula::testing::TempDir("mcap_roundtrip");
-  for (const std::string compression : {"zstd", ""}) {
+  for (const std::string compression : {"zstd", "lz4", ""}) {
     const std::string path = (dir / ("s" + compression + ".mcap")).string();
     const auto payloads = WriteSample(path, compression);
     Collected got;
@@ -94,10 +94,12 @@ TEST(Mcap, RoundTrip) {
   }
 }
 
-TEST(Mcap, FileCutAtAnyByteKeepsEveryMessageBeforeTheCut) {
-  const fs::path dir = ::articula::testing::TempDir("mcap_cut");
+class McapCut : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(McapCut, FileCutAtAnyByteKeepsEveryMessageBeforeTheCut) {
+  const fs::path dir = ::articula::testing::TempDir("mcap_cut_" + GetParam());
   const std::string full = (dir / "full.mcap").string();
-  const auto payloads = WriteSample(full, "zstd");
+  const auto payloads = WriteSample(full, GetParam());
   std::string bytes;
   {
     std::ifstream in(full, std::ios::binary);
@@ -135,6 +137,9 @@ TEST(Mcap, FileCutAtAnyByteKeepsEveryMessageBeforeTheCut) {
   // Cut in the summary or footer: every message is there.
   EXPECT_EQ(previous, payloads.size());
 }
+
+INSTANTIATE_TEST_SUITE_P(Compressions, McapCut, ::testing::Values("zstd", "lz4", "none"),
+                         [](const auto& info) { return info.param; });
 
 TEST(Mcap, CutInsideAChunkRecoversItsCompleteMessages) {
   const fs::path dir = ::articula::testing::TempDir("mcap_cut_chunk");
@@ -223,8 +228,9 @@ TEST(Mcap, OfficialTypeScriptReaderAgrees) {
   if (!fs::is_directory(interop / "node_modules" / "@mcap" / "core") || RunCapture("command -v node").empty())
     GTEST_SKIP() << "@mcap/core not installed: run 'make test' or 'npm ci --prefix " << interop.string() << "'";
   const fs::path dir = ::articula::testing::TempDir("mcap_interop");
-  const std::string path = (dir / "sample.mcap").string();
-  WriteSample(path, "zstd");
+  for (const char* compression : {"zstd", "lz4", "none"}) {
+  const std::string path = (dir / (std::string(compression) + ".mcap")).string();
+  WriteSample(path, compression);
   const std::string json = RunCapture("node " + (interop / "read_mcap.mjs").string() + " " + path + " 2>&1");
   // 300 messages: i % 3 == 0 on /audio (100), the rest on /camera/frames.
   for (const char* expected :
@@ -233,7 +239,8 @@ TEST(Mcap, OfficialTypeScriptReaderAgrees) {
         "\"/camera/frames\":200", "\"name\":\"calibration.xml\",\"mediaType\":\"application/xml\",\"bytes\":17",
         "\"name\":\"rig\",\"keys\":[\"codec\",\"rig_id\"]", "\"statisticsMessages\":300", "\"streamMessages\":300",
         "\"streamDone\":true"})
-    EXPECT_NE(json.find(expected), std::string::npos) << "missing " << expected << " in\n" << json;
+    EXPECT_NE(json.find(expected), std::string::npos) << compression << ": missing " << expected << " in\n" << json;
+  }
 }
 
 }  // namespace

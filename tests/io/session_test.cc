@@ -41,7 +41,7 @@ RigDescription Rig() {
 // 40 frames at 200 Hz (5 ms apart), sequence 100.., a trigger per frame,
 // 16 kHz audio in 10 ms blocks, one transcript entry.
 std::vector<CameraFrame> WriteSample(const std::string& path, size_t chunk_size = 1 << 20) {
-  mcap::WriterOptions o;
+  mcap::WriterOptions o = SessionWriterOptions();
   o.chunk_size = chunk_size;
   auto w = SessionWriter::Create(path, Rig(), o);
   EXPECT_TRUE(w) << w.message();
