@@ -8,7 +8,8 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libeigen3-dev libtbb-dev
   libprotobuf-dev protobuf-compiler
-  libzstd-dev liblz4-dev zlib1g-dev
+  libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev
+  festival festvox-kallpc16k
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -27,12 +27,15 @@ target_compile_options(articula_mesh PRIVATE ${ARTICULA_HOT_FLAGS})
 add_library(articula_io STATIC
   io/calibration_io.cc io/calibration_proto.cc io/image_io.cc io/pcd.cc io/ply.cc
   io/surface_picture.cc io/atomic_file.cc io/output_files.cc io/mcap_writer.cc io/mcap_reader.cc
-  io/proto_schema.cc io/session.cc)
+  io/proto_schema.cc io/session.cc io/wav_io.cc)
 target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_mesh articula_proto
-  OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 ZLIB::ZLIB)
+  OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::SNDFILE ZLIB::ZLIB)
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc)
 target_link_libraries(articula_sim PUBLIC articula_core OpenCV::imgproc OpenCV::calib3d TBB::tbb)
 
 add_library(articula_sync STATIC sync/group_assembler.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
+
+add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc)
+target_link_libraries(articula_speech PUBLIC articula_core)

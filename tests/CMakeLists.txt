@@ -19,9 +19,11 @@ articula_test(codec_test SOURCES codec/pattern_util_test.cc codec/codec_test.cc 
 articula_test(triangulate_test SOURCES triangulate/triangulator_test.cc triangulate/roundtrip_test.cc
   LIBS articula_triangulate articula_sim)
 articula_test(sync_test SOURCES sync/group_assembler_test.cc LIBS articula_sync)
+articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticulation_test.cc LIBS articula_speech)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc
   LIBS articula_io articula_sim)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
+articula_test(festival_test SOURCES cli/festival_test.cc LIBS articula_cli_lib)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc LIBS articula_io articula_sim articula_codec articula_sync)
 add_dependencies(cli_test articula)

@@ -1,5 +1,5 @@
-add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc reconstruct_session.cc)
-target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulate articula_mesh articula_io articula_sync)
+add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc reconstruct_session.cc festival.cc)
+target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulate articula_mesh articula_io articula_sync articula_speech)
 
 add_executable(articula main.cc reconstruct_command.cc demo_command.cc inspect_command.cc)
 target_link_libraries(articula PRIVATE articula_cli_lib articula_sim)
