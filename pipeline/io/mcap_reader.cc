@@ -34,7 +34,7 @@ size_t Lz4FrameDecompress(std::string_view in, std::string* out) {
 
 // Delivers the records of a data section or chunk body; returns false at the
 // first incomplete record (the rest is lost), with *consumed the bytes used.
-bool ParseRecords(std::string_view bytes, bool inside_chunk, Visitor* v, uint64_t* messages, size_t* consumed) {
+bool ParseRecords(std::string_view bytes, Visitor* v, uint64_t* messages, size_t* consumed) {
   Decoder d(bytes.data(), bytes.size());
   *consumed = 0;
   while (d.remaining() > 0) {
@@ -70,7 +70,6 @@ bool ParseRecords(std::string_view bytes, bool inside_chunk, Visitor* v, uint64_
         ++*messages;
       }
     }
-    (void)inside_chunk;
     *consumed = static_cast<size_t>(d.pos() - bytes.data());
   }
   return true;
@@ -153,7 +152,7 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
       std::string framed(head, 9);
       framed += content;
       size_t used = 0;
-      ParseRecords(framed, false, visitor, &result.messages, &used);
+      ParseRecords(framed, visitor, &result.messages, &used);
     } else if (!data_end && op == kChunk) {
       r.U64();  // message_start_time
       r.U64();  // message_end_time
@@ -201,7 +200,7 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
         } else {
           size_t used = 0;
           const uint64_t before = result.messages;
-          ParseRecords(records, true, visitor, &result.messages, &used);
+          ParseRecords(records, visitor, &result.messages, &used);
           if (cut) {
             truncated("the last chunk (byte " + std::to_string(offset) + ") is incomplete: " +
                       std::to_string(result.messages - before) + " of its messages recovered, the remaining " +

@@ -24,6 +24,39 @@ uint32_t Crc32(uint32_t crc, std::string_view bytes) {
   return static_cast<uint32_t>(c);
 }
 
+namespace {
+
+// Record framing: opcode, u64 length, content.
+void AppendRecord(std::string* out, uint8_t opcode, const std::string& content) {
+  Encoder e(out);
+  e.U8(opcode);
+  e.U64(content.size());
+  e.Raw(content.data(), content.size());
+}
+
+std::string SchemaContent(const Schema& s) {
+  std::string c;
+  Encoder e(&c);
+  e.U16(s.id);
+  e.Str(s.name);
+  e.Str(s.encoding);
+  e.Bytes32(s.data);
+  return c;
+}
+
+std::string ChannelContent(const Channel& ch) {
+  std::string c;
+  Encoder e(&c);
+  e.U16(ch.id);
+  e.U16(ch.schema_id);
+  e.Str(ch.topic);
+  e.Str(ch.message_encoding);
+  e.StrMap(ch.metadata);
+  return c;
+}
+
+}  // namespace
+
 bool WriterOptions::IsValid(std::string* error) const {
   if (compression != "zstd" && compression != "lz4" && compression != "") {
     if (error) *error = "mcap writer: compression must be \"zstd\", \"lz4\" or \"\", got \"" + compression + "\"";
@@ -82,13 +115,7 @@ Expected<uint16_t> Writer::AddSchema(const std::string& name, const std::string&
   if (closed_) return Status::Error(path_ + ": writer is closed");
   if (schemas_.size() >= 65534) return Status::Error(path_ + ": too many schemas");
   Schema s{static_cast<uint16_t>(schemas_.size() + 1), name, encoding, data};
-  std::string content;
-  Encoder e(&content);
-  e.U16(s.id);
-  e.Str(s.name);
-  e.Str(s.encoding);
-  e.Bytes32(s.data);
-  if (Status st = WriteRecord(kSchema, content); !st) return st;
+  if (Status st = WriteRecord(kSchema, SchemaContent(s)); !st) return st;
   schemas_.push_back(std::move(s));
   return schemas_.back().id;
 }
@@ -99,14 +126,7 @@ Expected<uint16_t> Writer::AddChannel(uint16_t schema_id, const std::string& top
   if (schema_id > schemas_.size()) return Status::Error(path_ + ": channel " + topic + " refers to unknown schema");
   if (channels_.size() >= 65535) return Status::Error(path_ + ": too many channels");
   Channel c{static_cast<uint16_t>(channels_.size()), schema_id, topic, message_encoding, metadata};
-  std::string content;
-  Encoder e(&content);
-  e.U16(c.id);
-  e.U16(c.schema_id);
-  e.Str(c.topic);
-  e.Str(c.message_encoding);
-  e.StrMap(c.metadata);
-  if (Status st = WriteRecord(kChannel, content); !st) return st;
+  if (Status st = WriteRecord(kChannel, ChannelContent(c)); !st) return st;
   channels_.push_back(std::move(c));
   return channels_.back().id;
 }
@@ -194,7 +214,6 @@ Status Writer::FlushChunk() {
   }
   const uint64_t index_length = offset_ - index_start;
 
-  Encoder ci(&chunk_indexes_);
   std::string rec;
   Encoder r(&rec);
   r.U64(start);
@@ -211,9 +230,7 @@ Status Writer::FlushChunk() {
   r.Str(options_.compression);
   r.U64(payload.size());
   r.U64(chunk_records_.size());
-  ci.U8(kChunkIndex);
-  ci.U64(rec.size());
-  ci.Raw(rec.data(), rec.size());
+  AppendRecord(&chunk_indexes_, kChunkIndex, rec);
 
   ++chunk_count_;
   chunk_records_.clear();
@@ -244,10 +261,7 @@ Status Writer::WriteAttachment(const Attachment& a) {
   r.U64(a.data.size());
   r.Str(a.name);
   r.Str(a.media_type);
-  Encoder ai(&attachment_indexes_);
-  ai.U8(kAttachmentIndex);
-  ai.U64(rec.size());
-  ai.Raw(rec.data(), rec.size());
+  AppendRecord(&attachment_indexes_, kAttachmentIndex, rec);
   ++attachment_count_;
   return Status::Ok();
 }
@@ -265,10 +279,7 @@ Status Writer::WriteMetadata(const Metadata& m) {
   r.U64(offset);
   r.U64(offset_ - offset);
   r.Str(m.name);
-  Encoder mi(&metadata_indexes_);
-  mi.U8(kMetadataIndex);
-  mi.U64(rec.size());
-  mi.Raw(rec.data(), rec.size());
+  AppendRecord(&metadata_indexes_, kMetadataIndex, rec);
   ++metadata_count_;
   return Status::Ok();
 }
@@ -292,31 +303,8 @@ Status Writer::Close() {
     groups.emplace_back(opcode, start, offset_ - start);
   };
   std::string schemas, channels, stats;
-  for (const Schema& s : schemas_) {
-    std::string c;
-    Encoder e(&c);
-    e.U16(s.id);
-    e.Str(s.name);
-    e.Str(s.encoding);
-    e.Bytes32(s.data);
-    Encoder g(&schemas);
-    g.U8(kSchema);
-    g.U64(c.size());
-    g.Raw(c.data(), c.size());
-  }
-  for (const Channel& ch : channels_) {
-    std::string c;
-    Encoder e(&c);
-    e.U16(ch.id);
-    e.U16(ch.schema_id);
-    e.Str(ch.topic);
-    e.Str(ch.message_encoding);
-    e.StrMap(ch.metadata);
-    Encoder g(&channels);
-    g.U8(kChannel);
-    g.U64(c.size());
-    g.Raw(c.data(), c.size());
-  }
+  for (const Schema& sc : schemas_) AppendRecord(&schemas, kSchema, SchemaContent(sc));
+  for (const Channel& ch : channels_) AppendRecord(&channels, kChannel, ChannelContent(ch));
   {
     std::string c;
     Encoder e(&c);
@@ -333,10 +321,7 @@ Status Writer::Close() {
       e.U16(ch);
       e.U64(n);
     }
-    Encoder g(&stats);
-    g.U8(kStatistics);
-    g.U64(c.size());
-    g.Raw(c.data(), c.size());
+    AppendRecord(&stats, kStatistics, c);
   }
   group(kSchema, schemas);
   group(kChannel, channels);

@@ -8,6 +8,7 @@
 
 #include "pipeline/io/mcap_reader.h"
 #include "pipeline/io/mcap_writer.h"
+#include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
 
 namespace articula::io::mcap {
@@ -212,16 +213,7 @@ TEST(Mcap, NonMcapInputIsRefused) {
   EXPECT_NE(r.message().find("not found"), std::string::npos);
 }
 
-std::string RunCapture(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  pclose(p);
-  return out;
-}
+using ::articula::testing::RunCapture;
 
 TEST(Mcap, OfficialTypeScriptReaderAgrees) {
   const fs::path interop = ARTICULA_INTEROP_DIR;

@@ -7,6 +7,7 @@
 
 #include "pipeline/io/session.h"
 #include "pipeline/sim/default_rig.h"
+#include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
 
 namespace articula::io {
@@ -168,16 +169,7 @@ TEST(Session, SessionWithoutFramesReadsEmpty) {
   EXPECT_EQ(info->channels.size(), 5u);
 }
 
-std::string RunCapture(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  pclose(p);
-  return out;
-}
+using ::articula::testing::RunCapture;
 
 TEST(Session, OfficialReaderSeesSchemasChannelsAndDecodesMessages) {
   const fs::path interop = ARTICULA_INTEROP_DIR;
