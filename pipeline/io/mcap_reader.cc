@@ -167,7 +167,7 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
       if (compression != "" && compression != "zstd" && compression != "lz4") {
         result.warning = path + ": chunk at byte " + std::to_string(offset) + " uses compression '" + compression +
                          "', which this reader does not support; skipped";
-      } else if (uncompressed_size > (1ull << 32)) {
+      } else if (uncompressed_size > (1ull << 28)) {  // writers use ~1 MiB chunks; 256 MiB is corrupt
         return Status::Error(path + ": chunk at byte " + std::to_string(offset) + " claims " +
                              std::to_string(uncompressed_size) + " uncompressed bytes; corrupt");
       } else {
