@@ -31,11 +31,13 @@ add_library(articula_io STATIC
 target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_mesh articula_proto
   OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::SNDFILE ZLIB::ZLIB)
 
-add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc)
-target_link_libraries(articula_sim PUBLIC articula_core OpenCV::imgproc OpenCV::calib3d TBB::tbb)
+
 
 add_library(articula_sync STATIC sync/group_assembler.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
 
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc)
 target_link_libraries(articula_speech PUBLIC articula_core)
+
+add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc)
+target_link_libraries(articula_sim PUBLIC articula_core articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)

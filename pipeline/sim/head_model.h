@@ -1,0 +1,66 @@
+// The virtual rig's talking head as geometry: a face surface in head
+// coordinates (mm; x right, y down, z depth away from the camera, origin on
+// the face's front plane) that the articulation deforms, with materials,
+// albedo and the skin's material coordinates (where a surface point sat on
+// the neutral face: the true correspondence between frames).
+//
+// Built parametrically (not from scans): an ellipsoidal face 140 mm wide and
+// 200 mm tall, a nose ridge, eye sockets with eyes and blinking lids, cheeks,
+// lips 50 mm wide that open, close, round and spread, a jaw that carries the
+// lower face, teeth and a tongue seen when the mouth opens, and about 50
+// white painted markers on forehead, nose, around the eyes, cheeks and lips.
+// The surface is a height field over (x, y): the camera looks at the face
+// nearly head-on, so what it sees has one depth per direction.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/speech/coarticulation.h"
+
+namespace articula::sim {
+
+enum class Material : uint8_t { kNone = 0, kSkin, kLip, kMarker, kEye, kIris, kTeeth, kTongue, kCavity };
+
+struct HeadPose {
+  speech::Articulation articulation;
+  double blink = 0;  // 0 open .. 1 closed
+};
+
+struct SurfacePoint {
+  bool hit = false;
+  double z_mm = 0;            // depth in head coordinates
+  Material material = Material::kNone;
+  double albedo = 0;          // 0..1
+  cv::Vec2d material_xy;      // skin and lips: position on the neutral face (mm)
+};
+
+struct MouthShape {
+  double width_mm = 0;        // corner to corner
+  double upper_margin_y = 0;  // lip margins at x = 0 (y down)
+  double lower_margin_y = 0;
+  double aperture_mm() const { return lower_margin_y - upper_margin_y; }
+};
+
+class HeadModel {
+ public:
+  HeadModel();
+
+  SurfacePoint At(double x, double y, const HeadPose& pose) const;
+  MouthShape Mouth(const HeadPose& pose) const;
+  // Where a point of the neutral face (material coordinates) is in this pose.
+  cv::Vec3d SkinToHead(const cv::Vec2d& material_xy, const HeadPose& pose) const;
+  const std::vector<cv::Vec2d>& markers() const { return markers_; }  // material coordinates
+
+  static constexpr double kHalfWidth = 70, kHalfHeight = 100, kDepth = 90;
+  static constexpr double kMouthY = 50, kNeutralMouthWidth = 50, kMarkerRadius = 1.5;
+
+ private:
+  double NeutralDepth(double x, double y) const;
+  cv::Vec3d Displacement(const cv::Vec2d& X, const HeadPose& pose) const;
+  double LipWeight(const cv::Vec2d& X) const;
+  std::vector<cv::Vec2d> markers_;
+};
+
+}  // namespace articula::sim
