@@ -17,6 +17,7 @@
 #include "pipeline/io/calibration_io.h"
 #include "pipeline/sim/analytic_scene.h"
 #include "pipeline/sim/default_rig.h"
+#include "pipeline/speech/coarticulation.h"
 #include "pipeline/sim/pattern_renderer.h"
 
 namespace articula::cli {
@@ -43,10 +44,12 @@ int BuiltInScene(const fs::path& out) {
   auto codec = codec::CreateCodec(job.codec);
   if (!codec) return Fail(codec.message());
 
-  std::printf("[1/2] built-in scene: rendering %d ps3+2 patterns onto a head-sized sphere, nose, shoulders and wall\n",
+  std::printf("[1/2] built-in scene: rendering %d ps3+2 patterns onto the virtual rig's head (mouth open, saying 'ah')\n",
               (*codec)->PatternCount());
+  sim::HeadPose pose;
+  pose.articulation = speech::PhoneTarget("aa");
   const sim::RenderedGroup group =
-      sim::RenderPatterns(sim::DemoScene(), job.calibration, (*codec)->GeneratePatterns(), sim::RenderOptions());
+      sim::RenderPatterns(sim::FaceScene(pose), job.calibration, (*codec)->GeneratePatterns(), sim::RenderOptions());
   const fs::path frames_dir = out / "scene_frames";
   fs::create_directories(frames_dir);
   std::vector<cv::Mat> frames;

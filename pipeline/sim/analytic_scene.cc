@@ -75,6 +75,16 @@ bool Scene::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, doub
     ++index;
   }
   if (found) hit->albedo = AlbedoAt(*this, hit->albedo, hit->point);
+  for (const PlacedHead& head : heads) {
+    double sh = 0, albedo = 0;
+    cv::Vec3d n;
+    // The head carries its own albedo (markers, lips, teeth): no variation added.
+    if (head.Intersect(o, d, s_min, best, &sh, &n, &albedo)) {
+      take(sh, n, albedo, index);
+      found = true;
+    }
+    ++index;
+  }
   return found;
 }
 
@@ -107,6 +117,17 @@ Scene DemoScene() {
   s.spheres.push_back({cv::Vec3d(0, 5, 458), 14, 0.85});     // nose
   s.boxes.push_back({cv::Vec3d(-140, 80, 560), cv::Vec3d(140, 200, 640), 0.75});  // shoulders
   s.albedo_variation = 0.1;
+  return s;
+}
+
+Scene FaceScene(const HeadPose& pose) {
+  Scene s;
+  s.planes.push_back({cv::Vec3d(0, 0, 680), cv::Vec3d(0, 0, -1), 0.6});
+  static const HeadModel head;
+  PlacedHead placed;
+  placed.map = BuildHeightMap(head, pose);
+  placed.cam_from_head_translation_mm = cv::Vec3d(0, 0, 520);
+  s.heads.push_back(placed);
   return s;
 }
 

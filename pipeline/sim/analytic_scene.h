@@ -7,6 +7,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "pipeline/sim/head_height_map.h"
+
 namespace articula::sim {
 
 struct Plane {
@@ -27,13 +29,14 @@ struct Hit {
   double distance = 0;  // along the (not necessarily unit) ray direction
   cv::Vec3d point, normal;  // unit normal facing the ray origin
   double albedo = 0;
-  int primitive = -1;   // index over planes, then spheres, then boxes
+  int primitive = -1;   // index over planes, then spheres, boxes, heads
 };
 
 struct Scene {
   std::vector<Plane> planes;
   std::vector<Sphere> spheres;
   std::vector<Box> boxes;
+  std::vector<PlacedHead> heads;  // the talking head, as a height field
   // Relative albedo variation (a smooth pattern in x, y), 0 for uniform.
   double albedo_variation = 0.0;
 
@@ -45,5 +48,8 @@ Scene PlaneScene();   // a plane tilted 20 degrees about y, 500 mm away
 Scene SphereScene();  // a 70 mm sphere at 480 mm in front of a plane at 600 mm (shadows, limbs)
 Scene StepScene();    // a box whose front face is 30 mm in front of a plane at 560 mm
 Scene DemoScene();    // head-sized sphere with a nose, a shoulder box and a back wall
+// The parametric head (front plane 520 mm from the camera; the nose tip at
+// about 500 mm, where the rig's axes converge) in front of a wall at 680 mm.
+Scene FaceScene(const HeadPose& pose = HeadPose());
 
 }  // namespace articula::sim

@@ -35,6 +35,7 @@
 #include "pipeline/sim/analytic_scene.h"
 #include "pipeline/sim/default_rig.h"
 #include "pipeline/sim/pattern_renderer.h"
+#include "pipeline/speech/coarticulation.h"
 #include "pipeline/triangulate/triangulator.h"
 
 namespace articula {
@@ -51,6 +52,11 @@ void PrintTo(const Case& c, std::ostream* os) { *os << c.codec << "/" << c.scene
 sim::Scene MakeScene(const std::string& name) {
   if (name == "plane") return sim::PlaneScene();
   if (name == "sphere") return sim::SphereScene();
+  if (name == "face") {
+    sim::HeadPose pose;
+    pose.articulation = speech::PhoneTarget("aa");  // mouth open: lips, teeth, tongue
+    return sim::FaceScene(pose);
+  }
   return sim::StepScene();
 }
 
@@ -146,8 +152,10 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   EXPECT_LT(outliers, 0.001 * (n + outliers));
   // Lit pixels away from edges have modulation well above the threshold except
   // on the sphere's limb, where the projector grazes (cos < 0.2); that band is
-  // under 3% of the lit area.
-  EXPECT_GT(valid_fraction, 0.97);
+  // under 3% of the lit area. On the face, the mouth cavity (albedo 0.06), the
+  // irises (0.15) and the grazing sides of the head are below the threshold by
+  // design: measured 96.2% valid, bound 95%.
+  EXPECT_GT(valid_fraction, c.scene == "face" ? 0.95 : 0.97);
 }
 
 std::vector<Case> AllCases() {
@@ -155,6 +163,7 @@ std::vector<Case> AllCases() {
   for (const char* codec : {"ps3+2", "ps2x3", "ps3", "gray"})
     for (const char* scene : {"plane", "sphere", "step"}) cases.push_back({codec, scene, false});
   for (const char* codec : {"ps3+2", "ps2x3", "ps3", "gray"}) cases.push_back({codec, "sphere", true});
+  cases.push_back({"ps3+2", "face", false});
   return cases;
 }
 

@@ -1,0 +1,120 @@
+#include "pipeline/sim/head_height_map.h"
+
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace articula::sim {
+
+bool HeightMap::Depth(double x, double y, double* out) const {
+  const double fc = (x - x0) / step_mm, fr = (y - y0) / step_mm;
+  if (!(fc >= 0 && fr >= 0 && fc < z.cols - 1 && fr < z.rows - 1)) return false;
+  const int c = static_cast<int>(fc), r = static_cast<int>(fr);
+  const double u = fc - c, v = fr - r;
+  const float a = z(r, c), b = z(r, c + 1), cc = z(r + 1, c), d = z(r + 1, c + 1);
+  if (std::isnan(a) || std::isnan(b) || std::isnan(cc) || std::isnan(d)) return false;
+  *out = (1 - v) * ((1 - u) * a + u * b) + v * ((1 - u) * cc + u * d);
+  return true;
+}
+
+void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
+  const int c = std::clamp(static_cast<int>(std::lround((x - x0) / step_mm)), 0, z.cols - 1);
+  const int r = std::clamp(static_cast<int>(std::lround((y - y0) / step_mm)), 0, z.rows - 1);
+  *a = albedo(r, c);
+  *m = static_cast<Material>(material(r, c));
+  *xy = cv::Vec2d(material_xy(r, c)[0], material_xy(r, c)[1]);
+}
+
+std::shared_ptr<const HeightMap> BuildHeightMap(const HeadModel& head, const HeadPose& pose, double step) {
+  auto map = std::make_shared<HeightMap>();
+  map->step_mm = step;
+  map->x0 = -HeadModel::kHalfWidth - 2;
+  map->y0 = -HeadModel::kHalfHeight - 2;
+  const int cols = static_cast<int>(std::ceil(2 * (HeadModel::kHalfWidth + 2) / step)) + 1;
+  const int rows = static_cast<int>(std::ceil(2 * (HeadModel::kHalfHeight + 2) / step)) + 1;
+  map->z.create(rows, cols);
+  map->albedo.create(rows, cols);
+  map->material.create(rows, cols);
+  map->material_xy.create(rows, cols);
+  tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
+    for (int r = range.begin(); r != range.end(); ++r)
+      for (int c = 0; c < cols; ++c) {
+        const SurfacePoint s = head.At(map->x0 + c * step, map->y0 + r * step, pose);
+        map->z(r, c) = s.hit ? static_cast<float>(s.z_mm) : std::numeric_limits<float>::quiet_NaN();
+        map->albedo(r, c) = static_cast<float>(s.albedo);
+        map->material(r, c) = static_cast<uint8_t>(s.material);
+        map->material_xy(r, c) = cv::Vec2f(static_cast<float>(s.material_xy[0]), static_cast<float>(s.material_xy[1]));
+      }
+  });
+  double lo = 0, hi = 0;
+  cv::Mat1b finite = map->z == map->z;  // NaN != NaN
+  cv::minMaxLoc(map->z, &lo, &hi, nullptr, nullptr, finite);
+  map->z_min = static_cast<float>(lo);
+  map->z_max = static_cast<float>(hi);
+  return map;
+}
+
+bool PlacedHead::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, double s_max, double* s_hit,
+                           cv::Vec3d* normal_cam, double* albedo) const {
+  const cv::Matx33d rt = cam_from_head_rotation.t();
+  const cv::Vec3d oh = rt * (o - cam_from_head_translation_mm), dh = rt * d;
+  const double len = cv::norm(dh);
+  if (len == 0) return false;
+  // The slab of head depths the surface occupies, in ray parameter.
+  double s0 = s_min, s1 = s_max;
+  if (std::abs(dh[2]) > 1e-12) {
+    double a = (map->z_min - 1 - oh[2]) / dh[2], b = (map->z_max + 1 - oh[2]) / dh[2];
+    if (a > b) std::swap(a, b);
+    s0 = std::max(s0, a);
+    s1 = std::min(s1, b);
+  }
+  if (s0 >= s1) return false;
+  // f(s) < 0: the ray is in front of the surface (closer to the camera).
+  auto f = [&](double s, double* value) {
+    const cv::Vec3d p = oh + s * dh;
+    double z = 0;
+    if (!map->Depth(p[0], p[1], &z)) return false;
+    *value = p[2] - z;
+    return true;
+  };
+  const double ds = 0.4 / len;  // 0.4 mm along the ray
+  // Start a little past s_min so that a ray leaving the surface (a shadow
+  // ray) does not find its own origin.
+  double prev_s = std::max(s0, s_min + 0.3 / len), prev_f = 0;
+  bool prev_ok = f(prev_s, &prev_f);
+  for (double s = prev_s + ds; s <= s1; s += ds) {
+    double v = 0;
+    const bool ok = f(s, &v);
+    if (ok && prev_ok && prev_f < 0 && v >= 0) {
+      double lo = prev_s, hi = s;
+      for (int k = 0; k < 20; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        double fm = 0;
+        if (!f(mid, &fm)) break;
+        (fm < 0 ? lo : hi) = mid;
+      }
+      const double sh = 0.5 * (lo + hi);
+      const cv::Vec3d p = oh + sh * dh;
+      double zx0 = 0, zx1 = 0, zy0 = 0, zy1 = 0;
+      const double e = map->step_mm;
+      cv::Vec3d n(0, 0, -1);
+      if (map->Depth(p[0] - e, p[1], &zx0) && map->Depth(p[0] + e, p[1], &zx1) && map->Depth(p[0], p[1] - e, &zy0) &&
+          map->Depth(p[0], p[1] + e, &zy1))
+        n = cv::normalize(cv::Vec3d((zx1 - zx0) / (2 * e), (zy1 - zy0) / (2 * e), -1.0));
+      *s_hit = sh;
+      *normal_cam = cam_from_head_rotation * n;
+      Material m;
+      cv::Vec2d xy;
+      map->Surface(p[0], p[1], albedo, &m, &xy);
+      return true;
+    }
+    prev_s = s;
+    prev_f = v;
+    prev_ok = ok;
+  }
+  return false;
+}
+
+}  // namespace articula::sim

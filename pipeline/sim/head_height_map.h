@@ -1,0 +1,42 @@
+// The head sampled on a regular grid in head coordinates (depth, albedo,
+// material and material coordinates per sample) and placed in the camera
+// frame: a scene primitive the pattern renderer can ray-cast. Rays march
+// along the height field and refine the first crossing by bisection.
+#pragma once
+
+#include <memory>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/sim/head_model.h"
+
+namespace articula::sim {
+
+struct HeightMap {
+  double x0 = 0, y0 = 0, step_mm = 0.5;  // sample (r, c) is at (x0 + c step, y0 + r step)
+  cv::Mat1f z;                            // depth, NaN where there is no surface
+  cv::Mat1f albedo;
+  cv::Mat1b material;                     // sim::Material
+  cv::Mat2f material_xy;
+  float z_min = 0, z_max = 0;
+
+  // Bilinear depth at (x, y); false outside the map or next to a hole.
+  bool Depth(double x, double y, double* z_out) const;
+  // Nearest sample's albedo and material.
+  void Surface(double x, double y, double* albedo, Material* material, cv::Vec2d* material_xy) const;
+};
+
+// Samples the head at `step_mm` (row-parallel).
+std::shared_ptr<const HeightMap> BuildHeightMap(const HeadModel& head, const HeadPose& pose, double step_mm = 0.5);
+
+// The head placed in the camera frame: x_cam = R * x_head + t.
+struct PlacedHead {
+  std::shared_ptr<const HeightMap> map;
+  cv::Matx33d cam_from_head_rotation = cv::Matx33d::eye();
+  cv::Vec3d cam_from_head_translation_mm = cv::Vec3d(0, 0, 480);
+  // First hit of o + s d with s in (s_min, s_max), camera frame.
+  bool Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, double s_max, double* s_hit,
+                 cv::Vec3d* normal_cam, double* albedo) const;
+};
+
+}  // namespace articula::sim
