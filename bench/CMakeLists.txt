@@ -8,3 +8,7 @@ target_compile_definitions(articula_bench_reconstruct PRIVATE ARTICULA_SHARED_DI
 add_executable(articula_bench_session bench_session.cc)
 target_link_libraries(articula_bench_session PRIVATE articula_cli_lib articula_sim benchmark::benchmark)
 target_include_directories(articula_bench_session PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(articula_bench_sim bench_sim.cc)
+target_link_libraries(articula_bench_sim PRIVATE articula_sim articula_codec benchmark::benchmark)
+target_include_directories(articula_bench_sim PRIVATE ${PROJECT_SOURCE_DIR})

@@ -39,5 +39,5 @@ target_link_libraries(articula_sync PUBLIC articula_core)
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc)
 target_link_libraries(articula_speech PUBLIC articula_core)
 
-add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc)
+add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc)
 target_link_libraries(articula_sim PUBLIC articula_core articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)

@@ -19,6 +19,27 @@ bool HeightMap::Depth(double x, double y, double* out) const {
   return true;
 }
 
+bool HeightMap::DepthAndGradient(double x, double y, double* out, double* zx, double* zy) const {
+  const double fc = (x - x0) / step_mm, fr = (y - y0) / step_mm;
+  if (!(fc >= 0 && fr >= 0 && fc < z.cols - 1 && fr < z.rows - 1)) return false;
+  const int c = static_cast<int>(fc), r = static_cast<int>(fr);
+  const double u = fc - c, v = fr - r;
+  const float a = z(r, c), b = z(r, c + 1), cc = z(r + 1, c), d = z(r + 1, c + 1);
+  if (std::isnan(a) || std::isnan(b) || std::isnan(cc) || std::isnan(d)) return false;
+  *out = (1 - v) * ((1 - u) * a + u * b) + v * ((1 - u) * cc + u * d);
+  *zx = ((1 - v) * (b - a) + v * (d - cc)) / step_mm;
+  *zy = ((1 - u) * (cc - a) + u * (d - b)) / step_mm;
+  return true;
+}
+
+cv::Vec3d HeightMap::Normal(double x, double y) const {
+  double zx0 = 0, zx1 = 0, zy0 = 0, zy1 = 0;
+  const double e = step_mm;
+  if (Depth(x - e, y, &zx0) && Depth(x + e, y, &zx1) && Depth(x, y - e, &zy0) && Depth(x, y + e, &zy1))
+    return cv::normalize(cv::Vec3d((zx1 - zx0) / (2 * e), (zy1 - zy0) / (2 * e), -1.0));
+  return cv::Vec3d(0, 0, -1);
+}
+
 void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
   const int c = std::clamp(static_cast<int>(std::lround((x - x0) / step_mm)), 0, z.cols - 1);
   const int r = std::clamp(static_cast<int>(std::lround((y - y0) / step_mm)), 0, z.rows - 1);
@@ -87,24 +108,22 @@ bool PlacedHead::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min,
   for (double s = prev_s + ds; s <= s1; s += ds) {
     double v = 0;
     const bool ok = f(s, &v);
-    if (ok && prev_ok && prev_f < 0 && v >= 0) {
+    // Either sign change is the surface: entering it from the front (a camera
+    // ray) or leaving the solid through it (a shadow ray from a wall point
+    // behind the head, which the height field's solid reaches).
+    if (ok && prev_ok && (prev_f < 0) != (v < 0)) {
       double lo = prev_s, hi = s;
+      const bool lo_negative = prev_f < 0;
       for (int k = 0; k < 20; ++k) {
         const double mid = 0.5 * (lo + hi);
         double fm = 0;
         if (!f(mid, &fm)) break;
-        (fm < 0 ? lo : hi) = mid;
+        ((fm < 0) == lo_negative ? lo : hi) = mid;
       }
       const double sh = 0.5 * (lo + hi);
       const cv::Vec3d p = oh + sh * dh;
-      double zx0 = 0, zx1 = 0, zy0 = 0, zy1 = 0;
-      const double e = map->step_mm;
-      cv::Vec3d n(0, 0, -1);
-      if (map->Depth(p[0] - e, p[1], &zx0) && map->Depth(p[0] + e, p[1], &zx1) && map->Depth(p[0], p[1] - e, &zy0) &&
-          map->Depth(p[0], p[1] + e, &zy1))
-        n = cv::normalize(cv::Vec3d((zx1 - zx0) / (2 * e), (zy1 - zy0) / (2 * e), -1.0));
       *s_hit = sh;
-      *normal_cam = cam_from_head_rotation * n;
+      *normal_cam = cam_from_head_rotation * map->Normal(p[0], p[1]);
       Material m;
       cv::Vec2d xy;
       map->Surface(p[0], p[1], albedo, &m, &xy);

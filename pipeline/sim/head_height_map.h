@@ -22,6 +22,11 @@ struct HeightMap {
 
   // Bilinear depth at (x, y); false outside the map or next to a hole.
   bool Depth(double x, double y, double* z_out) const;
+  // The same with the bilinear patch's gradient (dz/dx, dz/dy).
+  bool DepthAndGradient(double x, double y, double* z_out, double* zx, double* zy) const;
+  // Unit surface normal (head frame, pointing at the camera side, -z) from
+  // central differences one sample apart; (0, 0, -1) where they fall off the map.
+  cv::Vec3d Normal(double x, double y) const;
   // Nearest sample's albedo and material.
   void Surface(double x, double y, double* albedo, Material* material, cv::Vec2d* material_xy) const;
 };

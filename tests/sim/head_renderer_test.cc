@@ -1,0 +1,63 @@
+// The fast head renderer against the reference renderer (which ray-marches
+// every ray and shadow ray): same depths, same image away from edges.
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "pipeline/codec/codec_factory.h"
+#include "pipeline/sim/analytic_scene.h"
+#include "pipeline/sim/default_rig.h"
+#include "pipeline/sim/head_renderer.h"
+#include "pipeline/speech/coarticulation.h"
+
+namespace articula::sim {
+namespace {
+
+TEST(HeadRenderer, MatchesTheReferenceRenderer) {
+  const Calibration calib = DefaultRigCalibration();
+  codec::CodecOptions o;
+  o.projector_size = calib.projector_size;
+  auto codec = codec::CreateCodec(o);
+  const cv::Mat1b pattern = (*codec)->GeneratePatterns()[0];
+  HeadPose pose;
+  pose.articulation = speech::PhoneTarget("aa");
+  const Scene reference_scene = FaceScene(pose);
+  RenderOptions noiseless;
+  noiseless.read_noise = 0;
+  noiseless.shot_noise = 0;
+  const RenderedGroup ref = RenderPatterns(reference_scene, calib, {pattern}, noiseless);
+
+  HeadRenderer renderer(calib, noiseless);
+  HeadFrameScene scene;
+  scene.head = reference_scene.heads[0];
+  scene.wall_z_mm = 680;
+  cv::Mat1b image;
+  renderer.Render(scene, pattern, 1, &image);
+  // A second frame warm-starts from the first and must give the same result.
+  renderer.Render(scene, pattern, 1, &image);
+
+  int n = 0, depth_ok = 0, grey_ok = 0;
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 640; ++x) {
+      if (ref.truth.edge(y, x)) continue;
+      ++n;
+      depth_ok += std::abs(renderer.depth()(y, x) - ref.truth.points_mm(y, x)[2]) < 0.05;
+      grey_ok += std::abs(static_cast<int>(image(y, x)) - static_cast<int>(ref.frames[0](y, x))) <= 2;
+    }
+  ASSERT_GT(n, 250000);
+  if (std::getenv("ARTICULA_DEBUG_DIR")) {
+    cv::Mat1b diff(480, 640);
+    for (int y = 0; y < 480; ++y)
+      for (int x = 0; x < 640; ++x)
+        diff(y, x) = cv::saturate_cast<uint8_t>(128 + 10 * (static_cast<int>(image(y, x)) - static_cast<int>(ref.frames[0](y, x))));
+    cv::imwrite(std::string(std::getenv("ARTICULA_DEBUG_DIR")) + "/diff.png", diff);
+  }
+  std::printf("depth within 0.05 mm: %.3f%%, grey within 2 levels: %.3f%% of %d pixels away from edges\n",
+              100.0 * depth_ok / n, 100.0 * grey_ok / n, n);
+  EXPECT_GT(depth_ok, 0.995 * n);
+  EXPECT_GT(grey_ok, 0.98 * n);
+}
+
+}  // namespace
+}  // namespace articula::sim
