@@ -75,7 +75,7 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     const double bb = b.dot(b);
     const double t = bb > 0 ? std::clamp(-a.dot(b) / bb, 0.0, 1.0) : 0.0;
     const cv::Vec2d closest = a + t * b;
-    if (closest.dot(closest) > 0.985) return false;  // the surface ends at 0.97
+    if (closest.dot(closest) > 0.97) return false;  // where HeadModel's surface ends
   }
   double s = s_guess;
   if (!std::isfinite(s)) s = (0.5 * (map.z_min + map.z_max) - o[2]) / d[2];
@@ -119,7 +119,10 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     bool pok = f(prev, &pv, &pdv, &px, &py);
     bool found = false;
     for (int k = 0; k < 400 && prev < end; ++k) {
-      const double advance = pok && pv < 0 ? std::max(min_step, -pv / (1 + kMaxSlope * lateral) / std::abs(d[2])) : min_step;
+      // Off the surface's domain nothing can be hit (a crossing needs a valid
+      // point in front of the surface first): stride 1 mm there.
+      const double advance = !pok ? 5 * min_step
+                                  : (pv < 0 ? std::max(min_step, -pv / (1 + kMaxSlope * lateral) / std::abs(d[2])) : min_step);
       const double t = prev + advance;
       double tv = 0, tdv = 0, tx = 0, ty = 0;
       const bool ok = f(t, &tv, &tdv, &tx, &ty);
