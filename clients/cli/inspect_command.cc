@@ -6,6 +6,7 @@
 
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
+#include "clients/cli/json_string.h"
 #include "pipeline/io/session.h"
 
 namespace articula::cli {
@@ -44,21 +45,6 @@ struct FrameStats final : io::SessionVisitor {
   }
   void OnTranscript(const io::TranscriptEntry& t) override { transcript.push_back(t.text); }
 };
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
-}
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "clients/cli/reconstruct_session.h"
+#include "clients/cli/json_string.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/output_files.h"
 #include "pipeline/io/session.h"
@@ -127,15 +128,13 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   s.warning = info->file.warning;
 
   std::ostringstream j;
-  j << "{\n  \"session\": \"" << job.session << "\",\n  \"codec\": \"" << rig->codec.name << "\",\n  \"frames\": " << s.frames
+  j << "{\n  \"session\": " << JsonString(job.session) << ",\n  \"codec\": " << JsonString(rig->codec.name) << ",\n  \"frames\": " << s.frames
     << ",\n  \"groups\": " << s.groups << ",\n  \"groups_dropped\": " << s.groups_dropped << ",\n  \"frames_dropped\": "
     << s.frames_dropped << ",\n  \"sequence_gaps\": " << s.sequence_gaps << ",\n  \"every\": " << job.every
     << ",\n  \"reconstructed\": " << s.reconstructed << ",\n  \"valid_fraction_mean\": " << s.valid_fraction
     << ",\n  \"decode_triangulate_ms_per_frame\": " << (s.reconstructed ? s.compute_ms / s.reconstructed : 0.0)
     << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"complete_file\": " << (info->file.complete ? "true" : "false")
-    << ",\n  \"warning\": \"";
-  for (char c : s.warning) j << (c == '"' || c == '\\' ? std::string("\\") + c : std::string(1, c));
-  j << "\"\n}\n";
+    << ",\n  \"warning\": " << JsonString(s.warning) << "\n}\n";
   if (Status st = io::WriteFileAtomically((fs::path(job.output_dir) / "summary.json").string(), j.str()); !st) return st;
   return s;
 }

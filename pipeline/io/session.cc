@@ -251,11 +251,13 @@ class Decoder final : public mcap::Visitor {
 
 }  // namespace
 
-Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor) {
+namespace {
+
+Expected<SessionInfo> Read(const std::string& path, SessionVisitor* visitor, const mcap::ReadOptions& options) {
   SessionVisitor none;
   SessionInfo info;
   Decoder decoder(path, visitor ? visitor : &none, &info);
-  auto result = mcap::ReadFile(path, &decoder);
+  auto result = mcap::ReadFile(path, &decoder, options);
   if (!result) return result.status();
   if (!decoder.error().empty()) return Status::Error(decoder.error());
   decoder.Finish();
@@ -263,18 +265,16 @@ Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visit
   return info;
 }
 
+}  // namespace
+
+Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor) {
+  return Read(path, visitor, mcap::ReadOptions());
+}
+
 Expected<SessionInfo> ReadSessionHeader(const std::string& path) {
-  SessionVisitor none;
-  SessionInfo info;
-  Decoder decoder(path, &none, &info);
   mcap::ReadOptions options;
   options.skip_chunks = true;
-  auto result = mcap::ReadFile(path, &decoder, options);
-  if (!result) return result.status();
-  if (!decoder.error().empty()) return Status::Error(decoder.error());
-  decoder.Finish();
-  info.file = *result;
-  return info;
+  return Read(path, nullptr, options);
 }
 
 }  // namespace articula::io

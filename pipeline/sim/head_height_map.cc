@@ -9,14 +9,8 @@
 namespace articula::sim {
 
 bool HeightMap::Depth(double x, double y, double* out) const {
-  const double fc = (x - x0) / step_mm, fr = (y - y0) / step_mm;
-  if (!(fc >= 0 && fr >= 0 && fc < z.cols - 1 && fr < z.rows - 1)) return false;
-  const int c = static_cast<int>(fc), r = static_cast<int>(fr);
-  const double u = fc - c, v = fr - r;
-  const float a = z(r, c), b = z(r, c + 1), cc = z(r + 1, c), d = z(r + 1, c + 1);
-  if (std::isnan(a) || std::isnan(b) || std::isnan(cc) || std::isnan(d)) return false;
-  *out = (1 - v) * ((1 - u) * a + u * b) + v * ((1 - u) * cc + u * d);
-  return true;
+  double zx = 0, zy = 0;
+  return DepthAndGradient(x, y, out, &zx, &zy);
 }
 
 bool HeightMap::DepthAndGradient(double x, double y, double* out, double* zx, double* zy) const {

@@ -16,14 +16,6 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kGaussBits = 20;
 
-float SamplePattern(const cv::Mat1b& p, double u, double v) {
-  const double uc = std::clamp(u, 0.0, p.cols - 1.001), vc = std::clamp(v, 0.0, p.rows - 1.001);
-  const int x0 = static_cast<int>(uc), y0 = static_cast<int>(vc);
-  const double fx = uc - x0, fy = vc - y0;
-  return static_cast<float>((1 - fy) * ((1 - fx) * p(y0, x0) + fx * p(y0, x0 + 1)) +
-                            fy * ((1 - fx) * p(y0 + 1, x0) + fx * p(y0 + 1, x0 + 1)));
-}
-
 inline uint64_t SplitMix(uint64_t& x) {
   uint64_t z = (x += 0x9E3779B97F4A7C15ull);
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;

@@ -46,6 +46,8 @@ Surface Trace(const Scene& scene, const Calibration& c, const cv::Vec3d& ray) {
   return s;
 }
 
+}  // namespace
+
 float SamplePattern(const cv::Mat1b& p, double u, double v) {
   const double uc = std::clamp(u, 0.0, p.cols - 1.0), vc = std::clamp(v, 0.0, p.rows - 1.0);
   const int x0 = std::min(static_cast<int>(uc), p.cols - 2 >= 0 ? p.cols - 2 : 0);
@@ -55,8 +57,6 @@ float SamplePattern(const cv::Mat1b& p, double u, double v) {
   return static_cast<float>((1 - fy) * ((1 - fx) * p(y0, x0) + fx * p(y0, x1)) +
                             fy * ((1 - fx) * p(y1, x0) + fx * p(y1, x1)));
 }
-
-}  // namespace
 
 double PixelVariance(const RenderOptions& o, double intensity) {
   return o.read_noise * o.read_noise + o.shot_noise * std::max(intensity, 0.0);

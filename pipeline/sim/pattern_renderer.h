@@ -47,6 +47,10 @@ struct RenderedGroup {
 RenderedGroup RenderPatterns(const Scene& scene, const Calibration& calibration,
                              const std::vector<cv::Mat1b>& patterns, const RenderOptions& options);
 
+// A projector pattern at continuous projector coordinates (bilinear over
+// pixels, clamped at the border): the slightly defocused projector.
+float SamplePattern(const cv::Mat1b& pattern, double u, double v);
+
 // Variance (grey levels^2) of the camera noise at a noise-free intensity,
 // before 8-bit rounding; tests use it to predict the decode noise.
 double PixelVariance(const RenderOptions& options, double intensity);
