@@ -51,6 +51,22 @@ void BM_HeadHeightMap(benchmark::State& state) {
 }
 BENCHMARK(BM_HeadHeightMap)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The incremental builder a session uses (static upper face copied).
+void BM_HeadHeightMapBuilder(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const HeadModel head;
+  const HeightMapBuilder builder(head);
+  HeadPose pose;
+  double jaw = 0;
+  for (auto _ : state) {
+    pose.articulation.jaw_open_mm = jaw = jaw > 15 ? 0 : jaw + 0.5;
+    pose.blink = jaw > 12 ? 0.5 : 0.0;
+    auto map = builder.Build(pose);
+    benchmark::DoNotOptimize(map.get());
+  }
+}
+BENCHMARK(BM_HeadHeightMapBuilder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 }  // namespace articula::sim
 

@@ -42,7 +42,9 @@ void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* x
   *xy = cv::Vec2d(material_xy(r, c)[0], material_xy(r, c)[1]);
 }
 
-std::shared_ptr<const HeightMap> BuildHeightMap(const HeadModel& head, const HeadPose& pose, double step) {
+namespace {
+
+std::shared_ptr<HeightMap> EmptyMap(double step) {
   auto map = std::make_shared<HeightMap>();
   map->step_mm = step;
   map->x0 = -HeadModel::kHalfWidth - 2;
@@ -53,21 +55,72 @@ std::shared_ptr<const HeightMap> BuildHeightMap(const HeadModel& head, const Hea
   map->albedo.create(rows, cols);
   map->material.create(rows, cols);
   map->material_xy.create(rows, cols);
-  tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
-    for (int r = range.begin(); r != range.end(); ++r)
+  return map;
+}
+
+// Samples rows [r0, r1) of `map` (row-parallel). The mouth line depends on x
+// only; each sample's inversion starts from its left neighbour's answer.
+void SampleRows(const HeadModel& head, const HeadPose& pose, int r0, int r1, HeightMap* map) {
+  const int cols = map->z.cols;
+  const double step = map->step_mm;
+  std::vector<double> mouth_x(static_cast<size_t>(cols));
+  for (int c = 0; c < cols; ++c) mouth_x[c] = head.MouthLineX(map->x0 + c * step, pose);
+  tbb::parallel_for(tbb::blocked_range<int>(r0, r1), [&](const tbb::blocked_range<int>& range) {
+    for (int r = range.begin(); r != range.end(); ++r) {
+      cv::Vec2d guess;
+      bool have_guess = false;
       for (int c = 0; c < cols; ++c) {
-        const SurfacePoint s = head.At(map->x0 + c * step, map->y0 + r * step, pose);
+        const double x = map->x0 + c * step, y = map->y0 + r * step;
+        const SurfacePoint s = head.At(x, y, pose, mouth_x[c], have_guess ? &guess : nullptr);
+        const bool skin = s.hit && s.material != Material::kTeeth && s.material != Material::kTongue &&
+                          s.material != Material::kCavity;
+        have_guess = skin;
+        if (skin) guess = s.material_xy + cv::Vec2d(step, 0);
         map->z(r, c) = s.hit ? static_cast<float>(s.z_mm) : std::numeric_limits<float>::quiet_NaN();
         map->albedo(r, c) = static_cast<float>(s.albedo);
         map->material(r, c) = static_cast<uint8_t>(s.material);
         map->material_xy(r, c) = cv::Vec2f(static_cast<float>(s.material_xy[0]), static_cast<float>(s.material_xy[1]));
       }
+    }
   });
+}
+
+void UpdateRange(HeightMap* map) {
   double lo = 0, hi = 0;
   cv::Mat1b finite = map->z == map->z;  // NaN != NaN
   cv::minMaxLoc(map->z, &lo, &hi, nullptr, nullptr, finite);
   map->z_min = static_cast<float>(lo);
   map->z_max = static_cast<float>(hi);
+}
+
+}  // namespace
+
+std::shared_ptr<const HeightMap> BuildHeightMap(const HeadModel& head, const HeadPose& pose, double step) {
+  auto map = EmptyMap(step);
+  SampleRows(head, pose, 0, map->z.rows, map.get());
+  UpdateRange(map.get());
+  return map;
+}
+
+HeightMapBuilder::HeightMapBuilder(const HeadModel& head, double step) : head_(head) {
+  neutral_ = BuildHeightMap(head, HeadPose(), step);
+  const auto row = [&](double y) {
+    return std::clamp(static_cast<int>(std::floor((y - neutral_->y0) / step)), 0, neutral_->z.rows);
+  };
+  first_moving_row_ = row(HeadModel::kStaticBelowY);
+  eye_rows_[0] = row(HeadModel::kEyeBandTop);
+  eye_rows_[1] = std::min(row(HeadModel::kEyeBandBottom) + 1, first_moving_row_);
+}
+
+std::shared_ptr<const HeightMap> HeightMapBuilder::Build(const HeadPose& pose) const {
+  auto map = std::make_shared<HeightMap>(*neutral_);
+  map->z = neutral_->z.clone();
+  map->albedo = neutral_->albedo.clone();
+  map->material = neutral_->material.clone();
+  map->material_xy = neutral_->material_xy.clone();
+  if (pose.blink > 0) SampleRows(head_, pose, eye_rows_[0], eye_rows_[1], map.get());
+  SampleRows(head_, pose, first_moving_row_, map->z.rows, map.get());
+  UpdateRange(map.get());
   return map;
 }
 

@@ -34,6 +34,20 @@ struct HeightMap {
 // Samples the head at `step_mm` (row-parallel).
 std::shared_ptr<const HeightMap> BuildHeightMap(const HeadModel& head, const HeadPose& pose, double step_mm = 0.5);
 
+// The same, many times: rows above HeadModel::kStaticBelowY do not move with
+// speech, so they are sampled once (eyes open) and copied; only the lower
+// face, and the eye band while the lids move, are sampled again per pose.
+class HeightMapBuilder {
+ public:
+  explicit HeightMapBuilder(const HeadModel& head, double step_mm = 0.5);
+  std::shared_ptr<const HeightMap> Build(const HeadPose& pose) const;
+
+ private:
+  const HeadModel& head_;
+  std::shared_ptr<const HeightMap> neutral_;  // eyes open, rest articulation
+  int first_moving_row_ = 0, eye_rows_[2] = {0, 0};
+};
+
 // The head placed in the camera frame: x_cam = R * x_head + t.
 struct PlacedHead {
   std::shared_ptr<const HeightMap> map;

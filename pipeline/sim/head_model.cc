@@ -60,6 +60,40 @@ HeadModel::HeadModel() {
   markers_.emplace_back(0, 80);                                                          // chin
   markers_.emplace_back(-20, 78);
   markers_.emplace_back(20, 78);
+  marker_cols_ = static_cast<int>(std::ceil(2 * kHalfWidth / kMarkerCell));
+  marker_rows_ = static_cast<int>(std::ceil(2 * kHalfHeight / kMarkerCell));
+  marker_cells_.resize(static_cast<size_t>(marker_cols_) * marker_rows_);
+  for (int r = 0; r < marker_rows_; ++r)
+    for (int c = 0; c < marker_cols_; ++c) {
+      const double x0 = -kHalfWidth + c * kMarkerCell, y0 = -kHalfHeight + r * kMarkerCell;
+      for (size_t i = 0; i < markers_.size(); ++i) {
+        const double dx = std::max({x0 - markers_[i][0], 0.0, markers_[i][0] - (x0 + kMarkerCell)});
+        const double dy = std::max({y0 - markers_[i][1], 0.0, markers_[i][1] - (y0 + kMarkerCell)});
+        if (dx * dx + dy * dy < kMarkerRadius * kMarkerRadius) marker_cells_[r * marker_cols_ + c].push_back(static_cast<int>(i));
+      }
+    }
+}
+
+bool HeadModel::OnMarker(const cv::Vec2d& X) const {
+  const int c = static_cast<int>(std::floor((X[0] + kHalfWidth) / kMarkerCell));
+  const int r = static_cast<int>(std::floor((X[1] + kHalfHeight) / kMarkerCell));
+  if (c < 0 || r < 0 || c >= marker_cols_ || r >= marker_rows_) return false;
+  for (int i : marker_cells_[r * marker_cols_ + c]) {
+    const cv::Vec2d d = markers_[i] - X;
+    if (d.dot(d) < kMarkerRadius * kMarkerRadius) return true;
+  }
+  return false;
+}
+
+double HeadModel::MouthLineX(double x, const HeadPose& pose) const {
+  double xm = x;
+  for (int k = 0; k < 50; ++k) {
+    const double next = x - Displacement({xm, kMouthY}, pose)[0];
+    const bool done = std::abs(next - xm) < 1e-7;
+    xm = next;
+    if (done) break;
+  }
+  return xm;
 }
 
 double HeadModel::NeutralDepth(double x, double y) const {
@@ -121,10 +155,11 @@ cv::Vec3d HeadModel::SkinToHead(const cv::Vec2d& X, const HeadPose& pose) const 
 }
 
 SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose) const {
+  return At(x, y, pose, MouthLineX(x, pose), nullptr);
+}
+
+SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose, double xm, const cv::Vec2d* guess) const {
   SurfacePoint s;
-  // The mouth line in material x for this spatial x (widening moves it).
-  double xm = x;
-  for (int k = 0; k < 30; ++k) xm = x - Displacement({xm, kMouthY}, pose)[0];
   const double aperture = pose.articulation.LipApertureMm();
   const double y_upper = kMouthY - 0.3 * aperture * Profile(xm);
   const double y_lower = kMouthY + 0.7 * aperture * Profile(xm);
@@ -160,7 +195,7 @@ SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose) const {
   const bool upper = y <= (std::abs(xm) < kNeutralMouthWidth / 2 ? y_upper : kMouthY);
   // Fixed-point iteration X = x - D(X): D varies slowly (|dD/dX| < 1), so it
   // contracts; stop when it moves less than a micrometre.
-  cv::Vec2d X(x, y);
+  cv::Vec2d X = guess ? *guess : cv::Vec2d(x, y);
   for (int k = 0; k < 50; ++k) {
     cv::Vec2d probe = X;
     probe[1] = upper ? std::min(probe[1], kMouthY) : std::max(probe[1], kMouthY + 1e-9);
@@ -195,12 +230,10 @@ SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose) const {
       return s;
     }
   }
-  for (const cv::Vec2d& m : markers_)
-    if ((m - X).dot(m - X) < kMarkerRadius * kMarkerRadius) {
-      s.material = Material::kMarker;
-      s.albedo = 0.95;
-      break;
-    }
+  if (OnMarker(X)) {
+    s.material = Material::kMarker;
+    s.albedo = 0.95;
+  }
   return s;
 }
 

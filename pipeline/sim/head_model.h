@@ -48,6 +48,16 @@ class HeadModel {
   HeadModel();
 
   SurfacePoint At(double x, double y, const HeadPose& pose) const;
+  // The same for many samples: `mouth_line_x` is MouthLineX(x, pose) (it
+  // depends on x only), `guess` a nearby sample's material coordinates that
+  // start the inversion of the skin's displacement (or null).
+  SurfacePoint At(double x, double y, const HeadPose& pose, double mouth_line_x, const cv::Vec2d* guess) const;
+  // Material x of the mouth line at spatial x (spreading and rounding move it).
+  double MouthLineX(double x, const HeadPose& pose) const;
+  // Samples with y below this (above the nose tip) do not move with speech;
+  // only the eyes' lids change there (with the blink).
+  static constexpr double kStaticBelowY = -12;
+  static constexpr double kEyeBandTop = -26, kEyeBandBottom = -14;
   MouthShape Mouth(const HeadPose& pose) const;
   // Where a point of the neutral face (material coordinates) is in this pose.
   cv::Vec3d SkinToHead(const cv::Vec2d& material_xy, const HeadPose& pose) const;
@@ -60,7 +70,13 @@ class HeadModel {
   double NeutralDepth(double x, double y) const;
   cv::Vec3d Displacement(const cv::Vec2d& X, const HeadPose& pose) const;
   double LipWeight(const cv::Vec2d& X) const;
+  bool OnMarker(const cv::Vec2d& X) const;
   std::vector<cv::Vec2d> markers_;
+  // Markers by 8 mm cell of material coordinates (each cell lists the
+  // markers within a radius of it), for OnMarker.
+  static constexpr double kMarkerCell = 8;
+  int marker_cols_ = 0, marker_rows_ = 0;
+  std::vector<std::vector<int>> marker_cells_;
 };
 
 }  // namespace articula::sim
