@@ -39,5 +39,6 @@ target_link_libraries(articula_sync PUBLIC articula_core)
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc)
 target_link_libraries(articula_speech PUBLIC articula_core)
 
-add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc)
-target_link_libraries(articula_sim PUBLIC articula_core articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)
+add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc
+  sim/performance.cc sim/rig_simulator.cc)
+target_link_libraries(articula_sim PUBLIC articula_core articula_codec articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)

@@ -20,7 +20,8 @@ articula_test(triangulate_test SOURCES triangulate/triangulator_test.cc triangul
   LIBS articula_triangulate articula_sim)
 articula_test(sync_test SOURCES sync/group_assembler_test.cc LIBS articula_sync)
 articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticulation_test.cc LIBS articula_speech)
-articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc LIBS articula_sim articula_codec OpenCV::imgcodecs)
+articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
+  sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc
   LIBS articula_io articula_sim)

@@ -60,13 +60,20 @@ Status GrayCode::Decode(std::span<const cv::Mat> frames, DecodedGroup* out) cons
         const int twice_mid = white + black;
         // Gray to binary on the fly: binary bit = previous binary bit XOR gray bit.
         unsigned binary = 0, prev = 0;
+        // Every bit frame lies between black and white (a blurred stripe edge
+        // in between); one outside by more than the slack saw another surface
+        // than the white and black frames did: the scene moved in the group.
+        const int slack = kConsistencySlack + (white - black) / 8;
+        bool consistent = true;
         for (int j = 0; j < bits; ++j) {
-          const unsigned lit = (2 * f[2 + j][x] > twice_mid) ? 1u : 0u;
+          const int v = f[2 + j][x];
+          const unsigned lit = (2 * v > twice_mid) ? 1u : 0u;
+          consistent &= v >= black - slack && v <= white + slack;
           prev ^= lit;
           binary = (binary << 1) | prev;
         }
         const float col = static_cast<float>(binary) * stripe + centre;
-        const bool ok = white - black > threshold && col < width;
+        const bool ok = white - black > threshold && col < width && consistent;
         column[x] = ok ? col : nan;
         mask[x] = ok ? 255 : 0;
         quality[x] = static_cast<float>(white - black);

@@ -3,7 +3,11 @@
 // first) of the reflected binary Gray code of the projector column, a column
 // index having ceil(log2(W)) bits. A pixel is lit in a bit frame when it is
 // closer to the white frame than to the black one; pixels where white minus
-// black is not above the threshold (20) are masked.
+// black is not above the threshold (20) are masked, and so are pixels with a
+// bit frame outside [black - slack, white + slack], slack = 6 + (white -
+// black) / 8 grey levels (about 4 sigma of camera noise plus an eighth of the
+// contrast): those saw a different surface in some frame, the scene having
+// moved during the group's 12 frames.
 //
 // The top `bits` bits of gray(x) are gray(x >> m), m = ceil(log2 W) - bits, so
 // decoding gives the stripe b = x >> m, 2^m columns wide. The column reported
@@ -20,6 +24,7 @@ class GrayCode final : public Codec {
  public:
   static constexpr int kDefaultBits = 10;
   static constexpr double kDefaultThreshold = 20.0;
+  static constexpr int kConsistencySlack = 6;
 
   GrayCode(cv::Size projector, int bits, double threshold);
   const std::string& Name() const override { return name_; }

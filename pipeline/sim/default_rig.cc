@@ -7,11 +7,11 @@ Calibration DefaultRigCalibration() {
   c.camera_size = cv::Size(640, 480);
   c.projector_size = cv::Size(1280, 800);
   c.camera_matrix = cv::Matx33d(1200, 0, 319.5, 0, 1200, 239.5, 0, 0, 1);
-  c.projector_matrix = cv::Matx33d(2000, 0, 639.5, 0, 2000, 399.5, 0, 0, 1);
+  c.projector_matrix = cv::Matx33d(2400, 0, 639.5, 0, 2400, 399.5, 0, 0, 1);
   c.camera_distortion = std::vector<double>(5, 0.0);
   c.projector_distortion = std::vector<double>(5, 0.0);
-  // Projector centre at (150, 0, 0) in camera coordinates, looking at (0, 0, 500).
-  const cv::Vec3d centre(150, 0, 0);
+  // Projector centre at (250, 0, 0) in camera coordinates, looking at (0, 0, 500).
+  const cv::Vec3d centre(250, 0, 0);
   const cv::Vec3d z = cv::normalize(cv::Vec3d(0, 0, 500) - centre);
   const cv::Vec3d x = cv::normalize(cv::Vec3d(0, 1, 0).cross(z));
   const cv::Vec3d y = z.cross(x);

@@ -1,9 +1,11 @@
 // The virtual rig's calibration: a 640x480 camera (f = 1200 px, 27 x 20 deg
 // field, 267 x 200 mm at 500 mm: a face fills most of the frame) and a
-// 1280x800 projector (f = 2000 px) 150 mm to the camera's right, turned
-// 16.7 degrees so the two optical axes meet 500 mm in front of the camera.
-// The 150 mm baseline at 500 mm gives about 0.8 mm of depth per projector
-// column, which phase shifting resolves to a small fraction of a column.
+// 1280x800 projector (f = 2400 px: 267 x 167 mm at 500 mm, the camera's
+// width) 250 mm to the camera's right, turned 26.6 degrees so the two optical
+// axes meet 500 mm in front of the camera. Depth per projector column is
+// z^2 / (f_p b) = 0.42 mm at 500 mm, which phase shifting resolves to a small
+// fraction of a column. A 200 mm baseline measured 0.44 mm RMS on the face
+// with ps3+2 against 0.38 mm; a wider one casts longer nose shadows.
 #pragma once
 
 #include "pipeline/core/calibration.h"

@@ -124,6 +124,34 @@ std::shared_ptr<const HeightMap> HeightMapBuilder::Build(const HeadPose& pose) c
   return map;
 }
 
+std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightMap& b, double w) {
+  auto map = std::make_shared<HeightMap>(a);
+  map->z = a.z.clone();
+  map->albedo = a.albedo.clone();
+  map->material = a.material.clone();
+  map->material_xy = a.material_xy.clone();
+  const float wf = static_cast<float>(w), vf = 1 - wf;
+  const bool take_b = w >= 0.5;
+  tbb::parallel_for(tbb::blocked_range<int>(0, a.z.rows), [&](const tbb::blocked_range<int>& range) {
+    for (int r = range.begin(); r != range.end(); ++r)
+      for (int c = 0; c < a.z.cols; ++c) {
+        const bool same = a.material(r, c) == b.material(r, c) && !std::isnan(a.z(r, c)) && !std::isnan(b.z(r, c));
+        if (same) {
+          map->z(r, c) = vf * a.z(r, c) + wf * b.z(r, c);
+          map->albedo(r, c) = vf * a.albedo(r, c) + wf * b.albedo(r, c);
+          map->material_xy(r, c) = vf * a.material_xy(r, c) + wf * b.material_xy(r, c);
+        } else if (take_b) {
+          map->z(r, c) = b.z(r, c);
+          map->albedo(r, c) = b.albedo(r, c);
+          map->material(r, c) = b.material(r, c);
+          map->material_xy(r, c) = b.material_xy(r, c);
+        }
+      }
+  });
+  UpdateRange(map.get());
+  return map;
+}
+
 bool PlacedHead::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, double s_max, double* s_hit,
                            cv::Vec3d* normal_cam, double* albedo) const {
   const cv::Matx33d rt = cam_from_head_rotation.t();

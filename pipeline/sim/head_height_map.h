@@ -48,6 +48,12 @@ class HeightMapBuilder {
   int first_moving_row_ = 0, eye_rows_[2] = {0, 0};
 };
 
+// The surface between two poses' maps of the same grid, a fraction w of
+// the way from a to b: depth, albedo and material coordinates interpolated
+// where both samples are the same material, the nearer pose's sample where
+// they differ (a lip margin passing over the sample).
+std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightMap& b, double w);
+
 // The head placed in the camera frame: x_cam = R * x_head + t.
 struct PlacedHead {
   std::shared_ptr<const HeightMap> map;

@@ -33,6 +33,11 @@ HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) :
   cv::undistortPoints(raw, norm, c.camera_matrix, c.camera_distortion, cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
   for (const auto& n : norm) rays_.emplace_back(n.x, n.y, 1.0);
+  const cv::Matx33d kinv = c.camera_matrix.inv();
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) pinhole_rays_.push_back(kinv * cv::Vec3d(x, y, 1.0));
+  truth_s_ = cv::Mat1f(size, kNaN);
+  projector_centre_ = c.ProjectorCentreInCam();
   depth_.create(size);
   clean_.create(size);
   head_s_ = cv::Mat1f(size, kNaN);
@@ -167,66 +172,96 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
   });
 }
 
-void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image) {
+HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, const cv::Vec3d& d, float* s_warm) const {
   const Calibration& c = calibration_;
-  const cv::Size size = c.camera_size;
-  RenderShadowMap(scene.head);
-  image->create(size);
   const PlacedHead& head = scene.head;
-  const cv::Matx33d rt = head.cam_from_head_rotation.t();
-  const cv::Vec3d o_h = rt * (cv::Vec3d(0, 0, 0) - head.cam_from_head_translation_mm);
-  const cv::Matx33d& rp = c.proj_from_cam_rotation;
-  const cv::Vec3d& tp = c.proj_from_cam_translation_mm;
+  const cv::Matx33d& rt = head_from_cam_;
+  const cv::Vec3d& o_h = camera_in_head_;
+  PixelSurface out;
+  double s = 0;
+  cv::Vec3d n_cam(0, 0, -1), n_h;
+  const cv::Vec3d d_h = rt * d;
+  if (HitHead(head, o_h, d_h, *s_warm, &s, &n_h)) {
+    out.on_head = true;
+    *s_warm = static_cast<float>(s);
+    n_cam = head.cam_from_head_rotation * n_h;
+    const cv::Vec3d p_h = o_h + s * d_h;
+    head.map->Surface(p_h[0], p_h[1], &out.albedo, &out.material, &out.material_xy);
+  } else {
+    *s_warm = kNaN;
+    s = scene.wall_z_mm / d[2];
+    out.albedo = scene.wall_albedo;
+  }
+  out.point = s * d;
+  const cv::Vec3d q = c.proj_from_cam_rotation * out.point + c.proj_from_cam_translation_mm;
+  if (q[2] <= 0) return out;
   const cv::Matx33d& kp = c.projector_matrix;
-  const cv::Vec3d centre = c.ProjectorCentreInCam();
+  out.u = (kp(0, 0) * q[0] + kp(0, 1) * q[1]) / q[2] + kp(0, 2);
+  out.v = kp(1, 1) * q[1] / q[2] + kp(1, 2);
+  if (out.u < -0.5 || out.v < -0.5 || out.u > c.projector_size.width - 0.5 || out.v > c.projector_size.height - 0.5)
+    return out;
+  const int sc = std::clamp(static_cast<int>((out.u + 0.5) / shadow_scale_), 0, shadow_.cols - 1);
+  const int sr = std::clamp(static_cast<int>((out.v + 0.5) / shadow_scale_), 0, shadow_.rows - 1);
+  // Lit unless the head is nearer the projector along this ray (the head
+  // never shadows itself within 2 mm of its own depth: the shadow map's
+  // coarser sampling).
+  const bool shadowed = out.on_head ? q[2] > shadow_(sr, sc) + 2.0 : std::isfinite(shadow_(sr, sc));
+  out.cos_incidence = n_cam.dot(cv::normalize(projector_centre_ - out.point));
+  out.lit = !shadowed && out.cos_incidence > 0;
+  return out;
+}
+
+void HeadRenderer::BeginFrame(const HeadFrameScene& scene) {
+  head_from_cam_ = scene.head.cam_from_head_rotation.t();
+  camera_in_head_ = head_from_cam_ * (-scene.head.cam_from_head_translation_mm);
+  RenderShadowMap(scene.head);
+}
+
+void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image) {
+  const cv::Size size = calibration_.camera_size;
+  BeginFrame(scene);
+  image->create(size);
   const RenderOptions& o = options_;
   const uint64_t mask = (uint64_t{1} << kGaussBits) - 1;
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
       uint64_t state = seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(y) * 0x9E3779B97F4A7C15ull;
       for (int x = 0; x < size.width; ++x) {
-        const cv::Vec3d& d = rays_[static_cast<size_t>(y) * size.width + x];
-        double s = 0, albedo = scene.wall_albedo;
-        cv::Vec3d n_cam(0, 0, -1);
-        bool on_head = false;
-        cv::Vec3d n_h;
-        if (HitHead(head, o_h, rt * d, head_s_(y, x), &s, &n_h)) {
-          on_head = true;
-          head_s_(y, x) = static_cast<float>(s);
-          n_cam = head.cam_from_head_rotation * n_h;
-          const cv::Vec3d p_h = o_h + s * (rt * d);
-          Material m;
-          cv::Vec2d xy;
-          head.map->Surface(p_h[0], p_h[1], &albedo, &m, &xy);
-        } else {
-          head_s_(y, x) = kNaN;
-          s = scene.wall_z_mm / d[2];
-        }
-        const cv::Vec3d p = s * d;
-        depth_(y, x) = static_cast<float>(p[2]);
-        double value = albedo * o.ambient;
-        const cv::Vec3d q = rp * p + tp;
-        if (q[2] > 0) {
-          const double u = (kp(0, 0) * q[0] + kp(0, 1) * q[1]) / q[2] + kp(0, 2);
-          const double v = kp(1, 1) * q[1] / q[2] + kp(1, 2);
-          if (u >= -0.5 && v >= -0.5 && u <= c.projector_size.width - 0.5 && v <= c.projector_size.height - 0.5) {
-            const int sc = std::clamp(static_cast<int>((u + 0.5) / shadow_scale_), 0, shadow_.cols - 1);
-            const int sr = std::clamp(static_cast<int>((v + 0.5) / shadow_scale_), 0, shadow_.rows - 1);
-            // Lit unless the head is nearer the projector along this ray (1 mm bias
-            // for the shadow map's coarser sampling; the head never shadows itself
-            // within 2 mm of its own depth).
-            const bool shadowed = on_head ? q[2] > shadow_(sr, sc) + 2.0 : std::isfinite(shadow_(sr, sc));
-            const double cos_in = n_cam.dot(cv::normalize(centre - p));
-            if (!shadowed && cos_in > 0)
-              value += albedo * o.projector_gain * cos_in * SamplePattern(pattern, u, v) / 255.0;
-          }
-        }
+        const PixelSurface p = Trace(scene, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
+        depth_(y, x) = static_cast<float>(p.point[2]);
+        double value = p.albedo * o.ambient;
+        if (p.lit) value += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
+        if (o.gamma != 1.0) value = 255.0 * std::pow(std::max(value, 0.0) / 255.0, 1.0 / o.gamma);
         clean_(y, x) = static_cast<float>(value);
         const double noisy = value + std::sqrt(PixelVariance(o, value)) * gauss_[SplitMix(state) & mask];
         (*image)(y, x) = cv::saturate_cast<uint8_t>(std::lround(noisy));
       }
     }
   });
+}
+
+void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
+  const cv::Size size = calibration_.camera_size;
+  BeginFrame(scene);
+  GroundTruth& gt = truth->truth;
+  gt.points_mm.create(size);
+  gt.lit.create(size);
+  gt.primitive.create(size);
+  truth->material.create(size);
+  truth->surface_xy.create(size);
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < size.width; ++x) {
+        const PixelSurface p = Trace(scene, pinhole_rays_[static_cast<size_t>(y) * size.width + x], &truth_s_(y, x));
+        gt.points_mm(y, x) = cv::Vec3f(p.point);
+        gt.lit(y, x) = p.lit ? 255 : 0;
+        gt.primitive(y, x) = p.on_head ? 1 : 0;
+        truth->material(y, x) = static_cast<uint8_t>(p.material);
+        const bool skin = p.material == Material::kSkin || p.material == Material::kLip || p.material == Material::kMarker;
+        truth->surface_xy(y, x) = skin ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
+      }
+  });
+  MarkEdges(&gt);
 }
 
 }  // namespace articula::sim

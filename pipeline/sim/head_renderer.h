@@ -24,6 +24,17 @@ struct HeadFrameScene {
   double wall_z_mm = 680, wall_albedo = 0.6;  // a wall facing the camera
 };
 
+// Ground truth of one instant on the pinhole grid of Kc (the grid of
+// DepthField): points (camera frame, mm; the wall included), lit, edge and
+// primitive (0 the wall, 1 the head), with the head's material and, on skin
+// and lips, the material coordinates (the position on the neutral face, mm):
+// the true correspondence between frames.
+struct HeadTruth {
+  GroundTruth truth;
+  cv::Mat1b material;   // sim::Material, kNone on the wall
+  cv::Mat2f surface_xy; // NaN off the skin and lips
+};
+
 class HeadRenderer {
  public:
   HeadRenderer(const Calibration& calibration, const RenderOptions& options);
@@ -33,21 +44,40 @@ class HeadRenderer {
   // Noise-free intensities and per-pixel ray depth (mm along z) of the last frame.
   const cv::Mat1f& clean() const { return clean_; }
   const cv::Mat1f& depth() const { return depth_; }
+  // The scene's ground truth (independent of Render's warm starts).
+  void RenderTruth(const HeadFrameScene& scene, HeadTruth* truth);
 
  private:
   bool HitHead(const PlacedHead& head, const cv::Vec3d& o_h, const cv::Vec3d& d_h, double s_guess, double* s,
                cv::Vec3d* normal_h) const;
   void RenderShadowMap(const PlacedHead& head);
+  struct PixelSurface {
+    bool on_head = false, lit = false;
+    cv::Vec3d point;            // camera frame
+    double albedo = 0, cos_incidence = 0;
+    double u = 0, v = 0;        // projector pixel
+    Material material = Material::kNone;
+    cv::Vec2d material_xy;
+  };
+  // What the camera ray d (camera frame) sees; *s_warm is the head hit
+  // parameter of the previous frame (NaN for none), updated.
+  PixelSurface Trace(const HeadFrameScene& scene, const cv::Vec3d& d, float* s_warm) const;
+  void BeginFrame(const HeadFrameScene& scene);
 
   Calibration calibration_;
   RenderOptions options_;
   std::vector<cv::Vec3d> rays_;      // camera rays through the lens, z = 1
+  std::vector<cv::Vec3d> pinhole_rays_;  // rays of the Kc grid (ground truth)
+  cv::Mat1f truth_s_;                // warm starts of the ground truth's rays
   cv::Mat1f depth_, clean_;          // per camera pixel; depth_ warm-starts the next frame
   cv::Mat1f head_s_;                 // last head hit parameter, NaN for none
   cv::Mat1f shadow_;                 // projector-view head depth (z in projector frame), inf for none
   cv::Mat1f shadow_s_;
   int shadow_scale_ = 4;             // projector pixels per shadow map pixel
   std::vector<float> gauss_;         // standard normal table
+  cv::Vec3d projector_centre_;       // camera frame
+  cv::Matx33d head_from_cam_;        // of the frame being rendered
+  cv::Vec3d camera_in_head_;
 };
 
 }  // namespace articula::sim

@@ -58,6 +58,24 @@ float SamplePattern(const cv::Mat1b& p, double u, double v) {
                             fy * ((1 - fx) * p(y1, x0) + fx * p(y1, x1)));
 }
 
+void MarkEdges(GroundTruth* gt) {
+  // Discontinuities: a change of surface or a depth step of more than 3 mm
+  // between 4-neighbours, or a lit/unlit border; widened by 2 px.
+  cv::Mat1b border(gt->points_mm.size(), uint8_t{0});
+  for (int y = 0; y < gt->points_mm.rows; ++y)
+    for (int x = 0; x < gt->points_mm.cols; ++x) {
+      const int nb[2][2] = {{y, x + 1}, {y + 1, x}};
+      for (const auto& q : nb) {
+        if (q[0] >= gt->points_mm.rows || q[1] >= gt->points_mm.cols) continue;
+        const float z0 = gt->points_mm(y, x)[2], z1 = gt->points_mm(q[0], q[1])[2];
+        const bool step = gt->primitive(y, x) != gt->primitive(q[0], q[1]) || !(std::abs(z0 - z1) <= 3.0f) ||
+                          gt->lit(y, x) != gt->lit(q[0], q[1]);
+        if (step) border(y, x) = border(q[0], q[1]) = 255;
+      }
+    }
+  cv::dilate(border, gt->edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
+}
+
 double PixelVariance(const RenderOptions& o, double intensity) {
   return o.read_noise * o.read_noise + o.shot_noise * std::max(intensity, 0.0);
 }
@@ -122,21 +140,7 @@ RenderedGroup RenderPatterns(const Scene& scene, const Calibration& c, const std
         gt.primitive(y, x) = s.primitive;
       }
   });
-  // Discontinuities: a change of surface or a depth step of more than 3 mm
-  // between 4-neighbours, or a lit/unlit border; widened by 2 px.
-  cv::Mat1b border(size, uint8_t{0});
-  for (int y = 0; y < size.height; ++y)
-    for (int x = 0; x < size.width; ++x) {
-      const int nb[2][2] = {{y, x + 1}, {y + 1, x}};
-      for (const auto& q : nb) {
-        if (q[0] >= size.height || q[1] >= size.width) continue;
-        const float z0 = gt.points_mm(y, x)[2], z1 = gt.points_mm(q[0], q[1])[2];
-        const bool step = gt.primitive(y, x) != gt.primitive(q[0], q[1]) || !(std::abs(z0 - z1) <= 3.0f) ||
-                          gt.lit(y, x) != gt.lit(q[0], q[1]);
-        if (step) border(y, x) = border(q[0], q[1]) = 255;
-      }
-    }
-  cv::dilate(border, gt.edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
+  MarkEdges(&gt);
   return out;
 }
 

@@ -24,10 +24,20 @@
 namespace articula::sim {
 
 struct RenderOptions {
+  // Exposure: white markers (albedo 0.95) under a full-white pattern reach
+  // 0.95 (20 + 240) = 247 of 255, so nothing on the face clips.
   double ambient = 20.0;          // grey levels at albedo 1
-  double projector_gain = 200.0;  // grey levels of a full-white pattern, albedo 1, normal incidence
-  double read_noise = 1.0;        // grey levels RMS
-  double shot_noise = 0.01;       // variance per grey level of signal
+  double projector_gain = 240.0;  // grey levels of a full-white pattern, albedo 1, normal incidence
+  // A 200 Hz CMOS sensor at 8 bits: about 60 electrons per grey level (full
+  // well ~15k e-), so Poisson shot noise has variance I / 60 levels^2; read
+  // noise ~30 e- is 0.5 levels.
+  double read_noise = 0.5;        // grey levels RMS
+  double shot_noise = 1.0 / 60;   // variance per grey level of signal
+  // Camera response I_out = 255 (I / 255)^(1 / gamma), applied before the
+  // noise (the head renderer only). Machine-vision cameras used for
+  // structured light run linear (1); a gamma curve bends the sinusoids and
+  // shows up as periodic phase error.
+  double gamma = 1.0;
   uint64_t seed = 1;
 };
 
@@ -43,6 +53,10 @@ struct RenderedGroup {
   std::vector<cv::Mat1b> frames;
   GroundTruth truth;
 };
+
+// Fills gt->edge from points, lit and primitive: a change of surface, a depth
+// step over 3 mm between 4-neighbours or a lit/unlit border, widened by 2 px.
+void MarkEdges(GroundTruth* gt);
 
 RenderedGroup RenderPatterns(const Scene& scene, const Calibration& calibration,
                              const std::vector<cv::Mat1b>& patterns, const RenderOptions& options);

@@ -57,7 +57,7 @@ TEST(InspectCli, ReportsCountsRateGapsAndRig) {
   ASSERT_EQ(text.code, 0);
   EXPECT_NE(text.out.find("96 frames at 200.0 Hz, sequence 0..99, 4 missing in 2 gaps"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("gap after sequence 39: 3 frames"), std::string::npos) << text.out;
-  EXPECT_NE(text.out.find("baseline 150.0 mm"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("baseline 250.0 mm"), std::string::npos) << text.out;
 }
 
 TEST(InspectCli, TruncatedSessionWarnsAndStillReports) {

@@ -70,7 +70,7 @@ TEST(ReconstructSession, EveryCompleteGroupByIndex) {
     EXPECT_NE(summary.find(expected), std::string::npos) << expected << " in " << summary;
 
   // The last 3D frame is as accurate as a single reconstructed group: the
-  // sphere scene's predicted RMS is 0.51 mm (tests/triangulate/roundtrip_test.cc).
+  // sphere scene's predicted RMS is 0.28 mm (tests/triangulate/roundtrip_test.cc).
   auto cloud = io::ReadPcd((out / "000003.pcd").string());
   ASSERT_TRUE(cloud) << cloud.message();
   double sum2 = 0;
@@ -83,8 +83,8 @@ TEST(ReconstructSession, EveryCompleteGroupByIndex) {
       sum2 += e * e;
       ++n;
     }
-  ASSERT_GT(n, 200000);
-  EXPECT_LT(std::sqrt(sum2 / n), 1.25 * 0.51);
+  ASSERT_GT(n, 150000);
+  EXPECT_LT(std::sqrt(sum2 / n), 1.25 * 0.28);
 
   const auto every = RunCli("reconstruct " + session + " -o " + (dir / "every").string() + " --every 3 --format pcd", dir);
   ASSERT_EQ(every.code, 0) << every.err;

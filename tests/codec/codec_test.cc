@@ -90,21 +90,29 @@ TEST(GrayCode, MatchesTheScannerSequence) {
 }
 
 TEST(GrayCode, ThresholdAndLitRuleFollowTheScanner) {
-  // One pixel: white 120, black 100 (contrast 20: not above 20, masked);
-  // white 121 (contrast 21, decoded); a bit frame at 111 is closer to white
-  // (121) than to black (100) and counts as lit.
+  // Pixel 0: white 120, black 100 (contrast 20: not above 20, masked).
+  // Pixel 1: white 121 (contrast 21, decoded); a bit frame at 111 is closer
+  // to white (121) than to black (100) and counts as lit; 129 is within the
+  // consistency slack (6 + 21 / 8 = 8 levels above white).
+  // Pixel 2: as pixel 1 but one bit frame at 130, brighter than white by more
+  // than the slack: it saw another surface, masked.
   auto codec = Make("gray", cv::Size(1824, 1));
   std::vector<cv::Mat> frames;
-  for (int i = 0; i < 12; ++i) frames.push_back(cv::Mat1b(1, 2, uint8_t{100}));
-  frames[0] = cv::Mat1b(1, 2);
+  for (int i = 0; i < 12; ++i) frames.push_back(cv::Mat1b(1, 3, uint8_t{100}));
+  frames[0] = cv::Mat1b(1, 3);
   frames[0].at<uint8_t>(0, 0) = 120;
   frames[0].at<uint8_t>(0, 1) = 121;
-  frames[2].at<uint8_t>(0, 1) = 111;  // Gray bits 1 1 0 ... 0 (MSB first)
-  frames[3].at<uint8_t>(0, 1) = 200;
-  frames[4].at<uint8_t>(0, 1) = 110;  // 110 - 100 = 10 < 121 - 110 = 11: still closer to black
+  frames[0].at<uint8_t>(0, 2) = 121;
+  for (int x : {1, 2}) {
+    frames[2].at<uint8_t>(0, x) = 111;  // Gray bits 1 1 0 ... 0 (MSB first)
+    frames[3].at<uint8_t>(0, x) = 129;
+    frames[4].at<uint8_t>(0, x) = 110;  // 110 - 100 = 10 < 121 - 110 = 11: still closer to black
+  }
+  frames[3].at<uint8_t>(0, 2) = 130;
   DecodedGroup out;
   ASSERT_TRUE(codec->Decode(frames, &out));
   EXPECT_EQ(out.mask(0, 0), 0);
+  EXPECT_EQ(out.mask(0, 2), 0);
   ASSERT_EQ(out.mask(0, 1), 255);
   // Gray 1100000000 is binary 1000000000 = stripe 512, columns 1024-1025.
   EXPECT_FLOAT_EQ(out.column(0, 1), 1024.5f);

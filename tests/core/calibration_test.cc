@@ -9,9 +9,9 @@ namespace {
 TEST(Calibration, DefaultRigIsValid) {
   const Calibration c = sim::DefaultRigCalibration();
   EXPECT_TRUE(c.Validate()) << c.Validate().message();
-  // The projector sits 150 mm to the right of the camera.
+  // The projector sits 250 mm to the right of the camera.
   const cv::Vec3d centre = c.ProjectorCentreInCam();
-  EXPECT_NEAR(centre[0], 150.0, 1e-9);
+  EXPECT_NEAR(centre[0], 250.0, 1e-9);
   EXPECT_NEAR(centre[1], 0.0, 1e-9);
   EXPECT_NEAR(centre[2], 0.0, 1e-9);
 }

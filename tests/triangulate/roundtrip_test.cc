@@ -151,11 +151,12 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   EXPECT_LT(rms, 1.25 * predicted);
   EXPECT_LT(outliers, 0.001 * (n + outliers));
   // Lit pixels away from edges have modulation well above the threshold except
-  // on the sphere's limb, where the projector grazes (cos < 0.2); that band is
-  // under 3% of the lit area. On the face, the mouth cavity (albedo 0.06), the
-  // irises (0.15) and the grazing sides of the head are below the threshold by
-  // design: measured 96.2% valid, bound 95%.
-  EXPECT_GT(valid_fraction, c.scene == "face" ? 0.95 : 0.97);
+  // on the sphere's limb, where the projector grazes (cos < 0.2); with the
+  // rig's 26.6 degree triangulation angle that band is under 4% of the lit
+  // area (measured 96.9-97.7%). On the open-mouthed face the cavity (albedo
+  // 0.06), the irises (0.15) and the grazing sides of the head are below the
+  // threshold by design: measured 94.1% valid, bound 93%.
+  EXPECT_GT(valid_fraction, c.scene == "face" ? 0.93 : 0.96);
 }
 
 std::vector<Case> AllCases() {

@@ -1,0 +1,135 @@
+#include "pipeline/sim/rig_simulator.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "pipeline/sim/default_rig.h"
+
+namespace articula::sim {
+
+namespace {
+
+uint64_t Mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorOptions& options_in,
+                                                             const Performance* performance) {
+  RigSimulatorOptions options = options_in;
+  if (options.calibration.camera_size.empty()) options.calibration = DefaultRigCalibration();
+  if (Status s = options.calibration.Validate(); !s) return Status::Error("rig calibration: " + s.message());
+  if (!(options.frame_rate_hz > 0 && options.frame_rate_hz <= 10000))
+    return Status::Error("frame rate must be in (0, 10000] Hz");
+  if (!(options.projector_defocus_px >= 0 && options.projector_defocus_px <= 20))
+    return Status::Error("projector defocus must be 0-20 projector pixels");
+  const RenderOptions& r = options.render;
+  if (!(r.read_noise >= 0 && r.shot_noise >= 0 && r.ambient >= 0 && r.projector_gain > 0 && r.gamma > 0))
+    return Status::Error("render options: noise and ambient must be >= 0, gain and gamma > 0");
+  options.codec.projector_size = options.calibration.projector_size;
+  if (!performance) return Status::Error("no performance to film");
+  std::unique_ptr<RigSimulator> sim(new RigSimulator(options, performance));
+  auto codec = codec::CreateCodec(options.codec);
+  if (!codec) return Status::Error(codec.message());
+  for (const cv::Mat1b& p : (*codec)->GeneratePatterns()) {
+    cv::Mat1b blurred;
+    if (options.projector_defocus_px > 0)
+      cv::GaussianBlur(p, blurred, cv::Size(), options.projector_defocus_px, options.projector_defocus_px,
+                       cv::BORDER_REPLICATE);
+    else
+      blurred = p.clone();
+    sim->patterns_.push_back(blurred);
+  }
+  return sim;
+}
+
+RigSimulator::RigSimulator(const RigSimulatorOptions& options, const Performance* performance)
+    : options_(options), performance_(performance), builder_(head_) {
+  renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
+  truth_renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
+}
+
+int64_t RigSimulator::FrameTimeNs(uint64_t index) const {
+  return options_.start_time_ns + std::llround(static_cast<double>(index) * 1e9 / options_.frame_rate_hz);
+}
+
+int64_t RigSimulator::GroupTimeNs(uint64_t group) const {
+  const uint64_t n = patterns_.size();
+  return FrameTimeNs(group * n + n / 2);
+}
+
+std::shared_ptr<const HeightMap> RigSimulator::KeyMap(int64_t group) {
+  auto it = key_maps_.find(group);
+  if (it != key_maps_.end()) return it->second;
+  // Groups come in order: keep the last few.
+  while (key_maps_.size() > 3) key_maps_.erase(key_maps_.begin());
+  const double t = std::max<int64_t>(0, group) == group ? (GroupTimeNs(group) - options_.start_time_ns) * 1e-9 : 0.0;
+  auto map = builder_.Build(performance_->At(t).head);
+  key_maps_[group] = map;
+  return map;
+}
+
+HeadFrameScene RigSimulator::Scene(const ScenePose& pose, std::shared_ptr<const HeightMap> map) const {
+  HeadFrameScene scene;
+  scene.head.map = std::move(map);
+  scene.head.cam_from_head_rotation = pose.cam_from_head_rotation;
+  scene.head.cam_from_head_translation_mm = pose.cam_from_head_translation_mm;
+  scene.wall_z_mm = options_.wall_z_mm;
+  return scene;
+}
+
+void RigSimulator::RenderFrame(uint64_t index, CameraFrame* frame) {
+  const int n = pattern_count(), m = n / 2;
+  const int64_t g = static_cast<int64_t>(index / n);
+  const int j = static_cast<int>(index % n);
+  std::shared_ptr<const HeightMap> map;
+  double t = 0;
+  if (!options_.motion_within_group || j == m) {
+    map = KeyMap(g);
+    t = (GroupTimeNs(g) - options_.start_time_ns) * 1e-9;
+  } else {
+    t = (FrameTimeNs(index) - options_.start_time_ns) * 1e-9;
+    if (j < m)
+      map = LerpHeightMap(*KeyMap(g - 1), *KeyMap(g), static_cast<double>(j - m + n) / n);
+    else
+      map = LerpHeightMap(*KeyMap(g), *KeyMap(g + 1), static_cast<double>(j - m) / n);
+  }
+  const HeadFrameScene scene = Scene(performance_->At(t), map);
+  renderer_->Render(scene, patterns_[j], Mix(options_.seed ^ Mix(index)), &frame->image);
+  frame->sequence = index;
+  frame->pattern_index = j;
+  frame->sensor_time_ns = FrameTimeNs(index);
+  frame->host_time_ns = frame->sensor_time_ns + options_.host_latency_ns +
+                        static_cast<int64_t>(Mix(options_.seed * 31 + index) % 100000);
+}
+
+void RigSimulator::RenderTruth(uint64_t group, GroupTruth* truth) {
+  const double t = (GroupTimeNs(group) - options_.start_time_ns) * 1e-9;
+  truth->group = group;
+  truth->time_ns = GroupTimeNs(group);
+  truth->pose = performance_->At(t);
+  const HeadFrameScene scene = Scene(truth->pose, KeyMap(static_cast<int64_t>(group)));
+  truth_renderer_->RenderTruth(scene, &truth->truth);
+  const cv::Matx33d& k = options_.calibration.camera_matrix;
+  const cv::Mat3f& points = truth->truth.truth.points_mm;
+  truth->markers.clear();
+  for (const cv::Vec2d& m : head_.markers()) {
+    MarkerTruth mt;
+    const cv::Vec3d h = head_.SkinToHead(m, truth->pose.head);
+    mt.point_mm = truth->pose.cam_from_head_rotation * h + truth->pose.cam_from_head_translation_mm;
+    mt.pixel = cv::Point2d(k(0, 0) * mt.point_mm[0] / mt.point_mm[2] + k(0, 2), k(1, 1) * mt.point_mm[1] / mt.point_mm[2] + k(1, 2));
+    const int px = static_cast<int>(std::lround(mt.pixel.x)), py = static_cast<int>(std::lround(mt.pixel.y));
+    // Visible when the surface the camera sees at the marker's pixel is the
+    // marker (within a pixel's footprint, ~0.5 mm, plus the map's sampling).
+    if (px >= 0 && py >= 0 && px < points.cols && py < points.rows)
+      mt.visible = cv::norm(cv::Vec3d(points(py, px)) - mt.point_mm) < 1.0;
+    truth->markers.push_back(mt);
+  }
+}
+
+}  // namespace articula::sim

@@ -1,0 +1,95 @@
+// The virtual rig: a 200 Hz camera filming the talking head while the
+// projector cycles through the codec's patterns, frame by frame, with the
+// ground truth of every 3D frame (pattern group).
+//
+// Time: camera frame i is exposed at start + i / rate. Group g holds frames
+// g N .. g N + N - 1 (N the codec's pattern count); its reference instant,
+// the time of its ground truth, is that of its middle frame g N + N / 2.
+//
+// Motion within a group: the rigid head pose is evaluated at every frame's
+// own time. The face's shape (articulation, lids) is sampled at the groups'
+// reference instants (40 Hz for 5 patterns) and interpolated between them
+// for the frames in between (LerpHeightMap): speech moves the face at under
+// 15 Hz, so the interpolation's error, a T^2 / 8 for an acceleration a over
+// T = 25 ms, stays under 0.1 mm for the lips' ~1 m/s^2. With
+// motion_within_group false every frame of a group shows the head as it is
+// at the group's reference instant (the static-group control).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/codec/codec_factory.h"
+#include "pipeline/core/calibration.h"
+#include "pipeline/core/camera_frame.h"
+#include "pipeline/core/status.h"
+#include "pipeline/sim/head_height_map.h"
+#include "pipeline/sim/head_renderer.h"
+#include "pipeline/sim/performance.h"
+
+namespace articula::sim {
+
+struct RigSimulatorOptions {
+  Calibration calibration;       // empty camera_size: DefaultRigCalibration()
+  codec::CodecOptions codec;     // projector_size is taken from the calibration
+  RenderOptions render;
+  double frame_rate_hz = 200;
+  bool motion_within_group = true;
+  double wall_z_mm = 680;
+  // Projector defocus: the patterns are blurred by a Gaussian of this sigma
+  // (projector pixels) before they are projected.
+  double projector_defocus_px = 1.0;
+  int64_t start_time_ns = 0;
+  int64_t host_latency_ns = 1'500'000;  // camera to host, plus 0-100 us jitter
+  uint64_t seed = 1;
+};
+
+struct MarkerTruth {
+  cv::Vec3d point_mm;  // camera frame
+  cv::Point2d pixel;   // on the pinhole grid of Kc
+  bool visible = false;
+};
+
+struct GroupTruth {
+  uint64_t group = 0;
+  int64_t time_ns = 0;      // the reference instant
+  ScenePose pose;
+  HeadTruth truth;
+  std::vector<MarkerTruth> markers;  // in HeadModel::markers() order
+};
+
+class RigSimulator {
+ public:
+  static Expected<std::unique_ptr<RigSimulator>> Create(const RigSimulatorOptions& options,
+                                                        const Performance* performance);
+  int pattern_count() const { return static_cast<int>(patterns_.size()); }
+  const Calibration& calibration() const { return options_.calibration; }
+  const codec::CodecOptions& codec() const { return options_.codec; }
+  const HeadModel& head() const { return head_; }
+  int64_t FrameTimeNs(uint64_t index) const;
+  int64_t GroupTimeNs(uint64_t group) const;
+
+  // Camera frame `index`; fastest when called in order (warm starts).
+  void RenderFrame(uint64_t index, CameraFrame* frame);
+  // The ground truth of group `group` at its reference instant.
+  void RenderTruth(uint64_t group, GroupTruth* truth);
+
+ private:
+  RigSimulator(const RigSimulatorOptions& options, const Performance* performance);
+  std::shared_ptr<const HeightMap> KeyMap(int64_t group);
+  HeadFrameScene Scene(const ScenePose& pose, std::shared_ptr<const HeightMap> map) const;
+
+  RigSimulatorOptions options_;
+  const Performance* performance_;
+  HeadModel head_;
+  HeightMapBuilder builder_;
+  std::vector<cv::Mat1b> patterns_;  // defocused
+  std::unique_ptr<HeadRenderer> renderer_, truth_renderer_;
+  std::map<int64_t, std::shared_ptr<const HeightMap>> key_maps_;
+};
+
+}  // namespace articula::sim

@@ -1,0 +1,143 @@
+// The virtual rig end to end: simulated groups of a speaking face are
+// decoded and triangulated by the pipeline and scored against the rig's
+// ground truth, for the default codec and for gray and ps2x3, with the head
+// moving within each group and with each group frozen (the control).
+//
+// Bounds. The RMS point error over valid pixels that are lit and away from
+// discontinuities must match the per-pixel prediction from the simulated
+// camera noise (tests/support/noise_bound.h; derivation in
+// tests/triangulate/roundtrip_test.cc) within 15% for frozen groups (second
+// order terms and the RMS's sampling; measured 1-6%) and 25% with motion
+// (the head moves up to ~0.1 mm and the lips up to ~1 mm between a group's
+// frames and its reference instant; measured 3-13%). Pixels beyond 6 sigma
+// are outliers, counted by the 5 mm rule instead. At least 98% of those lit,
+// clean pixels are valid (the mask rejects low modulation: irises, the
+// mouth's cavity and grazing flanks; measured 98.5% for the phase codecs).
+// Under 0.5% of valid pixels may be off by more than 5 mm; where they are
+// (material, and whether at a discontinuity) is printed.
+#include <cmath>
+#include <map>
+#include <string>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/codec/codec_factory.h"
+#include "pipeline/sim/rig_simulator.h"
+#include "pipeline/triangulate/triangulator.h"
+#include "tests/support/noise_bound.h"
+
+namespace articula::sim {
+namespace {
+
+// Festival's phone timeline (festvox kal_diphone) for Harvard sentence 1,
+// "The birch canoe slid on the smooth planks.": phone and end time (s).
+std::vector<speech::Phone> Phones() {
+  const std::pair<const char*, double> ends[] = {
+      {"pau", 0.220}, {"dh", 0.257}, {"ax", 0.301}, {"b", 0.411},  {"er", 0.505}, {"ch", 0.606}, {"k", 0.706},
+      {"ax", 0.736},  {"n", 0.799},  {"uw", 0.923}, {"s", 1.033},  {"l", 1.084},  {"ih", 1.152}, {"d", 1.186},
+      {"aa", 1.286},  {"n", 1.347},  {"dh", 1.368}, {"ax", 1.438}, {"s", 1.547},  {"m", 1.600},  {"uw", 1.712},
+      {"dh", 1.741},  {"p", 1.856},  {"l", 1.923},  {"ae", 2.135}, {"ng", 2.219}, {"k", 2.354},  {"s", 2.561},
+      {"pau", 3.009}};
+  std::vector<speech::Phone> phones;
+  double t = 0;
+  for (const auto& [name, end] : ends) {
+    phones.push_back({name, t, end});
+    t = end;
+  }
+  return phones;
+}
+
+struct Score {
+  int clean = 0, clean_valid = 0, valid = 0, far = 0;
+  double sum_e2 = 0, sum_pred2 = 0;
+  int n = 0;
+  std::map<std::string, int> far_where;
+};
+
+using Param = std::tuple<std::string, bool>;
+
+class RigAccuracy : public ::testing::TestWithParam<Param> {};
+
+TEST_P(RigAccuracy, DepthAgainstGroundTruth) {
+  const auto& [codec_name, motion] = GetParam();
+    const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  RigSimulatorOptions options;
+  options.codec.name = codec_name;
+  options.motion_within_group = motion;
+  options.seed = 11;
+  auto sim = RigSimulator::Create(options, &performance);
+  ASSERT_TRUE(sim) << sim.message();
+  auto codec = codec::CreateCodec((*sim)->codec());
+  ASSERT_TRUE(codec);
+  auto tri = Triangulator::Create((*sim)->calibration());
+  ASSERT_TRUE(tri);
+  testing::NoiseBound bound((*sim)->calibration(), codec_name, options.render);
+  const int n = (*sim)->pattern_count();
+  // Groups spread over the sentence: reference instants 0.3 s apart from
+  // 0.25 s (the first word) on.
+  const int groups = n > 6 ? 6 : 8;
+  Score s;
+  for (int g = 0; g < groups; ++g) {
+    const uint64_t group = static_cast<uint64_t>(std::lround((0.25 + 0.3 * g) * options.frame_rate_hz / n));
+    std::vector<cv::Mat> frames;
+    for (int j = 0; j < n; ++j) {
+      CameraFrame f;
+      (*sim)->RenderFrame(group * n + j, &f);
+      frames.push_back(f.image);
+    }
+    GroupTruth truth;
+    (*sim)->RenderTruth(group, &truth);
+    codec::DecodedGroup decoded;
+    ASSERT_TRUE((*codec)->Decode(frames, &decoded));
+    DepthField depth;
+    ASSERT_TRUE(tri->Triangulate(&decoded, &depth));
+    bound.Prepare(depth);
+    const GroundTruth& gt = truth.truth.truth;
+    for (int y = 0; y < depth.height(); ++y)
+      for (int x = 0; x < depth.width(); ++x) {
+        const bool clean = gt.lit(y, x) && !gt.edge(y, x);
+        s.clean += clean;
+        if (!depth.valid(y, x)) continue;
+        ++s.valid;
+        s.clean_valid += clean;
+        const double e = cv::norm(cv::Vec3d(depth.points_mm(y, x)) - cv::Vec3d(gt.points_mm(y, x)));
+        if (e > 5) {
+          ++s.far;
+          const char* names[] = {"wall", "skin", "lip", "marker", "eye", "iris", "teeth", "tongue", "cavity"};
+          s.far_where[std::string(names[truth.truth.material(y, x)]) + (gt.edge(y, x) ? "/edge" : "")]++;
+        }
+        if (!clean) continue;
+        const double sigma = bound.Sigma(y, x);
+        if (!std::isfinite(sigma) || e > 6 * sigma) continue;
+        s.sum_e2 += e * e;
+        s.sum_pred2 += sigma * sigma;
+        ++s.n;
+      }
+  }
+  const double rms = std::sqrt(s.sum_e2 / s.n), predicted = std::sqrt(s.sum_pred2 / s.n);
+  std::string where;
+  for (const auto& [k, v] : s.far_where) where += " " + k + ":" + std::to_string(v);
+  std::printf("%-6s motion %-3s rms %.3f mm predicted %.3f  valid %.2f%% of lit clean  >5mm %.3f%% (%s )\n",
+              codec_name.c_str(), motion ? "on" : "off", rms, predicted, 100.0 * s.clean_valid / s.clean,
+              100.0 * s.far / s.valid, where.c_str());
+  ASSERT_GT(s.n, 200000);
+  EXPECT_LT(rms, (motion ? 1.25 : 1.15) * predicted);
+  EXPECT_GE(s.clean_valid, 0.98 * s.clean);
+  EXPECT_LT(s.far, 0.005 * s.valid);
+  if (codec_name == "ps3+2") {
+    EXPECT_LT(predicted, 0.45);  // the rig's design: well under 0.5 mm
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Codecs, RigAccuracy,
+                         ::testing::Combine(::testing::Values("ps3+2", "gray", "ps2x3"), ::testing::Bool()),
+                         [](const auto& info) {
+                           std::string name = std::get<0>(info.param) + (std::get<1>(info.param) ? "_moving" : "_static");
+                           for (char& ch : name)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace articula::sim
