@@ -1,5 +1,8 @@
-# Frame and trigger sources behind drivers/frame_source.h. Only the interface
-# exists so far; v4l2/, usb_trigger/, replay/ and sim/ arrive with their issues.
+# Frame and trigger sources behind drivers/frame_source.h. sim/ is the
+# virtual rig; v4l2/, usb_trigger/ and replay/ arrive with their issues.
 add_library(articula_drivers INTERFACE)
 target_include_directories(articula_drivers INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_drivers INTERFACE articula_core)
+
+add_library(articula_driver_sim STATIC sim/sim_frame_source.cc)
+target_link_libraries(articula_driver_sim PUBLIC articula_drivers articula_sim articula_io)

@@ -7,5 +7,6 @@ namespace articula::cli {
 int ReconstructCommand(int argc, char** argv);  // argv[0] is "reconstruct"
 int DemoCommand(int argc, char** argv);
 int InspectCommand(int argc, char** argv);  // argv[0] is "inspect"
+int SimulateCommand(int argc, char** argv);  // argv[0] is "simulate"
 
 }  // namespace articula::cli

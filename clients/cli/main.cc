@@ -13,6 +13,8 @@ void Usage(FILE* to) {
                "commands:\n"
                "  reconstruct  --calibration FILE --codec NAME [codec options] -o OUT [-o OUT2 ...] IMAGE...\n"
                "               one pattern group to .pcd / .ply / .png\n"
+               "  simulate     (--text \"...\" | --sentences FILE) [--seconds S] [--seed N] [--codec NAME]\n"
+               "               [--ground-truth DIR] -o SESSION.mcap   a session of the virtual rig\n"
                "  inspect      SESSION.mcap [--json]   channels, counts, duration, frame rate, gaps, rig\n"
                "  demo         [--shared DIR] -o DIR   render, reconstruct and picture the built-in scene\n"
                "               (and the SLStudio skull when DIR/data/slstudio exists)\n\n"
@@ -30,6 +32,7 @@ int main(int argc, char** argv) {
   try {
     if (std::strcmp(cmd, "reconstruct") == 0) return articula::cli::ReconstructCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "demo") == 0) return articula::cli::DemoCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "simulate") == 0) return articula::cli::SimulateCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "inspect") == 0) return articula::cli::InspectCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "--help") == 0 || std::strcmp(cmd, "-h") == 0 || std::strcmp(cmd, "help") == 0) {
       Usage(stdout);

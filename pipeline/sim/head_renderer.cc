@@ -249,6 +249,7 @@ void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
   gt.primitive.create(size);
   truth->material.create(size);
   truth->surface_xy.create(size);
+  truth->albedo.create(size);
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < size.width; ++x) {
@@ -257,6 +258,7 @@ void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
         gt.lit(y, x) = p.lit ? 255 : 0;
         gt.primitive(y, x) = p.on_head ? 1 : 0;
         truth->material(y, x) = static_cast<uint8_t>(p.material);
+        truth->albedo(y, x) = static_cast<float>(p.albedo);
         const bool skin = p.material == Material::kSkin || p.material == Material::kLip || p.material == Material::kMarker;
         truth->surface_xy(y, x) = skin ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
       }

@@ -33,6 +33,7 @@ struct HeadTruth {
   GroundTruth truth;
   cv::Mat1b material;   // sim::Material, kNone on the wall
   cv::Mat2f surface_xy; // NaN off the skin and lips
+  cv::Mat1f albedo;
 };
 
 class HeadRenderer {

@@ -130,6 +130,34 @@ TEST_P(RigAccuracy, DepthAgainstGroundTruth) {
   }
 }
 
+// Markers: the truth's surface coordinates at a visible marker's pixel are
+// the marker's own material coordinates (the correspondence is exact up to a
+// pixel's footprint, 0.42 mm at 500 mm, and the marker is 3 mm across), and
+// a frontal face shows nearly all of them to the camera (visibility is the
+// camera's; a marker in a projector shadow is still visible).
+TEST(RigSimulator, MarkersAndSurfaceCoordinates) {
+  const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  auto sim = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  ASSERT_TRUE(sim) << sim.message();
+  for (uint64_t group : {10u, 60u}) {
+    GroupTruth t;
+    (*sim)->RenderTruth(group, &t);
+    ASSERT_EQ(t.markers.size(), (*sim)->head().markers().size());
+    int visible = 0;
+    for (size_t i = 0; i < t.markers.size(); ++i) {
+      const MarkerTruth& m = t.markers[i];
+      if (!m.visible) continue;
+      ++visible;
+      const int x = static_cast<int>(std::lround(m.pixel.x)), y = static_cast<int>(std::lround(m.pixel.y));
+      const cv::Vec2f xy = t.truth.surface_xy(y, x);
+      EXPECT_LT(cv::norm(cv::Vec2d(xy) - (*sim)->head().markers()[i]), 1.0) << "marker " << i;
+      EXPECT_EQ(t.truth.material(y, x), static_cast<uint8_t>(Material::kMarker)) << "marker " << i;
+    }
+    EXPECT_GE(visible, 44) << "group " << group;
+    EXPECT_EQ(t.time_ns, (*sim)->FrameTimeNs(group * 5 + 2));
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Codecs, RigAccuracy,
                          ::testing::Combine(::testing::Values("ps3+2", "gray", "ps2x3"), ::testing::Bool()),
                          [](const auto& info) {

@@ -1,0 +1,38 @@
+// The virtual rig behind the FrameSource interface: camera frames of a
+// RigSimulator in sensor order, with the projector trigger of each, either
+// as fast as they render (offline) or paced to the sensor clock (what the
+// daemon will see from a live camera).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+
+#include "drivers/frame_source.h"
+#include "pipeline/io/session.h"
+#include "pipeline/sim/rig_simulator.h"
+
+namespace articula::drivers {
+
+struct SimFrameSourceOptions {
+  uint64_t frame_count = 0;  // frames to deliver; the source then ends
+  bool paced = false;        // deliver no earlier than each frame's sensor time
+};
+
+class SimFrameSource final : public FrameSource {
+ public:
+  SimFrameSource(sim::RigSimulator* simulator, const SimFrameSourceOptions& options);
+  Status Next(CameraFrame* frame) override;
+  // The trigger that showed the last delivered frame's pattern.
+  const io::TriggerEvent& last_trigger() const { return trigger_; }
+  uint64_t delivered() const { return next_; }
+
+ private:
+  sim::RigSimulator* simulator_;
+  SimFrameSourceOptions options_;
+  uint64_t next_ = 0;
+  io::TriggerEvent trigger_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace articula::drivers
