@@ -8,6 +8,7 @@
 #include "pipeline/sim/analytic_scene.h"
 #include "pipeline/sim/default_rig.h"
 #include "pipeline/sim/head_renderer.h"
+#include "pipeline/sim/rig_simulator.h"
 #include "pipeline/speech/coarticulation.h"
 
 namespace articula::sim {
@@ -66,6 +67,47 @@ void BM_HeadHeightMapBuilder(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_HeadHeightMapBuilder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The whole virtual rig per camera frame, as `articula simulate` runs it:
+// Festival-timed speech (a fixed phone list here), blinks and sway, 40 Hz
+// reference instants traced exactly and the frames between interpolated.
+// Second argument 1: with the ground truth of every 3D frame.
+void BM_RigSimulatorFrame(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  std::vector<speech::Phone> phones;
+  const char* names[] = {"pau", "dh", "ax", "b", "er", "ch", "k", "ax", "n", "uw", "s", "l", "ih", "d", "aa", "n", "pau"};
+  double t = 0;
+  for (const char* n : names) {
+    phones.push_back({n, t, t + 0.09});
+    t += 0.09;
+  }
+  const Performance performance(speech::Coarticulation(phones, speech::CoarticulationOptions()), HeadMotionOptions(), 1);
+  auto sim = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  if (!sim) {
+    state.SkipWithError(sim.message().c_str());
+    return;
+  }
+  CameraFrame frame;
+  uint64_t index = 0;
+  int64_t traced = 0;
+  const int n = (*sim)->pattern_count();
+  for (auto _ : state) {
+    (*sim)->RenderFrame(index, &frame);
+    if (state.range(1) && frame.pattern_index == n - 1) {
+      GroupTruth truth;
+      (*sim)->RenderTruth(index / n, &truth);
+      benchmark::DoNotOptimize(truth.truth.truth.points_mm.data);
+    }
+    traced += (*sim)->traced_pixels();
+    ++index;
+    if (index >= 300) index = 0;  // stay within the phones (1.5 s)
+    benchmark::DoNotOptimize(frame.image.data);
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  // Pixels of in-between frames traced exactly (edges passing), per frame.
+  state.counters["traced_px"] = static_cast<double>(traced) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_RigSimulatorFrame)->Args({1, 0})->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace articula::sim

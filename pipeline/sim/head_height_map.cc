@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include <opencv2/imgproc.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -27,16 +28,22 @@ bool HeightMap::DepthAndGradient(double x, double y, double* out, double* zx, do
 }
 
 cv::Vec3d HeightMap::Normal(double x, double y) const {
-  double zx0 = 0, zx1 = 0, zy0 = 0, zy1 = 0;
-  const double e = step_mm;
-  if (Depth(x - e, y, &zx0) && Depth(x + e, y, &zx1) && Depth(x, y - e, &zy0) && Depth(x, y + e, &zy1))
-    return cv::normalize(cv::Vec3d((zx1 - zx0) / (2 * e), (zy1 - zy0) / (2 * e), -1.0));
+  double z = 0, zx = 0, zy = 0;
+  if (DepthAndGradient(x, y, &z, &zx, &zy)) return cv::normalize(cv::Vec3d(zx, zy, -1.0));
   return cv::Vec3d(0, 0, -1);
 }
 
+double HeightMap::SlopeBound(double x, double y) const {
+  const int c = static_cast<int>(std::floor((x - x0) / (step_mm * kSlopeTile)));
+  const int r = static_cast<int>(std::floor((y - y0) / (step_mm * kSlopeTile)));
+  if (c < 0 || r < 0 || c >= slope_bound.cols || r >= slope_bound.rows) return std::numeric_limits<double>::infinity();
+  return slope_bound(r, c);
+}
+
 void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
-  const int c = std::clamp(static_cast<int>(std::lround((x - x0) / step_mm)), 0, z.cols - 1);
-  const int r = std::clamp(static_cast<int>(std::lround((y - y0) / step_mm)), 0, z.rows - 1);
+  // Nearest sample (the clamp keeps the +0.5 truncation a rounding).
+  const int c = std::clamp(static_cast<int>(std::max((x - x0) / step_mm + 0.5, 0.0)), 0, z.cols - 1);
+  const int r = std::clamp(static_cast<int>(std::max((y - y0) / step_mm + 0.5, 0.0)), 0, z.rows - 1);
   *a = albedo(r, c);
   *m = static_cast<Material>(material(r, c));
   *xy = cv::Vec2d(material_xy(r, c)[0], material_xy(r, c)[1]);
@@ -85,12 +92,32 @@ void SampleRows(const HeadModel& head, const HeadPose& pose, int r0, int r1, Hei
   });
 }
 
+// Depth range and slope bounds of a sampled map.
 void UpdateRange(HeightMap* map) {
   double lo = 0, hi = 0;
   cv::Mat1b finite = map->z == map->z;  // NaN != NaN
   cv::minMaxLoc(map->z, &lo, &hi, nullptr, nullptr, finite);
   map->z_min = static_cast<float>(lo);
   map->z_max = static_cast<float>(hi);
+  // Within a bilinear cell |grad z| is at most the hypotenuse of its
+  // steepest x and y edges; a cell with a hole is not surface.
+  const int t = HeightMap::kSlopeTile;
+  const int tiles_c = (map->z.cols - 1 + t - 1) / t, tiles_r = (map->z.rows - 1 + t - 1) / t;
+  cv::Mat1f tile(tiles_r, tiles_c, 0.0f);
+  const float inv = static_cast<float>(1.0 / map->step_mm);
+  for (int r = 0; r + 1 < map->z.rows; ++r) {
+    const float* z0 = map->z.ptr<float>(r);
+    const float* z1 = map->z.ptr<float>(r + 1);
+    float* out = tile.ptr<float>(r / t);
+    for (int c = 0; c + 1 < map->z.cols; ++c) {
+      const float gx = std::max(std::abs(z0[c + 1] - z0[c]), std::abs(z1[c + 1] - z1[c]));
+      const float gy = std::max(std::abs(z1[c] - z0[c]), std::abs(z1[c + 1] - z0[c + 1]));
+      const float g = std::sqrt(gx * gx + gy * gy) * inv;  // NaN next to a hole: ignored by the max
+      if (g > out[c / t]) out[c / t] = g;
+    }
+  }
+  const int reach = static_cast<int>(std::ceil(HeightMap::kSlopeReachMm / (map->step_mm * t)));
+  cv::dilate(tile, map->slope_bound, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 2 * reach + 1)));
 }
 
 }  // namespace

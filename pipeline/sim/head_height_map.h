@@ -19,13 +19,20 @@ struct HeightMap {
   cv::Mat1b material;                     // sim::Material
   cv::Mat2f material_xy;
   float z_min = 0, z_max = 0;
+  // Per 2 mm tile, the steepest slope |grad z| of any surface cell within
+  // kSlopeReachMm of the tile: a Lipschitz bound renderers use to prove that
+  // no nearer part of the surface hides a point (see HeadRenderer).
+  static constexpr int kSlopeTile = 4;          // samples per tile side
+  static constexpr double kSlopeReachMm = 12;
+  cv::Mat1f slope_bound;
+  double SlopeBound(double x, double y) const;
 
   // Bilinear depth at (x, y); false outside the map or next to a hole.
   bool Depth(double x, double y, double* z_out) const;
   // The same with the bilinear patch's gradient (dz/dx, dz/dy).
   bool DepthAndGradient(double x, double y, double* z_out, double* zx, double* zy) const;
-  // Unit surface normal (head frame, pointing at the camera side, -z) from
-  // central differences one sample apart; (0, 0, -1) where they fall off the map.
+  // Unit surface normal (head frame, pointing at the camera side, -z) of the
+  // bilinear surface at (x, y); (0, 0, -1) off the map.
   cv::Vec3d Normal(double x, double y) const;
   // Nearest sample's albedo and material.
   void Surface(double x, double y, double* albedo, Material* material, cv::Vec2d* material_xy) const;

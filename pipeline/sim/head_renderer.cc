@@ -1,6 +1,8 @@
 #include "pipeline/sim/head_renderer.h"
 
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -14,7 +16,9 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
-constexpr int kGaussBits = 20;
+// 2^16 standard normal values (256 KB, cache-resident), indexed by a
+// per-pixel hash: a 1/65536 quantisation of the distribution.
+constexpr int kGaussBits = 16;
 
 inline uint64_t SplitMix(uint64_t& x) {
   uint64_t z = (x += 0x9E3779B97F4A7C15ull);
@@ -38,12 +42,15 @@ HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) :
     for (int x = 0; x < size.width; ++x) pinhole_rays_.push_back(kinv * cv::Vec3d(x, y, 1.0));
   truth_s_ = cv::Mat1f(size, kNaN);
   projector_centre_ = c.ProjectorCentreInCam();
+  read_var_ = static_cast<float>(options.read_noise * options.read_noise);
+  shot_ = static_cast<float>(options.shot_noise);
   depth_.create(size);
   clean_.create(size);
   head_s_ = cv::Mat1f(size, kNaN);
   shadow_.create((c.projector_size.height + shadow_scale_ - 1) / shadow_scale_,
                  (c.projector_size.width + shadow_scale_ - 1) / shadow_scale_);
   shadow_s_ = cv::Mat1f(shadow_.size(), kNaN);
+  shadow_s_prev_ = cv::Mat1f(shadow_.size(), kNaN);
   std::mt19937_64 rng(12345);
   std::normal_distribution<float> g(0.0f, 1.0f);
   gauss_.resize(size_t{1} << kGaussBits);
@@ -92,9 +99,17 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
   }
   // Newton can land on a surface hidden behind a nearer one (the cheek behind
   // the nose's flank): look back along the ray; if it was already behind the
-  // surface, march from the slab's front to the first crossing.
+  // surface, march from the slab's front to the first crossing. No look back
+  // is needed where the surface around the hit is too flat to reach the ray:
+  // 30 mm back along the ray lies within lateral * 30 mm (< kSlopeReachMm)
+  // of the hit, where the surface stays above z_hit - K * lateral * depth,
+  // behind the ray while K * lateral < 1 (K the map's slope bound there).
+  const double lateral = std::sqrt(d[0] * d[0] + d[1] * d[1]) / std::abs(d[2]);
   bool occluded = !converged;
-  if (converged)
+  const cv::Vec3d p_hit = o + s * d;
+  const bool provably_clear = converged && lateral * 30 < HeightMap::kSlopeReachMm &&
+                              map.SlopeBound(p_hit[0], p_hit[1]) * lateral < 0.9;
+  if (converged && !provably_clear)
     for (double back : {1.0, 3.0, 7.0, 15.0, 30.0}) {
       double bv = 0, bdv = 0, bx = 0, by = 0;
       if (f(s - back / len, &bv, &bdv, &bx, &by) && bv >= 0) {
@@ -110,7 +125,6 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     constexpr double kMaxSlope = 8.0;  // the face's limb reaches ~7.3 where it ends
     double front = (map.z_min - 1 - o[2]) / d[2], end = (map.z_max + 1 - o[2]) / d[2];
     if (front > end) std::swap(front, end);
-    const double lateral = std::hypot(d[0], d[1]) / std::abs(d[2]);
     const double min_step = 0.2 / len;
     double prev = front, pv = -1, pdv = 0, px = 0, py = 0;
     bool pok = f(prev, &pv, &pdv, &px, &py);
@@ -142,8 +156,8 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     if (!found) return false;
   }
   *s_out = s;
-  const cv::Vec3d p = o + s * d;
-  *normal = map.Normal(p[0], p[1]);
+  // The last evaluation was at s: its gradient is the bilinear surface's.
+  *normal = cv::normalize(cv::Vec3d(zx, zy, -1.0));
   return true;
 }
 
@@ -161,7 +175,10 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
         const cv::Vec3d d_h = rt * (cam_from_proj * rp);
         double s = 0;
         cv::Vec3d n;
-        if (HitHead(head, o_h, d_h, shadow_s_(r, col), &s, &n)) {
+        const float s1 = shadow_s_(r, col), s0 = shadow_s_prev_(r, col);
+        shadow_s_prev_(r, col) = s1;
+        const float warm = std::isnan(s0) ? s1 : 2 * s1 - s0;  // extrapolated, as for camera rays
+        if (HitHead(head, o_h, d_h, warm, &s, &n)) {
           shadow_(r, col) = static_cast<float>(s);  // rp.z = 1: s is the projector-frame depth
           shadow_s_(r, col) = static_cast<float>(s);
         } else {
@@ -172,7 +189,8 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
   });
 }
 
-HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, const cv::Vec3d& d, float* s_warm) const {
+HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d,
+                                               float* s_warm) const {
   const Calibration& c = calibration_;
   const PlacedHead& head = scene.head;
   const cv::Matx33d& rt = head_from_cam_;
@@ -200,21 +218,36 @@ HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, cons
   out.v = kp(1, 1) * q[1] / q[2] + kp(1, 2);
   if (out.u < -0.5 || out.v < -0.5 || out.u > c.projector_size.width - 0.5 || out.v > c.projector_size.height - 0.5)
     return out;
-  const int sc = std::clamp(static_cast<int>((out.u + 0.5) / shadow_scale_), 0, shadow_.cols - 1);
-  const int sr = std::clamp(static_cast<int>((out.v + 0.5) / shadow_scale_), 0, shadow_.rows - 1);
+  const int sc = std::clamp(static_cast<int>((out.u + 0.5) / shadow_scale_), 0, shadow.cols - 1);
+  const int sr = std::clamp(static_cast<int>((out.v + 0.5) / shadow_scale_), 0, shadow.rows - 1);
   // Lit unless the head is nearer the projector along this ray (the head
   // never shadows itself within 2 mm of its own depth: the shadow map's
   // coarser sampling).
-  const bool shadowed = out.on_head ? q[2] > shadow_(sr, sc) + 2.0 : std::isfinite(shadow_(sr, sc));
+  const bool shadowed = out.on_head ? q[2] > shadow(sr, sc) + 2.0 : std::isfinite(shadow(sr, sc));
   out.cos_incidence = n_cam.dot(cv::normalize(projector_centre_ - out.point));
   out.lit = !shadowed && out.cos_incidence > 0;
   return out;
 }
 
-void HeadRenderer::BeginFrame(const HeadFrameScene& scene) {
+void HeadRenderer::PlaceHead(const HeadFrameScene& scene) {
   head_from_cam_ = scene.head.cam_from_head_rotation.t();
   camera_in_head_ = head_from_cam_ * (-scene.head.cam_from_head_translation_mm);
+}
+
+void HeadRenderer::BeginFrame(const HeadFrameScene& scene) {
+  PlaceHead(scene);
   RenderShadowMap(scene.head);
+}
+
+uint8_t HeadRenderer::Expose(double value, uint64_t* state) const {
+  const RenderOptions& o = options_;
+  if (o.gamma != 1.0) value = 255.0 * std::pow(std::max(value, 0.0) / 255.0, 1.0 / o.gamma);
+  const uint64_t mask = (uint64_t{1} << kGaussBits) - 1;
+  // PixelVariance, in float.
+  const float v = static_cast<float>(value);
+  const float var = read_var_ + shot_ * std::max(v, 0.0f);
+  const float noisy = v + std::sqrt(var) * gauss_[SplitMix(*state) & mask];
+  return cv::saturate_cast<uint8_t>(noisy);  // rounds to nearest
 }
 
 void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image) {
@@ -222,22 +255,134 @@ void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern,
   BeginFrame(scene);
   image->create(size);
   const RenderOptions& o = options_;
-  const uint64_t mask = (uint64_t{1} << kGaussBits) - 1;
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
       uint64_t state = seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(y) * 0x9E3779B97F4A7C15ull;
       for (int x = 0; x < size.width; ++x) {
-        const PixelSurface p = Trace(scene, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
+        const PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
         depth_(y, x) = static_cast<float>(p.point[2]);
         double value = p.albedo * o.ambient;
         if (p.lit) value += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
-        if (o.gamma != 1.0) value = 255.0 * std::pow(std::max(value, 0.0) / 255.0, 1.0 / o.gamma);
         clean_(y, x) = static_cast<float>(value);
-        const double noisy = value + std::sqrt(PixelVariance(o, value)) * gauss_[SplitMix(state) & mask];
-        (*image)(y, x) = cv::saturate_cast<uint8_t>(std::lround(noisy));
+        (*image)(y, x) = Expose(value, &state);
       }
     }
   });
+}
+
+void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) {
+  const cv::Size size = calibration_.camera_size;
+  BeginFrame(scene);
+  const RenderOptions& o = options_;
+  g->shade.create(size);
+  g->depth.create(size);
+  g->kind.create(size);
+  g->surface_xy.create(size);
+  shadow_.copyTo(g->shadow);
+  if (key_s_prev_.size() != size) key_s_prev_ = cv::Mat1f(size, kNaN);
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < size.width; ++x) {
+        // Warm start extrapolated from the last two calls (smooth motion):
+        // Newton then mostly stops at its first evaluation.
+        const float s1 = head_s_(y, x), s0 = key_s_prev_(y, x);
+        key_s_prev_(y, x) = s1;
+        float warm = std::isnan(s0) ? s1 : 2 * s1 - s0;
+        PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &warm);
+        head_s_(y, x) = warm;
+        g->shade(y, x) = cv::Vec4f(static_cast<float>(p.albedo),
+                                   p.lit ? static_cast<float>(o.projector_gain * p.cos_incidence / 255.0) : 0.0f,
+                                   static_cast<float>(p.u), static_cast<float>(p.v));
+        g->depth(y, x) = static_cast<float>(p.point[2]);
+        g->kind(y, x) = static_cast<uint8_t>(static_cast<int>(p.material) + (p.lit ? 16 : 0));
+        const bool skin = p.material == Material::kSkin || p.material == Material::kLip || p.material == Material::kMarker;
+        g->surface_xy(y, x) = skin ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
+      }
+  });
+}
+
+void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b, double w, const HeadFrameScene& scene,
+                                 const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image) {
+  const cv::Size size = calibration_.camera_size;
+  PlaceHead(scene);
+  image->create(size);
+  if (between_s_.size() != size) between_s_ = cv::Mat1f(size, kNaN);
+  const cv::Mat1f& shadow = w < 0.5 ? a.shadow : b.shadow;
+  const RenderOptions& o = options_;
+  const float ambient = static_cast<float>(o.ambient);
+  const float wf = static_cast<float>(w), vf = 1.0f - wf;
+  // Patterns that vary along columns only (every codec's stripes) are
+  // sampled from one row: SamplePattern's bilinear value is the same.
+  bool columns_only = true;
+  for (int r = 1; r < pattern.rows && columns_only; ++r)
+    columns_only = std::memcmp(pattern.ptr(r), pattern.ptr(0), pattern.cols) == 0;
+  const uint8_t* row0 = pattern.ptr(0);
+  const float last = static_cast<float>(pattern.cols - 1);
+  const int last_cell = std::max(pattern.cols - 2, 0);
+  auto sample = [&](float u, float v) -> float {
+    if (!columns_only) return SamplePattern(pattern, u, v);
+    const float uc = std::clamp(u, 0.0f, last);
+    const int x0 = std::min(static_cast<int>(uc), last_cell);
+    const float f = uc - static_cast<float>(x0);
+    return (1 - f) * row0[x0] + f * row0[std::min(x0 + 1, pattern.cols - 1)];
+  };
+  std::atomic<int64_t> traced{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    int64_t local = 0;
+    for (int y = rows.begin(); y != rows.end(); ++y) {
+      uint64_t state = seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(y) * 0x9E3779B97F4A7C15ull;
+      const cv::Vec4f* a_shade = a.shade.ptr<cv::Vec4f>(y);
+      const cv::Vec4f* b_shade = b.shade.ptr<cv::Vec4f>(y);
+      const float* a_depth = a.depth.ptr<float>(y);
+      const float* b_depth = b.depth.ptr<float>(y);
+      const uint8_t* a_kind = a.kind.ptr<uint8_t>(y);
+      const uint8_t* b_kind = b.kind.ptr<uint8_t>(y);
+      for (int x = 0; x < size.width; ++x) {
+        double value;
+        if (a_kind[x] == b_kind[x] && std::abs(a_depth[x] - b_depth[x]) <= kMaxLerpDepthMm) {
+          const cv::Vec4f& sa = a_shade[x];
+          const cv::Vec4f& sb = b_shade[x];
+          const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
+          float light = ambient;
+          if (gain > 0) light += gain * sample(vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]);
+          value = albedo * light;
+        } else {
+          float& warm = between_s_(y, x);
+          if (std::isnan(warm)) warm = head_s_(y, x);
+          const PixelSurface p = Trace(scene, shadow, rays_[static_cast<size_t>(y) * size.width + x], &warm);
+          value = p.albedo * o.ambient;
+          if (p.lit) value += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
+          ++local;
+        }
+        (*image)(y, x) = Expose(value, &state);
+      }
+    }
+    traced += local;
+  });
+  traced_ = traced;
+}
+
+void HeadRenderer::TruthFromGeometry(const FrameGeometry& g, HeadTruth* truth) const {
+  GroundTruth& gt = truth->truth;
+  const cv::Size size = g.kind.size();
+  gt.points_mm.create(size);
+  gt.lit.create(size);
+  gt.primitive.create(size);
+  truth->material.create(size);
+  truth->albedo.create(size);
+  g.surface_xy.copyTo(truth->surface_xy);
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < size.width; ++x) {
+        const uint8_t kind = g.kind(y, x), material = kind & 15;
+        gt.points_mm(y, x) = cv::Vec3f(g.depth(y, x) * rays_[static_cast<size_t>(y) * size.width + x]);
+        gt.lit(y, x) = kind >= 16 ? 255 : 0;
+        gt.primitive(y, x) = material == static_cast<uint8_t>(Material::kNone) ? 0 : 1;
+        truth->material(y, x) = material;
+        truth->albedo(y, x) = g.shade(y, x)[0];
+      }
+  });
+  MarkEdges(&gt);
 }
 
 void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
@@ -253,7 +398,7 @@ void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < size.width; ++x) {
-        const PixelSurface p = Trace(scene, pinhole_rays_[static_cast<size_t>(y) * size.width + x], &truth_s_(y, x));
+        const PixelSurface p = Trace(scene, shadow_, pinhole_rays_[static_cast<size_t>(y) * size.width + x], &truth_s_(y, x));
         gt.points_mm(y, x) = cv::Vec3f(p.point);
         gt.lit(y, x) = p.lit ? 255 : 0;
         gt.primitive(y, x) = p.on_head ? 1 : 0;

@@ -36,17 +36,45 @@ struct HeadTruth {
   cv::Mat1f albedo;
 };
 
+// What every raw camera pixel sees at one instant: enough to shade any
+// pattern (albedo * (ambient + gain * P(u, v))) and to give the ground truth.
+struct FrameGeometry {
+  cv::Mat4f shade;       // albedo; projector_gain * cos(incidence) / 255 where lit, else 0; u; v
+  cv::Mat1f depth;       // z of the seen point, mm (the ray's z is 1: point = depth * ray)
+  cv::Mat1b kind;        // material + 16 * lit: pixels of another kind are not interpolated
+  cv::Mat2f surface_xy;  // material coordinates, NaN off skin and lips
+  cv::Mat1f shadow;      // the projector-view head depth map of that instant
+};
+
 class HeadRenderer {
  public:
   HeadRenderer(const Calibration& calibration, const RenderOptions& options);
 
   // One camera frame of `pattern`; the noise is drawn from `seed`.
   void Render(const HeadFrameScene& scene, const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image);
-  // Noise-free intensities and per-pixel ray depth (mm along z) of the last frame.
+  // Noise-free intensities and per-pixel ray depth (mm along z) of the last
+  // Render (not RenderBetween).
   const cv::Mat1f& clean() const { return clean_; }
   const cv::Mat1f& depth() const { return depth_; }
   // The scene's ground truth (independent of Render's warm starts).
   void RenderTruth(const HeadFrameScene& scene, HeadTruth* truth);
+
+  // The exact geometry of `scene`, warm-started from the previous call's.
+  void TraceGeometry(const HeadFrameScene& scene, FrameGeometry* out);
+  // A frame a fraction w of the way from instant a to instant b, lit by
+  // `pattern`. Where a pixel sees the same kind of surface at both instants
+  // with depths within kMaxLerpDepthMm, its geometry is interpolated (the
+  // motion is smooth over the 25 ms between them); elsewhere (a surface
+  // edge passing) it is traced exactly in `scene`, the frame's own head,
+  // under the nearer instant's projector shadows.
+  static constexpr double kMaxLerpDepthMm = 3.0;
+  void RenderBetween(const FrameGeometry& a, const FrameGeometry& b, double w, const HeadFrameScene& scene,
+                     const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image);
+  // Pixels RenderBetween traced exactly in its last call.
+  int64_t last_traced_pixels() const { return traced_; }
+  // The ground truth of a geometry traced through a lens without distortion
+  // (its raw grid is the pinhole grid).
+  void TruthFromGeometry(const FrameGeometry& geometry, HeadTruth* truth) const;
 
  private:
   bool HitHead(const PlacedHead& head, const cv::Vec3d& o_h, const cv::Vec3d& d_h, double s_guess, double* s,
@@ -62,8 +90,10 @@ class HeadRenderer {
   };
   // What the camera ray d (camera frame) sees; *s_warm is the head hit
   // parameter of the previous frame (NaN for none), updated.
-  PixelSurface Trace(const HeadFrameScene& scene, const cv::Vec3d& d, float* s_warm) const;
-  void BeginFrame(const HeadFrameScene& scene);
+  PixelSurface Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d, float* s_warm) const;
+  void BeginFrame(const HeadFrameScene& scene);  // the head's placement and shadow map
+  void PlaceHead(const HeadFrameScene& scene);   // the placement only
+  uint8_t Expose(double value, uint64_t* state) const;  // noise, gamma, 8 bits
 
   Calibration calibration_;
   RenderOptions options_;
@@ -73,12 +103,16 @@ class HeadRenderer {
   cv::Mat1f depth_, clean_;          // per camera pixel; depth_ warm-starts the next frame
   cv::Mat1f head_s_;                 // last head hit parameter, NaN for none
   cv::Mat1f shadow_;                 // projector-view head depth (z in projector frame), inf for none
-  cv::Mat1f shadow_s_;
+  cv::Mat1f shadow_s_, shadow_s_prev_;  // warm starts: last two frames
+  cv::Mat1f key_s_prev_;             // TraceGeometry's warm start before head_s_
   int shadow_scale_ = 4;             // projector pixels per shadow map pixel
   std::vector<float> gauss_;         // standard normal table
   cv::Vec3d projector_centre_;       // camera frame
   cv::Matx33d head_from_cam_;        // of the frame being rendered
   cv::Vec3d camera_in_head_;
+  float read_var_ = 0, shot_ = 0;
+  cv::Mat1f between_s_;              // warm starts of RenderBetween's exact traces
+  int64_t traced_ = 0;
 };
 
 }  // namespace articula::sim

@@ -1,5 +1,6 @@
 #include "pipeline/sim/rig_simulator.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -51,7 +52,13 @@ Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorO
 RigSimulator::RigSimulator(const RigSimulatorOptions& options, const Performance* performance)
     : options_(options), performance_(performance), builder_(head_) {
   renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
-  truth_renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
+  pinhole_camera_ = std::all_of(options_.calibration.camera_distortion.begin(),
+                                options_.calibration.camera_distortion.end(), [](double k) { return k == 0; });
+  if (!pinhole_camera_) truth_renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
+}
+
+double RigSimulator::GroupTimeS(int64_t group) const {
+  return group < 0 ? 0.0 : (GroupTimeNs(static_cast<uint64_t>(group)) - options_.start_time_ns) * 1e-9;
 }
 
 int64_t RigSimulator::FrameTimeNs(uint64_t index) const {
@@ -68,10 +75,18 @@ std::shared_ptr<const HeightMap> RigSimulator::KeyMap(int64_t group) {
   if (it != key_maps_.end()) return it->second;
   // Groups come in order: keep the last few.
   while (key_maps_.size() > 3) key_maps_.erase(key_maps_.begin());
-  const double t = std::max<int64_t>(0, group) == group ? (GroupTimeNs(group) - options_.start_time_ns) * 1e-9 : 0.0;
-  auto map = builder_.Build(performance_->At(t).head);
+  auto map = builder_.Build(performance_->At(GroupTimeS(group)).head);
   key_maps_[group] = map;
   return map;
+}
+
+const FrameGeometry& RigSimulator::KeyGeometry(int64_t group) {
+  auto it = key_geometry_.find(group);
+  if (it != key_geometry_.end()) return *it->second;
+  while (key_geometry_.size() > 3) key_geometry_.erase(key_geometry_.begin());
+  auto g = std::make_unique<FrameGeometry>();
+  renderer_->TraceGeometry(Scene(performance_->At(GroupTimeS(group)), KeyMap(group)), g.get());
+  return *(key_geometry_[group] = std::move(g));
 }
 
 HeadFrameScene RigSimulator::Scene(const ScenePose& pose, std::shared_ptr<const HeightMap> map) const {
@@ -87,20 +102,21 @@ void RigSimulator::RenderFrame(uint64_t index, CameraFrame* frame) {
   const int n = pattern_count(), m = n / 2;
   const int64_t g = static_cast<int64_t>(index / n);
   const int j = static_cast<int>(index % n);
-  std::shared_ptr<const HeightMap> map;
-  double t = 0;
+  const uint64_t seed = Mix(options_.seed ^ Mix(index));
   if (!options_.motion_within_group || j == m) {
-    map = KeyMap(g);
-    t = (GroupTimeNs(g) - options_.start_time_ns) * 1e-9;
+    const FrameGeometry& key = KeyGeometry(g);
+    renderer_->RenderBetween(key, key, 0.0, Scene(performance_->At(GroupTimeS(g)), KeyMap(g)), patterns_[j], seed,
+                             &frame->image);
   } else {
-    t = (FrameTimeNs(index) - options_.start_time_ns) * 1e-9;
-    if (j < m)
-      map = LerpHeightMap(*KeyMap(g - 1), *KeyMap(g), static_cast<double>(j - m + n) / n);
-    else
-      map = LerpHeightMap(*KeyMap(g), *KeyMap(g + 1), static_cast<double>(j - m) / n);
+    const int64_t g0 = j < m ? g - 1 : g;
+    const double w = j < m ? static_cast<double>(j - m + n) / n : static_cast<double>(j - m) / n;
+    // Both instants' geometry first (they may evict older maps).
+    const FrameGeometry& a = KeyGeometry(g0);
+    const FrameGeometry& b = KeyGeometry(g0 + 1);
+    const double t = (FrameTimeNs(index) - options_.start_time_ns) * 1e-9;
+    const HeadFrameScene scene = Scene(performance_->At(t), LerpHeightMap(*KeyMap(g0), *KeyMap(g0 + 1), w));
+    renderer_->RenderBetween(a, b, w, scene, patterns_[j], seed, &frame->image);
   }
-  const HeadFrameScene scene = Scene(performance_->At(t), map);
-  renderer_->Render(scene, patterns_[j], Mix(options_.seed ^ Mix(index)), &frame->image);
   frame->sequence = index;
   frame->pattern_index = j;
   frame->sensor_time_ns = FrameTimeNs(index);
@@ -113,8 +129,12 @@ void RigSimulator::RenderTruth(uint64_t group, GroupTruth* truth) {
   truth->group = group;
   truth->time_ns = GroupTimeNs(group);
   truth->pose = performance_->At(t);
-  const HeadFrameScene scene = Scene(truth->pose, KeyMap(static_cast<int64_t>(group)));
-  truth_renderer_->RenderTruth(scene, &truth->truth);
+  if (pinhole_camera_) {
+    renderer_->TruthFromGeometry(KeyGeometry(static_cast<int64_t>(group)), &truth->truth);
+  } else {
+    const HeadFrameScene scene = Scene(truth->pose, KeyMap(static_cast<int64_t>(group)));
+    truth_renderer_->RenderTruth(scene, &truth->truth);
+  }
   const cv::Matx33d& k = options_.calibration.camera_matrix;
   const cv::Mat3f& points = truth->truth.truth.points_mm;
   truth->markers.clear();

@@ -6,14 +6,19 @@
 // g N .. g N + N - 1 (N the codec's pattern count); its reference instant,
 // the time of its ground truth, is that of its middle frame g N + N / 2.
 //
-// Motion within a group: the rigid head pose is evaluated at every frame's
-// own time. The face's shape (articulation, lids) is sampled at the groups'
-// reference instants (40 Hz for 5 patterns) and interpolated between them
-// for the frames in between (LerpHeightMap): speech moves the face at under
-// 15 Hz, so the interpolation's error, a T^2 / 8 for an acceleration a over
-// T = 25 ms, stays under 0.1 mm for the lips' ~1 m/s^2. With
-// motion_within_group false every frame of a group shows the head as it is
-// at the group's reference instant (the static-group control).
+// Motion within a group. The scene is traced exactly at the groups'
+// reference instants (40 Hz for 5 patterns): face shape, rigid pose,
+// shadows. A frame in between is a fraction w of the way from one reference
+// instant to the next; a pixel that sees the same kind of surface at both
+// (same material, lit or not, depth within 3 mm) gets the interpolated
+// geometry (projector coordinates, shading), the rest (edges passing: the
+// lips' margins, silhouettes, shadow borders) is traced exactly at the
+// frame's own instant, on the face shape interpolated between the two
+// (LerpHeightMap) with the rigid pose of that instant. Speech moves the face
+// at under 15 Hz, so interpolating over T = 25 ms errs by a T^2 / 8 for an
+// acceleration a: under 0.1 mm for the lips' ~1 m/s^2, under 0.4 mm at the
+// jaw's peak ~5 m/s^2. With motion_within_group false every frame of a group
+// shows the scene of the group's reference instant (the static control).
 #pragma once
 
 #include <cstdint>
@@ -77,10 +82,14 @@ class RigSimulator {
   void RenderFrame(uint64_t index, CameraFrame* frame);
   // The ground truth of group `group` at its reference instant.
   void RenderTruth(uint64_t group, GroupTruth* truth);
+  // Pixels of the last frame traced exactly rather than interpolated.
+  int64_t traced_pixels() const { return renderer_->last_traced_pixels(); }
 
  private:
   RigSimulator(const RigSimulatorOptions& options, const Performance* performance);
   std::shared_ptr<const HeightMap> KeyMap(int64_t group);
+  const FrameGeometry& KeyGeometry(int64_t group);
+  double GroupTimeS(int64_t group) const;  // clamped to the session start
   HeadFrameScene Scene(const ScenePose& pose, std::shared_ptr<const HeightMap> map) const;
 
   RigSimulatorOptions options_;
@@ -90,6 +99,8 @@ class RigSimulator {
   std::vector<cv::Mat1b> patterns_;  // defocused
   std::unique_ptr<HeadRenderer> renderer_, truth_renderer_;
   std::map<int64_t, std::shared_ptr<const HeightMap>> key_maps_;
+  std::map<int64_t, std::unique_ptr<FrameGeometry>> key_geometry_;
+  bool pinhole_camera_ = false;  // no lens distortion: raw grid = truth grid
 };
 
 }  // namespace articula::sim
