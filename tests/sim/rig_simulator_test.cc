@@ -23,6 +23,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/codec/codec_factory.h"
+#include "pipeline/sim/head_renderer.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 #include "tests/support/noise_bound.h"
@@ -156,6 +157,58 @@ TEST(RigSimulator, MarkersAndSurfaceCoordinates) {
     EXPECT_GE(visible, 44) << "group " << group;
     EXPECT_EQ(t.time_ns, (*sim)->FrameTimeNs(group * 5 + 2));
   }
+}
+
+// Frames between reference instants are interpolated; against frames
+// rendered exactly at their own instant (face shape, pose and shadows of
+// that instant; noise-free), while the jaw moves fastest in the sentence.
+TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
+  const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  RigSimulatorOptions options;
+  options.render.read_noise = 0;
+  options.render.shot_noise = 0;
+  options.projector_defocus_px = 0;  // the exact renderer samples the raw pattern
+  auto sim = RigSimulator::Create(options, &performance);
+  ASSERT_TRUE(sim) << sim.message();
+  auto codec = codec::CreateCodec((*sim)->codec());
+  const auto patterns = (*codec)->GeneratePatterns();
+  HeadRenderer exact((*sim)->calibration(), options.render);
+  const HeadModel head;
+  // Find the frame of fastest jaw motion in 1.0-2.5 s.
+  uint64_t worst = 0;
+  double speed = 0;
+  for (uint64_t i = 200; i < 500; ++i) {
+    const double t = i / 200.0, v = std::abs(performance.At(t + 0.0025).head.articulation.jaw_open_mm -
+                                             performance.At(t - 0.0025).head.articulation.jaw_open_mm);
+    if (i % 5 != 2 && v > speed) {
+      speed = v;
+      worst = i;
+    }
+  }
+  std::printf("jaw moves %.2f mm in the 5 ms around frame %llu\n", speed, static_cast<unsigned long long>(worst));
+  int within2 = 0, within8 = 0, n = 0;
+  for (uint64_t i = worst - 2; i <= worst + 2; ++i) {
+    CameraFrame f;
+    for (uint64_t k = (i / 5 - 1) * 5; k <= i; ++k) (*sim)->RenderFrame(k, &f);  // in order, as a session
+    const ScenePose pose = performance.At(((*sim)->FrameTimeNs(i)) * 1e-9);
+    HeadFrameScene scene;
+    scene.head.map = BuildHeightMap(head, pose.head);
+    scene.head.cam_from_head_rotation = pose.cam_from_head_rotation;
+    scene.head.cam_from_head_translation_mm = pose.cam_from_head_translation_mm;
+    cv::Mat1b want;
+    exact.Render(scene, patterns[i % 5], 0, &want);
+    for (int y = 0; y < 480; ++y)
+      for (int x = 0; x < 640; ++x) {
+        const int d = std::abs(static_cast<int>(f.image(y, x)) - static_cast<int>(want(y, x)));
+        within2 += d <= 2;
+        within8 += d <= 8;
+        ++n;
+      }
+  }
+  std::printf("interpolated vs exact: %.3f%% within 2 grey levels, %.3f%% within 8\n", 100.0 * within2 / n,
+              100.0 * within8 / n);
+  EXPECT_GT(within2, 0.98 * n);
+  EXPECT_GT(within8, 0.995 * n);
 }
 
 INSTANTIATE_TEST_SUITE_P(Codecs, RigAccuracy,
