@@ -10,12 +10,8 @@
 
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
-#include "clients/cli/ground_truth_writer.h"
+#include "clients/cli/simulate_job.h"
 #include "clients/cli/speech_script.h"
-#include "drivers/sim/sim_frame_source.h"
-#include "pipeline/io/atomic_file.h"
-#include "pipeline/io/session.h"
-#include "pipeline/sim/rig_simulator.h"
 
 namespace articula::cli {
 
@@ -24,8 +20,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kDefaultCorpus = "../shared/data/speech/harvard.txt";
-constexpr double kSentencePauseS = 0.4;
-constexpr double kAudioBlockS = 0.1;
 
 constexpr const char* kHelp =
     "usage: articula simulate (--text \"...\" | --sentences FILE) [--seconds S] [--seed N] [--noise SCALE]\n"
@@ -86,116 +80,24 @@ int SimulateCommand(int argc, char** argv) {
     sentences = std::move(*read);
   }
 
-  // Check everything the rig needs before the slow part.
-  sim::RigSimulatorOptions options;
-  options.codec.name = args->Get("--codec", "ps3+2");
-  options.motion_within_group = !args->Has("--static-groups");
-  options.seed = static_cast<uint64_t>(*seed);
-  options.render.read_noise *= *noise;
-  options.render.shot_noise *= *noise * *noise;
-  {
-    const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
-    auto check = sim::RigSimulator::Create(options, &still);
-    if (!check) return Fail(check.message());
-  }
-  std::unique_ptr<GroundTruthWriter> truth;
-  if (args->Has("--ground-truth")) {
-    auto w = GroundTruthWriter::Create(args->Get("--ground-truth"));
-    if (!w) return Fail(w.message());
-    truth = std::move(*w);
-  }
-  io::AtomicFile session_file(out);
-
-  auto script = BuildSpeechScript(sentences, *seconds, kSentencePauseS, [](int i, const std::string& s) {
-    std::fprintf(stderr, "[simulate] festival: sentence %d: %s\n", i + 1, s.c_str());
-  });
-  if (!script) return Fail(script.message());
-  const sim::Performance performance(speech::Coarticulation(script->phones, speech::CoarticulationOptions()),
-                                     sim::HeadMotionOptions(), static_cast<uint64_t>(*seed));
-  auto simulator = sim::RigSimulator::Create(options, &performance);
-  if (!simulator) return Fail(simulator.message());
-  sim::RigSimulator& rig = **simulator;
-  const int n = rig.pattern_count();
-  const uint64_t groups = static_cast<uint64_t>(std::floor(script->duration_s * options.frame_rate_hz / n));
-  if (groups == 0) return Fail("--seconds is shorter than one pattern group");
-  const uint64_t frames = groups * static_cast<uint64_t>(n);
-
-  io::RigDescription description;
-  description.rig_id = "virtual-rig";
-  description.calibration = rig.calibration();
-  description.codec = rig.codec();
-  auto writer = io::SessionWriter::Create(session_file.temp_path(), description);
-  if (!writer) return Fail(writer.message());
-  for (const io::TranscriptEntry& e : script->transcript)
-    if (Status s = (*writer)->WriteTranscript(e); !s) return Fail(s.message());
-
-  drivers::SimFrameSource source(&rig, {frames, false});
-  const int rate = script->audio.sample_rate_hz;
-  const size_t block = static_cast<size_t>(std::llround(kAudioBlockS * rate));
-  size_t audio_next = 0;
-  const auto start = std::chrono::steady_clock::now();
-  std::fprintf(stderr, "[simulate] %.2f s of speech: %llu camera frames, %llu 3D frames of %s (%d patterns)\n",
-               script->duration_s, static_cast<unsigned long long>(frames), static_cast<unsigned long long>(groups),
-               rig.codec().name.c_str(), n);
-  CameraFrame frame;
-  for (uint64_t i = 0; i < frames; ++i) {
-    if (Status s = source.Next(&frame); !s) return Fail(s.message());
-    // Audio blocks up to this frame's time, in time order with the frames.
-    while (audio_next < script->audio.samples.size() &&
-           static_cast<int64_t>(audio_next) * 1000000000 / rate <= frame.sensor_time_ns) {
-      io::AudioBlock a;
-      a.sample_rate_hz = rate;
-      a.first_sample = audio_next;
-      a.time_ns = static_cast<int64_t>(audio_next) * 1000000000 / rate;
-      const size_t end = std::min(script->audio.samples.size(), audio_next + block);
-      a.samples.assign(script->audio.samples.begin() + audio_next, script->audio.samples.begin() + end);
-      if (Status s = (*writer)->WriteAudio(a); !s) return Fail(s.message());
-      audio_next = end;
-    }
-    if (Status s = (*writer)->WriteTrigger(source.last_trigger()); !s) return Fail(s.message());
-    if (Status s = (*writer)->WriteFrame(frame); !s) return Fail(s.message());
-    if (truth && frame.pattern_index == n - 1) {
-      sim::GroupTruth t;
-      rig.RenderTruth(i / n, &t);
-      if (Status s = truth->Write(t, rig.head()); !s) return Fail(s.message());
-    }
-    const uint64_t done = i + 1;
-    if (done % 200 == 0 || done == frames) {
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double fps = done / std::max(elapsed, 1e-9);
-      std::fprintf(stderr, "[simulate] %6.2f / %.2f s  %llu / %llu frames  %.1f frames/s  %.0f s left\n",
-                   static_cast<double>(done) / options.frame_rate_hz, frames / options.frame_rate_hz,
-                   static_cast<unsigned long long>(done), static_cast<unsigned long long>(frames), fps,
-                   (frames - done) / fps);
-    }
-  }
-  // Audio after the last frame.
-  while (audio_next < script->audio.samples.size()) {
-    io::AudioBlock a;
-    a.sample_rate_hz = rate;
-    a.first_sample = audio_next;
-    a.time_ns = static_cast<int64_t>(audio_next) * 1000000000 / rate;
-    const size_t end = std::min(script->audio.samples.size(), audio_next + block);
-    a.samples.assign(script->audio.samples.begin() + audio_next, script->audio.samples.begin() + end);
-    if (Status s = (*writer)->WriteAudio(a); !s) return Fail(s.message());
-    audio_next = end;
-  }
-  if (Status s = (*writer)->Close(); !s) return Fail(s.message());
-  if (Status s = session_file.Commit(); !s) return Fail(s.message());
-  if (truth) {
-    if (Status s = truth->Commit(script->phones, out, rig.codec().name, n, options.frame_rate_hz); !s) {
-      std::error_code ec;
-      fs::remove(out, ec);
-      return Fail(s.message());
-    }
-  }
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  SimulateJob job;
+  job.sentences = std::move(sentences);
+  job.seconds = *seconds;
+  job.seed = static_cast<uint64_t>(*seed);
+  job.noise = *noise;
+  job.codec = args->Get("--codec", "ps3+2");
+  job.static_groups = args->Has("--static-groups");
+  job.ground_truth_dir = args->Get("--ground-truth");
+  job.output = out;
+  auto summary = RunSimulateJob(job);
+  if (!summary) return Fail(summary.message());
   std::printf("wrote %s: %.2f s, %llu camera frames (%llu 3D frames of %s), %zu sentences, %.1f MB; "
               "rendered at %.1f frames/s\n",
-              out.c_str(), frames / options.frame_rate_hz, static_cast<unsigned long long>(frames),
-              static_cast<unsigned long long>(groups), rig.codec().name.c_str(), script->transcript.size(),
-              fs::file_size(out) / 1e6, frames / std::max(elapsed, 1e-9));
-  if (truth) std::printf("ground truth in %s (truth.json describes the files)\n", args->Get("--ground-truth").c_str());
+              out.c_str(), summary->seconds, static_cast<unsigned long long>(summary->frames),
+              static_cast<unsigned long long>(summary->groups), job.codec.c_str(), summary->sentences,
+              fs::file_size(out) / 1e6, summary->frames_per_s);
+  if (!job.ground_truth_dir.empty())
+    std::printf("ground truth in %s (truth.json describes the files)\n", job.ground_truth_dir.c_str());
   return 0;
 }
 

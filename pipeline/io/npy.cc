@@ -1,6 +1,11 @@
 #include "pipeline/io/npy.h"
 
 #include <bit>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <vector>
 
 #include "pipeline/io/atomic_file.h"
 
@@ -43,6 +48,36 @@ Status WriteNpy(const cv::Mat& array, const std::string& path) {
   auto bytes = EncodeNpy(array);
   if (!bytes) return Status::Error(path + ": " + bytes.message());
   return WriteFileAtomically(path, *bytes);
+}
+
+Expected<cv::Mat> ReadNpy(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error(path + ": cannot open");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto bad = [&](const std::string& what) { return Status::Error(path + ": not a NumPy array file (" + what + ")"); };
+  if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0 || bytes[6] != 1) return bad("expected version 1.0 magic");
+  const size_t len = static_cast<unsigned char>(bytes[8]) | (static_cast<size_t>(static_cast<unsigned char>(bytes[9])) << 8);
+  if (bytes.size() < 10 + len) return bad("header cut short");
+  const std::string header = bytes.substr(10, len);
+  int depth = -1;
+  for (const auto& [descr, d] : {std::pair<const char*, int>{"'|u1'", CV_8U}, {"'<u2'", CV_16U}, {"'<f4'", CV_32F}, {"'<f8'", CV_64F}})
+    if (header.find(descr) != std::string::npos) depth = d;
+  if (depth < 0) return bad("unsupported dtype");
+  if (header.find("'fortran_order': False") == std::string::npos) return bad("expected C order");
+  const size_t open = header.find("'shape': ("), close = header.find(')', open);
+  if (open == std::string::npos || close == std::string::npos) return bad("no shape");
+  std::vector<int> dims;
+  std::stringstream shape(header.substr(open + 10, close - open - 10));
+  for (std::string item; std::getline(shape, item, ',');)
+    if (item.find_first_not_of(' ') != std::string::npos) dims.push_back(std::stoi(item));
+  if (dims.size() < 2 || dims.size() > 3 || dims[0] <= 0 || dims[1] <= 0) return bad("expected 2 or 3 dimensions");
+  const int channels = dims.size() == 3 ? dims[2] : 1;
+  if (channels < 1 || channels > CV_CN_MAX) return bad("bad channel count");
+  cv::Mat m(dims[0], dims[1], CV_MAKETYPE(depth, channels));
+  const size_t need = m.total() * m.elemSize();
+  if (bytes.size() - 10 - len != need) return bad("data size does not match the shape");
+  std::memcpy(m.data, bytes.data() + 10 + len, need);
+  return m;
 }
 
 }  // namespace articula::io

@@ -18,5 +18,8 @@ namespace articula::io {
 // for one channel, (rows, cols, channels) otherwise.
 Expected<std::string> EncodeNpy(const cv::Mat& array);
 Status WriteNpy(const cv::Mat& array, const std::string& path);
+// Reads what WriteNpy writes (C order, little-endian, those element types,
+// 2 or 3 dimensions).
+Expected<cv::Mat> ReadNpy(const std::string& path);
 
 }  // namespace articula::io

@@ -27,6 +27,15 @@ inline uint64_t SplitMix(uint64_t& x) {
   return z ^ (z >> 31);
 }
 
+// The noise stream of one image row: SplitMix steps by its constant gamma per
+// pixel, so rows must start far apart in a hashed way (a row offset that is a
+// multiple of gamma would make pixel (x, y) reuse the draw of (x + 1, y - 1):
+// diagonal stripes).
+inline uint64_t RowState(uint64_t seed, int y) {
+  uint64_t s = seed ^ (static_cast<uint64_t>(y) * 0xD1B54A32D192ED03ull);
+  return SplitMix(s);
+}
+
 }  // namespace
 
 HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) : calibration_(c), options_(options) {
@@ -257,7 +266,7 @@ void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern,
   const RenderOptions& o = options_;
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
-      uint64_t state = seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(y) * 0x9E3779B97F4A7C15ull;
+      uint64_t state = RowState(seed, y);
       for (int x = 0; x < size.width; ++x) {
         const PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
         depth_(y, x) = static_cast<float>(p.point[2]);
@@ -330,7 +339,7 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     int64_t local = 0;
     for (int y = rows.begin(); y != rows.end(); ++y) {
-      uint64_t state = seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(y) * 0x9E3779B97F4A7C15ull;
+      uint64_t state = RowState(seed, y);
       const cv::Vec4f* a_shade = a.shade.ptr<cv::Vec4f>(y);
       const cv::Vec4f* b_shade = b.shade.ptr<cv::Vec4f>(y);
       const float* a_depth = a.depth.ptr<float>(y);
