@@ -68,6 +68,53 @@ void BM_HeadHeightMapBuilder(benchmark::State& state) {
 }
 BENCHMARK(BM_HeadHeightMapBuilder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The rig's two per-frame pieces apart: the exact geometry of a reference
+// instant (once per group; the head moving as between groups) and an
+// interpolated in-between frame.
+void BM_TraceGeometry(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const Calibration calib = DefaultRigCalibration();
+  HeadPose pose;
+  pose.articulation = speech::PhoneTarget("aa");
+  HeadFrameScene scene;
+  scene.head = FaceScene(pose).heads[0];
+  HeadRenderer renderer(calib, RenderOptions());
+  FrameGeometry g;
+  uint64_t k = 0;
+  for (auto _ : state) {
+    scene.head.cam_from_head_translation_mm[0] = 0.17 * (k++ % 20);  // 6.6 mm/s over 25 ms
+    renderer.TraceGeometry(scene, &g);
+    benchmark::DoNotOptimize(g.shade.data);
+  }
+}
+BENCHMARK(BM_TraceGeometry)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_RenderBetween(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const Calibration calib = DefaultRigCalibration();
+  codec::CodecOptions o;
+  o.projector_size = calib.projector_size;
+  const auto patterns = (*codec::CreateCodec(o))->GeneratePatterns();
+  HeadPose pose;
+  pose.articulation = speech::PhoneTarget("aa");
+  HeadFrameScene scene;
+  scene.head = FaceScene(pose).heads[0];
+  HeadRenderer renderer(calib, RenderOptions());
+  FrameGeometry a, b;
+  renderer.TraceGeometry(scene, &a);
+  scene.head.cam_from_head_translation_mm[0] = 0.17;
+  renderer.TraceGeometry(scene, &b);
+  scene.head.cam_from_head_translation_mm[0] = 0.085;
+  cv::Mat1b image;
+  uint64_t k = 0;
+  for (auto _ : state) {
+    renderer.RenderBetween(a, b, 0.5, scene, patterns[k % 5], k, &image);
+    ++k;
+    benchmark::DoNotOptimize(image.data);
+  }
+}
+BENCHMARK(BM_RenderBetween)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // The whole virtual rig per camera frame, as `articula simulate` runs it:
 // Festival-timed speech (a fixed phone list here), blinks and sway, 40 Hz
 // reference instants traced exactly and the frames between interpolated.

@@ -15,15 +15,15 @@ bool HeightMap::Depth(double x, double y, double* out) const {
 }
 
 bool HeightMap::DepthAndGradient(double x, double y, double* out, double* zx, double* zy) const {
-  const double fc = (x - x0) / step_mm, fr = (y - y0) / step_mm;
+  const double fc = (x - x0) * inv_step_mm, fr = (y - y0) * inv_step_mm;
   if (!(fc >= 0 && fr >= 0 && fc < z.cols - 1 && fr < z.rows - 1)) return false;
   const int c = static_cast<int>(fc), r = static_cast<int>(fr);
   const double u = fc - c, v = fr - r;
   const float a = z(r, c), b = z(r, c + 1), cc = z(r + 1, c), d = z(r + 1, c + 1);
   if (std::isnan(a) || std::isnan(b) || std::isnan(cc) || std::isnan(d)) return false;
   *out = (1 - v) * ((1 - u) * a + u * b) + v * ((1 - u) * cc + u * d);
-  *zx = ((1 - v) * (b - a) + v * (d - cc)) / step_mm;
-  *zy = ((1 - u) * (cc - a) + u * (d - b)) / step_mm;
+  *zx = ((1 - v) * (b - a) + v * (d - cc)) * inv_step_mm;
+  *zy = ((1 - u) * (cc - a) + u * (d - b)) * inv_step_mm;
   return true;
 }
 
@@ -33,17 +33,26 @@ cv::Vec3d HeightMap::Normal(double x, double y) const {
   return cv::Vec3d(0, 0, -1);
 }
 
+float HeightMap::TileMinZ(double x, double y) const {
+  constexpr double kInvTile = 1.0 / kSlopeTile;
+  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
+  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
+  if (c < 0 || r < 0 || c >= tile_min_z.cols || r >= tile_min_z.rows) return std::numeric_limits<float>::infinity();
+  return tile_min_z(r, c);
+}
+
 double HeightMap::SlopeBound(double x, double y) const {
-  const int c = static_cast<int>(std::floor((x - x0) / (step_mm * kSlopeTile)));
-  const int r = static_cast<int>(std::floor((y - y0) / (step_mm * kSlopeTile)));
+  constexpr double kInvTile = 1.0 / kSlopeTile;
+  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
+  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
   if (c < 0 || r < 0 || c >= slope_bound.cols || r >= slope_bound.rows) return std::numeric_limits<double>::infinity();
   return slope_bound(r, c);
 }
 
 void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
   // Nearest sample (the clamp keeps the +0.5 truncation a rounding).
-  const int c = std::clamp(static_cast<int>(std::max((x - x0) / step_mm + 0.5, 0.0)), 0, z.cols - 1);
-  const int r = std::clamp(static_cast<int>(std::max((y - y0) / step_mm + 0.5, 0.0)), 0, z.rows - 1);
+  const int c = std::clamp(static_cast<int>(std::max((x - x0) * inv_step_mm + 0.5, 0.0)), 0, z.cols - 1);
+  const int r = std::clamp(static_cast<int>(std::max((y - y0) * inv_step_mm + 0.5, 0.0)), 0, z.rows - 1);
   *a = albedo(r, c);
   *m = static_cast<Material>(material(r, c));
   *xy = cv::Vec2d(material_xy(r, c)[0], material_xy(r, c)[1]);
@@ -54,6 +63,7 @@ namespace {
 std::shared_ptr<HeightMap> EmptyMap(double step) {
   auto map = std::make_shared<HeightMap>();
   map->step_mm = step;
+  map->inv_step_mm = 1.0 / step;
   map->x0 = -HeadModel::kHalfWidth - 2;
   map->y0 = -HeadModel::kHalfHeight - 2;
   const int cols = static_cast<int>(std::ceil(2 * (HeadModel::kHalfWidth + 2) / step)) + 1;
@@ -92,8 +102,24 @@ void SampleRows(const HeadModel& head, const HeadPose& pose, int r0, int r1, Hei
   });
 }
 
+// A deep copy into dst's own buffers (reused when their size matches).
+void CopyInto(const HeightMap& src, HeightMap* dst) {
+  dst->x0 = src.x0;
+  dst->y0 = src.y0;
+  dst->step_mm = src.step_mm;
+  dst->inv_step_mm = src.inv_step_mm;
+  dst->z_min = src.z_min;
+  dst->z_max = src.z_max;
+  src.z.copyTo(dst->z);
+  src.albedo.copyTo(dst->albedo);
+  src.material.copyTo(dst->material);
+  src.material_xy.copyTo(dst->material_xy);
+}
+
 // Depth range and slope bounds of a sampled map.
 void UpdateRange(HeightMap* map) {
+  map->slope_bound.release();  // never write into buffers another map shares
+  map->tile_min_z.release();
   double lo = 0, hi = 0;
   cv::Mat1b finite = map->z == map->z;  // NaN != NaN
   cv::minMaxLoc(map->z, &lo, &hi, nullptr, nullptr, finite);
@@ -104,18 +130,28 @@ void UpdateRange(HeightMap* map) {
   const int t = HeightMap::kSlopeTile;
   const int tiles_c = (map->z.cols - 1 + t - 1) / t, tiles_r = (map->z.rows - 1 + t - 1) / t;
   cv::Mat1f tile(tiles_r, tiles_c, 0.0f);
+  cv::Mat1f near(tiles_r, tiles_c, std::numeric_limits<float>::infinity());
   const float inv = static_cast<float>(1.0 / map->step_mm);
-  for (int r = 0; r + 1 < map->z.rows; ++r) {
-    const float* z0 = map->z.ptr<float>(r);
-    const float* z1 = map->z.ptr<float>(r + 1);
-    float* out = tile.ptr<float>(r / t);
-    for (int c = 0; c + 1 < map->z.cols; ++c) {
-      const float gx = std::max(std::abs(z0[c + 1] - z0[c]), std::abs(z1[c + 1] - z1[c]));
-      const float gy = std::max(std::abs(z1[c] - z0[c]), std::abs(z1[c + 1] - z0[c + 1]));
-      const float g = std::sqrt(gx * gx + gy * gy) * inv;  // NaN next to a hole: ignored by the max
-      if (g > out[c / t]) out[c / t] = g;
-    }
-  }
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_r), [&](const tbb::blocked_range<int>& range) {
+    for (int tr = range.begin(); tr != range.end(); ++tr)
+      for (int r = tr * t; r < std::min((tr + 1) * t, map->z.rows - 1); ++r) {
+        const float* z0 = map->z.ptr<float>(r);
+        const float* z1 = map->z.ptr<float>(r + 1);
+        float* out = tile.ptr<float>(tr);
+        float* nearest = near.ptr<float>(tr);
+        for (int c = 0; c + 1 < map->z.cols; ++c) {
+          const float gx = std::max(std::abs(z0[c + 1] - z0[c]), std::abs(z1[c + 1] - z1[c]));
+          const float gy = std::max(std::abs(z1[c] - z0[c]), std::abs(z1[c + 1] - z0[c + 1]));
+          const float g = std::sqrt(gx * gx + gy * gy) * inv;  // NaN next to a hole: ignored by the max
+          if (g > out[c / t]) out[c / t] = g;
+          // The cell's surface is no nearer than its nearest corner (bilinear).
+          const float m = std::min(std::min(z0[c], z0[c + 1]), std::min(z1[c], z1[c + 1]));
+          if (m < nearest[c / t]) nearest[c / t] = m;  // NaN: not surface
+        }
+      }
+  });
+  cv::erode(near, map->tile_min_z, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)), cv::Point(-1, -1), 1,
+            cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::infinity()));
   const int reach = static_cast<int>(std::ceil(HeightMap::kSlopeReachMm / (map->step_mm * t)));
   cv::dilate(tile, map->slope_bound, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 2 * reach + 1)));
 }
@@ -140,11 +176,14 @@ HeightMapBuilder::HeightMapBuilder(const HeadModel& head, double step) : head_(h
 }
 
 std::shared_ptr<const HeightMap> HeightMapBuilder::Build(const HeadPose& pose) const {
-  auto map = std::make_shared<HeightMap>(*neutral_);
-  map->z = neutral_->z.clone();
-  map->albedo = neutral_->albedo.clone();
-  map->material = neutral_->material.clone();
-  map->material_xy = neutral_->material_xy.clone();
+  std::shared_ptr<HeightMap> map;
+  for (const auto& m : pool_)
+    if (m.use_count() == 1) map = m;
+  if (!map) {
+    map = std::make_shared<HeightMap>();
+    if (pool_.size() < 8) pool_.push_back(map);
+  }
+  CopyInto(*neutral_, map.get());
   if (pose.blink > 0) SampleRows(head_, pose, eye_rows_[0], eye_rows_[1], map.get());
   SampleRows(head_, pose, first_moving_row_, map->z.rows, map.get());
   UpdateRange(map.get());
@@ -152,11 +191,13 @@ std::shared_ptr<const HeightMap> HeightMapBuilder::Build(const HeadPose& pose) c
 }
 
 std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightMap& b, double w) {
-  auto map = std::make_shared<HeightMap>(a);
-  map->z = a.z.clone();
-  map->albedo = a.albedo.clone();
-  map->material = a.material.clone();
-  map->material_xy = a.material_xy.clone();
+  auto map = std::make_shared<HeightMap>();
+  LerpHeightMap(a, b, w, map.get());
+  return map;
+}
+
+void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* map) {
+  CopyInto(a, map);
   const float wf = static_cast<float>(w), vf = 1 - wf;
   const bool take_b = w >= 0.5;
   tbb::parallel_for(tbb::blocked_range<int>(0, a.z.rows), [&](const tbb::blocked_range<int>& range) {
@@ -175,8 +216,7 @@ std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightM
         }
       }
   });
-  UpdateRange(map.get());
-  return map;
+  UpdateRange(map);
 }
 
 bool PlacedHead::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, double s_max, double* s_hit,

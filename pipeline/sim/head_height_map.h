@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -14,6 +15,7 @@ namespace articula::sim {
 
 struct HeightMap {
   double x0 = 0, y0 = 0, step_mm = 0.5;  // sample (r, c) is at (x0 + c step, y0 + r step)
+  double inv_step_mm = 2;                 // 1 / step_mm (lookups multiply)
   cv::Mat1f z;                            // depth, NaN where there is no surface
   cv::Mat1f albedo;
   cv::Mat1b material;                     // sim::Material
@@ -26,6 +28,11 @@ struct HeightMap {
   static constexpr double kSlopeReachMm = 12;
   cv::Mat1f slope_bound;
   double SlopeBound(double x, double y) const;
+  // Per 2 mm tile, the nearest depth of the surface within one tile of it
+  // (+inf where there is none): a ray still in front of that depth while it
+  // crosses the tile cannot meet the surface there.
+  cv::Mat1f tile_min_z;
+  float TileMinZ(double x, double y) const;
 
   // Bilinear depth at (x, y); false outside the map or next to a hole.
   bool Depth(double x, double y, double* z_out) const;
@@ -52,6 +59,9 @@ class HeightMapBuilder {
  private:
   const HeadModel& head_;
   std::shared_ptr<const HeightMap> neutral_;  // eyes open, rest articulation
+  // Maps handed out earlier and no longer used by anyone are refilled
+  // rather than reallocated (fresh 2 MB buffers cost page faults).
+  mutable std::vector<std::shared_ptr<HeightMap>> pool_;
   int first_moving_row_ = 0, eye_rows_[2] = {0, 0};
 };
 
@@ -60,6 +70,8 @@ class HeightMapBuilder {
 // where both samples are the same material, the nearer pose's sample where
 // they differ (a lip margin passing over the sample).
 std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightMap& b, double w);
+// The same into *out, reusing its buffers (no allocation in steady state).
+void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* out);
 
 // The head placed in the camera frame: x_cam = R * x_head + t.
 struct PlacedHead {

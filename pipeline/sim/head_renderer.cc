@@ -69,7 +69,6 @@ HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) :
 bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv::Vec3d& d, double s_guess, double* s_out,
                            cv::Vec3d* normal) const {
   const HeightMap& map = *head.map;
-  const double len = cv::norm(d);
   auto f = [&](double s, double* value, double* slope, double* zx, double* zy) {
     const cv::Vec3d p = o + s * d;
     double z = 0;
@@ -80,8 +79,9 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
   };
   // Rays that pass beside the face never meet it: the closest approach of the
   // ray's slab segment to the face's ellipse decides without marching.
+  const double inv_dz = 1.0 / d[2];
   {
-    double front = (map.z_min - 1 - o[2]) / d[2], end = (map.z_max + 1 - o[2]) / d[2];
+    double front = (map.z_min - 1 - o[2]) * inv_dz, end = (map.z_max + 1 - o[2]) * inv_dz;
     const double ax = 1.0 / HeadModel::kHalfWidth, ay = 1.0 / HeadModel::kHalfHeight;
     const cv::Vec2d a((o[0] + front * d[0]) * ax, (o[1] + front * d[1]) * ay);
     const cv::Vec2d b((end - front) * d[0] * ax, (end - front) * d[1] * ay);
@@ -91,7 +91,7 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     if (closest.dot(closest) > 0.97) return false;  // where HeadModel's surface ends
   }
   double s = s_guess;
-  if (!std::isfinite(s)) s = (0.5 * (map.z_min + map.z_max) - o[2]) / d[2];
+  if (!std::isfinite(s)) s = (0.5 * (map.z_min + map.z_max) - o[2]) * inv_dz;
   double v = 0, dv = 0, zx = 0, zy = 0;
   bool converged = false;
   // Newton on the piecewise-bilinear surface; done when the point is within
@@ -113,7 +113,8 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
   // 30 mm back along the ray lies within lateral * 30 mm (< kSlopeReachMm)
   // of the hit, where the surface stays above z_hit - K * lateral * depth,
   // behind the ray while K * lateral < 1 (K the map's slope bound there).
-  const double lateral = std::sqrt(d[0] * d[0] + d[1] * d[1]) / std::abs(d[2]);
+  const double lateral = std::sqrt(d[0] * d[0] + d[1] * d[1]) * std::abs(inv_dz);
+  const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
   bool occluded = !converged;
   const cv::Vec3d p_hit = o + s * d;
   const bool provably_clear = converged && lateral * 30 < HeightMap::kSlopeReachMm &&
@@ -134,6 +135,23 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     constexpr double kMaxSlope = 8.0;  // the face's limb reaches ~7.3 where it ends
     double front = (map.z_min - 1 - o[2]) / d[2], end = (map.z_max + 1 - o[2]) / d[2];
     if (front > end) std::swap(front, end);
+    // Skip to the first tile crossing where the ray reaches the nearest
+    // surface depth within a tile of it (HeightMap::tile_min_z): each step
+    // moves the ray under one tile sideways, so the surface it could meet
+    // during the step is within a tile of where the step starts. A ray that
+    // never gets there misses (most misses end here, not in the march).
+    {
+      const double tile_mm = map.step_mm * HeightMap::kSlopeTile;
+      const double side = std::max({std::abs(d[0]), std::abs(d[1]), 1e-9});
+      const double ds = std::min(tile_mm / side, (end - front) / 4);
+      double t = front;
+      for (; t < end; t += ds) {
+        const cv::Vec3d p = o + t * d;
+        if (o[2] + std::min(t + ds, end) * d[2] >= map.TileMinZ(p[0], p[1])) break;
+      }
+      if (t >= end) return false;
+      front = t;
+    }
     const double min_step = 0.2 / len;
     double prev = front, pv = -1, pdv = 0, px = 0, py = 0;
     bool pok = f(prev, &pv, &pdv, &px, &py);

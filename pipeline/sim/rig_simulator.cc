@@ -83,8 +83,11 @@ std::shared_ptr<const HeightMap> RigSimulator::KeyMap(int64_t group) {
 const FrameGeometry& RigSimulator::KeyGeometry(int64_t group) {
   auto it = key_geometry_.find(group);
   if (it != key_geometry_.end()) return *it->second;
-  while (key_geometry_.size() > 3) key_geometry_.erase(key_geometry_.begin());
-  auto g = std::make_unique<FrameGeometry>();
+  while (key_geometry_.size() > 3) {
+    spare_geometry_ = std::move(key_geometry_.begin()->second);
+    key_geometry_.erase(key_geometry_.begin());
+  }
+  auto g = spare_geometry_ ? std::move(spare_geometry_) : std::make_unique<FrameGeometry>();
   renderer_->TraceGeometry(Scene(performance_->At(GroupTimeS(group)), KeyMap(group)), g.get());
   return *(key_geometry_[group] = std::move(g));
 }
@@ -114,7 +117,9 @@ void RigSimulator::RenderFrame(uint64_t index, CameraFrame* frame) {
     const FrameGeometry& a = KeyGeometry(g0);
     const FrameGeometry& b = KeyGeometry(g0 + 1);
     const double t = (FrameTimeNs(index) - options_.start_time_ns) * 1e-9;
-    const HeadFrameScene scene = Scene(performance_->At(t), LerpHeightMap(*KeyMap(g0), *KeyMap(g0 + 1), w));
+    if (!between_map_ || between_map_.use_count() > 1) between_map_ = std::make_shared<HeightMap>();
+    LerpHeightMap(*KeyMap(g0), *KeyMap(g0 + 1), w, between_map_.get());
+    const HeadFrameScene scene = Scene(performance_->At(t), between_map_);
     renderer_->RenderBetween(a, b, w, scene, patterns_[j], seed, &frame->image);
   }
   frame->sequence = index;

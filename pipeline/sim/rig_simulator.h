@@ -100,6 +100,8 @@ class RigSimulator {
   std::unique_ptr<HeadRenderer> renderer_, truth_renderer_;
   std::map<int64_t, std::shared_ptr<const HeightMap>> key_maps_;
   std::map<int64_t, std::unique_ptr<FrameGeometry>> key_geometry_;
+  std::unique_ptr<FrameGeometry> spare_geometry_;  // an evicted one, refilled next
+  std::shared_ptr<HeightMap> between_map_;         // refilled per in-between frame
   bool pinhole_camera_ = false;  // no lens distortion: raw grid = truth grid
 };
 
