@@ -28,6 +28,7 @@ test: build interop
 bench: build
 	./$(BUILD)/bench/articula_bench_reconstruct --benchmark_min_time=1
 	./$(BUILD)/bench/articula_bench_session --benchmark_min_time=2
+	./$(BUILD)/bench/articula_bench_sim --benchmark_min_time=1
 
 clean:
 	rm -rf $(BUILD) $(DEMO_OUT)

@@ -114,12 +114,22 @@ int InspectCommand(int argc, char** argv) {
   std::printf("  projector triggers: %" PRIu64 "; audio: %.2f s at %d Hz; transcript: %zu entries\n", stats.triggers,
               stats.audio_rate ? static_cast<double>(stats.audio_samples) / stats.audio_rate : 0.0, stats.audio_rate,
               stats.transcript.size());
-  if (info->has_rig)
-    std::printf("  rig %s: camera %dx%d, projector %dx%d, baseline %.1f mm, codec %s (periods %d, bits %d, threshold %g)\n",
-                rig.rig_id.c_str(), rig.calibration.camera_size.width, rig.calibration.camera_size.height,
-                rig.calibration.projector_size.width, rig.calibration.projector_size.height, baseline, rig.codec.name.c_str(),
-                rig.codec.periods, rig.codec.bits, rig.codec.threshold);
-  else
+  if (info->has_rig) {
+    // The codec's options as stored; 0 periods and a negative threshold mean
+    // the codec's defaults, bits apply to gray only.
+    std::string opts = rig.codec.periods > 0 ? "periods " + std::to_string(rig.codec.periods) : "default periods";
+    if (rig.codec.name == "gray") opts += ", bits " + std::to_string(rig.codec.bits);
+    char threshold[48];
+    if (rig.codec.threshold >= 0)
+      std::snprintf(threshold, sizeof threshold, ", threshold %g", rig.codec.threshold);
+    else
+      std::snprintf(threshold, sizeof threshold, ", default threshold");
+    opts += threshold;
+    std::printf("  rig %s: camera %dx%d, projector %dx%d, baseline %.1f mm, codec %s (%s)\n", rig.rig_id.c_str(),
+                rig.calibration.camera_size.width, rig.calibration.camera_size.height,
+                rig.calibration.projector_size.width, rig.calibration.projector_size.height, baseline,
+                rig.codec.name.c_str(), opts.c_str());
+  } else
     std::printf("  rig: no rig description (metadata '%s' and attachment '%s')\n", io::kRigMetadata,
                 io::kCalibrationAttachment);
   std::printf("  channels:\n");
