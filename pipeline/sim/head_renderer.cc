@@ -27,13 +27,25 @@ inline uint64_t SplitMix(uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-// The noise stream of one image row: SplitMix steps by its constant gamma per
-// pixel, so rows must start far apart in a hashed way (a row offset that is a
-// multiple of gamma would make pixel (x, y) reuse the draw of (x + 1, y - 1):
-// diagonal stripes).
-inline uint64_t RowState(uint64_t seed, int y) {
+// The noise of one image row: each row's state is hashed from the frame's
+// seed and the row (rows whose streams were mere offsets of each other once
+// made pixel (x, y) reuse the draw of (x + 1, y - 1): diagonal stripes), and
+// each pixel's draw is hashed from its column and the row's state.
+inline uint32_t RowState(uint64_t seed, int y) {
   uint64_t s = seed ^ (static_cast<uint64_t>(y) * 0xD1B54A32D192ED03ull);
-  return SplitMix(s);
+  return static_cast<uint32_t>(SplitMix(s) >> 32);
+}
+
+// The Gaussian table index of pixel x in a row: murmur3's finalizer of
+// x * golden + row state (a bijection of x within the row), top bits.
+inline uint32_t NoiseIndex(uint32_t row, int x) {
+  uint32_t h = static_cast<uint32_t>(x) * 0x9E3779B1u + row;
+  h ^= h >> 16;
+  h *= 0x85EBCA6Bu;
+  h ^= h >> 13;
+  h *= 0xC2B2AE35u;
+  h ^= h >> 16;
+  return h >> (32 - kGaussBits);
 }
 
 }  // namespace
@@ -266,15 +278,24 @@ void HeadRenderer::BeginFrame(const HeadFrameScene& scene) {
   RenderShadowMap(scene.head);
 }
 
-uint8_t HeadRenderer::Expose(double value, uint64_t* state) const {
+void HeadRenderer::Expose(const float* value, uint32_t row_state, int width, uint8_t* out) const {
   const RenderOptions& o = options_;
-  if (o.gamma != 1.0) value = 255.0 * std::pow(std::max(value, 0.0) / 255.0, 1.0 / o.gamma);
-  const uint64_t mask = (uint64_t{1} << kGaussBits) - 1;
-  // PixelVariance, in float.
-  const float v = static_cast<float>(value);
-  const float var = read_var_ + shot_ * std::max(v, 0.0f);
-  const float noisy = v + std::sqrt(var) * gauss_[SplitMix(*state) & mask];
-  return cv::saturate_cast<uint8_t>(noisy);  // rounds to nearest
+  const float* gauss = gauss_.data();
+  const float read_var = read_var_, shot = shot_;
+  if (o.gamma != 1.0) {
+    for (int x = 0; x < width; ++x) {
+      const float v = static_cast<float>(255.0 * std::pow(std::max(value[x], 0.0f) / 255.0, 1.0 / o.gamma));
+      const float noisy = v + std::sqrt(read_var + shot * v) * gauss[NoiseIndex(row_state, x)];
+      out[x] = static_cast<uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
+    }
+    return;
+  }
+  // PixelVariance in float; rounding to nearest, clipped to 8 bits.
+  for (int x = 0; x < width; ++x) {
+    const float v = std::max(value[x], 0.0f);
+    const float noisy = v + std::sqrt(read_var + shot * v) * gauss[NoiseIndex(row_state, x)];
+    out[x] = static_cast<uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
+  }
 }
 
 void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image) {
@@ -284,15 +305,15 @@ void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern,
   const RenderOptions& o = options_;
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
-      uint64_t state = RowState(seed, y);
+      float* clean = clean_.ptr<float>(y);
       for (int x = 0; x < size.width; ++x) {
         const PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
         depth_(y, x) = static_cast<float>(p.point[2]);
         double value = p.albedo * o.ambient;
         if (p.lit) value += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
-        clean_(y, x) = static_cast<float>(value);
-        (*image)(y, x) = Expose(value, &state);
+        clean[x] = static_cast<float>(value);
       }
+      Expose(clean, RowState(seed, y), size.width, image->ptr<uint8_t>(y));
     }
   });
 }
@@ -356,33 +377,35 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
   std::atomic<int64_t> traced{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     int64_t local = 0;
+    std::vector<float> value(static_cast<size_t>(size.width));
+    std::vector<uint8_t> agree(static_cast<size_t>(size.width));
     for (int y = rows.begin(); y != rows.end(); ++y) {
-      uint64_t state = RowState(seed, y);
       const cv::Vec4f* a_shade = a.shade.ptr<cv::Vec4f>(y);
       const cv::Vec4f* b_shade = b.shade.ptr<cv::Vec4f>(y);
       const float* a_depth = a.depth.ptr<float>(y);
       const float* b_depth = b.depth.ptr<float>(y);
       const uint8_t* a_kind = a.kind.ptr<uint8_t>(y);
       const uint8_t* b_kind = b.kind.ptr<uint8_t>(y);
+      // Interpolated light for every pixel (branch-free; an unlit pixel's
+      // gain is 0), then exact traces where the two instants disagree.
       for (int x = 0; x < size.width; ++x) {
-        double value;
-        if (a_kind[x] == b_kind[x] && std::abs(a_depth[x] - b_depth[x]) <= kMaxLerpDepthMm) {
-          const cv::Vec4f& sa = a_shade[x];
-          const cv::Vec4f& sb = b_shade[x];
-          const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
-          float light = ambient;
-          if (gain > 0) light += gain * sample(vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]);
-          value = albedo * light;
-        } else {
-          float& warm = between_s_(y, x);
-          if (std::isnan(warm)) warm = head_s_(y, x);
-          const PixelSurface p = Trace(scene, shadow, rays_[static_cast<size_t>(y) * size.width + x], &warm);
-          value = p.albedo * o.ambient;
-          if (p.lit) value += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
-          ++local;
-        }
-        (*image)(y, x) = Expose(value, &state);
+        agree[x] = a_kind[x] == b_kind[x] && std::abs(a_depth[x] - b_depth[x]) <= kMaxLerpDepthMm;
+        const cv::Vec4f& sa = a_shade[x];
+        const cv::Vec4f& sb = b_shade[x];
+        const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
+        value[x] = albedo * (ambient + gain * sample(vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
       }
+      for (int x = 0; x < size.width; ++x) {
+        if (agree[x]) continue;
+        float& warm = between_s_(y, x);
+        if (std::isnan(warm)) warm = head_s_(y, x);
+        const PixelSurface p = Trace(scene, shadow, rays_[static_cast<size_t>(y) * size.width + x], &warm);
+        double v = p.albedo * o.ambient;
+        if (p.lit) v += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
+        value[x] = static_cast<float>(v);
+        ++local;
+      }
+      Expose(value.data(), RowState(seed, y), size.width, image->ptr<uint8_t>(y));
     }
     traced += local;
   });

@@ -93,7 +93,8 @@ class HeadRenderer {
   PixelSurface Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d, float* s_warm) const;
   void BeginFrame(const HeadFrameScene& scene);  // the head's placement and shadow map
   void PlaceHead(const HeadFrameScene& scene);   // the placement only
-  uint8_t Expose(double value, uint64_t* state) const;  // noise, gamma, 8 bits
+  // One row of noise-free intensities to 8-bit pixels: gamma, noise, rounding.
+  void Expose(const float* value, uint32_t row_state, int width, uint8_t* out) const;
 
   Calibration calibration_;
   RenderOptions options_;

@@ -60,19 +60,30 @@ float SamplePattern(const cv::Mat1b& p, double u, double v) {
 
 void MarkEdges(GroundTruth* gt) {
   // Discontinuities: a change of surface or a depth step of more than 3 mm
-  // between 4-neighbours, or a lit/unlit border; widened by 2 px.
-  cv::Mat1b border(gt->points_mm.size(), uint8_t{0});
-  for (int y = 0; y < gt->points_mm.rows; ++y)
-    for (int x = 0; x < gt->points_mm.cols; ++x) {
-      const int nb[2][2] = {{y, x + 1}, {y + 1, x}};
-      for (const auto& q : nb) {
-        if (q[0] >= gt->points_mm.rows || q[1] >= gt->points_mm.cols) continue;
-        const float z0 = gt->points_mm(y, x)[2], z1 = gt->points_mm(q[0], q[1])[2];
-        const bool step = gt->primitive(y, x) != gt->primitive(q[0], q[1]) || !(std::abs(z0 - z1) <= 3.0f) ||
-                          gt->lit(y, x) != gt->lit(q[0], q[1]);
-        if (step) border(y, x) = border(q[0], q[1]) = 255;
+  // between 4-neighbours, or a lit/unlit border; widened by 2 px. Steps to
+  // the right and downwards first (row-parallel), then both pixels of each.
+  const int rows = gt->points_mm.rows, cols = gt->points_mm.cols;
+  cv::Mat1b right(rows, cols, uint8_t{0}), down(rows, cols, uint8_t{0});
+  const auto step = [&](int y0, int x0, int y1, int x1) {
+    const float z0 = gt->points_mm(y0, x0)[2], z1 = gt->points_mm(y1, x1)[2];
+    return gt->primitive(y0, x0) != gt->primitive(y1, x1) || !(std::abs(z0 - z1) <= 3.0f) ||
+           gt->lit(y0, x0) != gt->lit(y1, x1);
+  };
+  tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y != range.end(); ++y)
+      for (int x = 0; x < cols; ++x) {
+        if (x + 1 < cols) right(y, x) = step(y, x, y, x + 1);
+        if (y + 1 < rows) down(y, x) = step(y, x, y + 1, x);
       }
-    }
+  });
+  cv::Mat1b border(rows, cols);
+  tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y != range.end(); ++y)
+      for (int x = 0; x < cols; ++x) {
+        const bool b = right(y, x) || (x > 0 && right(y, x - 1)) || down(y, x) || (y > 0 && down(y - 1, x));
+        border(y, x) = b ? 255 : 0;
+      }
+  });
   cv::dilate(border, gt->edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
 }
 
