@@ -41,12 +41,12 @@ float HeightMap::TileMinZ(double x, double y) const {
   return tile_min_z(r, c);
 }
 
-double HeightMap::SlopeBound(double x, double y) const {
+double HeightMap::SlopeBound(double x, double y, double reach_mm) const {
   constexpr double kInvTile = 1.0 / kSlopeTile;
   const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
   const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
   if (c < 0 || r < 0 || c >= slope_bound.cols || r >= slope_bound.rows) return std::numeric_limits<double>::infinity();
-  return slope_bound(r, c);
+  return reach_mm <= kSlopeReachNearMm ? slope_bound_near(r, c) : slope_bound(r, c);
 }
 
 void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
@@ -119,6 +119,7 @@ void CopyInto(const HeightMap& src, HeightMap* dst) {
 // Depth range and slope bounds of a sampled map.
 void UpdateRange(HeightMap* map) {
   map->slope_bound.release();  // never write into buffers another map shares
+  map->slope_bound_near.release();
   map->tile_min_z.release();
   double lo = 0, hi = 0;
   cv::Mat1b finite = map->z == map->z;  // NaN != NaN
@@ -152,8 +153,11 @@ void UpdateRange(HeightMap* map) {
   });
   cv::erode(near, map->tile_min_z, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)), cv::Point(-1, -1), 1,
             cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::infinity()));
-  const int reach = static_cast<int>(std::ceil(HeightMap::kSlopeReachMm / (map->step_mm * t)));
-  cv::dilate(tile, map->slope_bound, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 2 * reach + 1)));
+  for (const auto& [reach_mm, out] : {std::pair<double, cv::Mat1f*>{HeightMap::kSlopeReachMm, &map->slope_bound},
+                                      {HeightMap::kSlopeReachNearMm, &map->slope_bound_near}}) {
+    const int reach = static_cast<int>(std::ceil(reach_mm / (map->step_mm * t)));
+    cv::dilate(tile, *out, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 2 * reach + 1)));
+  }
 }
 
 }  // namespace

@@ -25,9 +25,10 @@ struct HeightMap {
   // kSlopeReachMm of the tile: a Lipschitz bound renderers use to prove that
   // no nearer part of the surface hides a point (see HeadRenderer).
   static constexpr int kSlopeTile = 4;          // samples per tile side
-  static constexpr double kSlopeReachMm = 12;
-  cv::Mat1f slope_bound;
-  double SlopeBound(double x, double y) const;
+  static constexpr double kSlopeReachMm = 12, kSlopeReachNearMm = 4;
+  cv::Mat1f slope_bound, slope_bound_near;      // reach 12 mm, 4 mm
+  // The bound over a reach of at least `reach_mm` (<= kSlopeReachMm).
+  double SlopeBound(double x, double y, double reach_mm = kSlopeReachMm) const;
   // Per 2 mm tile, the nearest depth of the surface within one tile of it
   // (+inf where there is none): a ray still in front of that depth while it
   // crosses the tile cannot meet the surface there.

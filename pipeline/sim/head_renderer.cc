@@ -130,7 +130,7 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
   bool occluded = !converged;
   const cv::Vec3d p_hit = o + s * d;
   const bool provably_clear = converged && lateral * 30 < HeightMap::kSlopeReachMm &&
-                              map.SlopeBound(p_hit[0], p_hit[1]) * lateral < 0.9;
+                              map.SlopeBound(p_hit[0], p_hit[1], lateral * 30) * lateral < 0.9;
   if (converged && !provably_clear)
     for (double back : {1.0, 3.0, 7.0, 15.0, 30.0}) {
       double bv = 0, bdv = 0, bx = 0, by = 0;
@@ -278,9 +278,10 @@ void HeadRenderer::BeginFrame(const HeadFrameScene& scene) {
   RenderShadowMap(scene.head);
 }
 
-void HeadRenderer::Expose(const float* value, uint32_t row_state, int width, uint8_t* out) const {
+void HeadRenderer::Expose(const float* __restrict__ value, uint32_t row_state, int width,
+                          uint8_t* __restrict__ out) const {
   const RenderOptions& o = options_;
-  const float* gauss = gauss_.data();
+  const float* __restrict__ gauss = gauss_.data();
   const float read_var = read_var_, shot = shot_;
   if (o.gamma != 1.0) {
     for (int x = 0; x < width; ++x) {
@@ -290,11 +291,14 @@ void HeadRenderer::Expose(const float* value, uint32_t row_state, int width, uin
     }
     return;
   }
-  // PixelVariance in float; rounding to nearest, clipped to 8 bits.
+  // PixelVariance in float; rounding to nearest, clipped to 8 bits. Written
+  // branch-free so that it vectorises (AVX2 gathers the table).
   for (int x = 0; x < width; ++x) {
-    const float v = std::max(value[x], 0.0f);
-    const float noisy = v + std::sqrt(read_var + shot * v) * gauss[NoiseIndex(row_state, x)];
-    out[x] = static_cast<uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
+    const float v = value[x] > 0.0f ? value[x] : 0.0f;
+    float noisy = v + std::sqrt(read_var + shot * v) * gauss[NoiseIndex(row_state, x)] + 0.5f;
+    noisy = noisy < 0.0f ? 0.0f : noisy;
+    noisy = noisy > 255.0f ? 255.0f : noisy;
+    out[x] = static_cast<uint8_t>(static_cast<int>(noisy));
   }
 }
 
@@ -357,23 +361,18 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
   if (between_s_.size() != size) between_s_ = cv::Mat1f(size, kNaN);
   const cv::Mat1f& shadow = w < 0.5 ? a.shadow : b.shadow;
   const RenderOptions& o = options_;
-  const float ambient = static_cast<float>(o.ambient);
-  const float wf = static_cast<float>(w), vf = 1.0f - wf;
+  const float ambient_outer = static_cast<float>(o.ambient);
+  const float wf_outer = static_cast<float>(w), vf_outer = 1.0f - wf_outer;
   // Patterns that vary along columns only (every codec's stripes) are
   // sampled from one row: SamplePattern's bilinear value is the same.
   bool columns_only = true;
   for (int r = 1; r < pattern.rows && columns_only; ++r)
     columns_only = std::memcmp(pattern.ptr(r), pattern.ptr(0), pattern.cols) == 0;
-  const uint8_t* row0 = pattern.ptr(0);
-  const float last = static_cast<float>(pattern.cols - 1);
-  const int last_cell = std::max(pattern.cols - 2, 0);
-  auto sample = [&](float u, float v) -> float {
-    if (!columns_only) return SamplePattern(pattern, u, v);
-    const float uc = std::clamp(u, 0.0f, last);
-    const int x0 = std::min(static_cast<int>(uc), last_cell);
-    const float f = uc - static_cast<float>(x0);
-    return (1 - f) * row0[x0] + f * row0[std::min(x0 + 1, pattern.cols - 1)];
-  };
+  // The row as floats, one past the end repeated (the bilinear's clamp).
+  std::vector<float> row0(static_cast<size_t>(pattern.cols) + 1);
+  for (int c = 0; c < pattern.cols; ++c) row0[c] = pattern(0, c);
+  row0[pattern.cols] = row0[pattern.cols - 1];
+  const float last_outer = static_cast<float>(pattern.cols - 1);
   std::atomic<int64_t> traced{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     int64_t local = 0;
@@ -388,12 +387,35 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
       const uint8_t* b_kind = b.kind.ptr<uint8_t>(y);
       // Interpolated light for every pixel (branch-free; an unlit pixel's
       // gain is 0), then exact traces where the two instants disagree.
-      for (int x = 0; x < size.width; ++x) {
-        agree[x] = a_kind[x] == b_kind[x] && std::abs(a_depth[x] - b_depth[x]) <= kMaxLerpDepthMm;
-        const cv::Vec4f& sa = a_shade[x];
-        const cv::Vec4f& sb = b_shade[x];
-        const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
-        value[x] = albedo * (ambient + gain * sample(vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
+      const float max_jump = static_cast<float>(kMaxLerpDepthMm);
+      const float* __restrict__ pa = reinterpret_cast<const float*>(a_shade);
+      const float* __restrict__ pb = reinterpret_cast<const float*>(b_shade);
+      const float* __restrict__ row = row0.data();
+      float* __restrict__ out = value.data();
+      uint8_t* __restrict__ same = agree.data();
+      const int width = size.width;
+      // Locals, not the closure's references (which block vectorising).
+      const float vf = vf_outer, wf = wf_outer, ambient = ambient_outer, last = last_outer;
+      if (columns_only) {
+        for (int x = 0; x < width; ++x)
+          same[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
+        for (int x = 0; x < width; ++x) {
+          const float albedo = vf * pa[4 * x] + wf * pb[4 * x], gain = vf * pa[4 * x + 1] + wf * pb[4 * x + 1];
+          float u = vf * pa[4 * x + 2] + wf * pb[4 * x + 2];
+          u = u < 0.0f ? 0.0f : (u > last ? last : u);
+          const int x0 = static_cast<int>(u);
+          const float f = u - static_cast<float>(x0);
+          const float p = row[x0] + f * (row[x0 + 1] - row[x0]);
+          out[x] = albedo * (ambient + gain * p);
+        }
+      } else {
+        for (int x = 0; x < size.width; ++x) {
+          agree[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
+          const cv::Vec4f& sa = a_shade[x];
+          const cv::Vec4f& sb = b_shade[x];
+          const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
+          value[x] = albedo * (ambient + gain * SamplePattern(pattern, vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
+        }
       }
       for (int x = 0; x < size.width; ++x) {
         if (agree[x]) continue;
