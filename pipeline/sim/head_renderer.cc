@@ -63,6 +63,7 @@ HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) :
     for (int x = 0; x < size.width; ++x) pinhole_rays_.push_back(kinv * cv::Vec3d(x, y, 1.0));
   truth_s_ = cv::Mat1f(size, kNaN);
   projector_centre_ = c.ProjectorCentreInCam();
+  pinhole_ = std::all_of(c.camera_distortion.begin(), c.camera_distortion.end(), [](double k) { return k == 0; });
   read_var_ = static_cast<float>(options.read_noise * options.read_noise);
   shot_ = static_cast<float>(options.shot_noise);
   depth_.create(size);
@@ -332,9 +333,66 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
   g->surface_xy.create(size);
   shadow_.copyTo(g->shadow);
   if (key_s_prev_.size() != size) key_s_prev_ = cv::Mat1f(size, kNaN);
+  // The wall as seen through each pixel does not change; only its shadows do.
+  if (wall_z_cached_ != scene.wall_z_mm || wall_.size() != rays_.size()) {
+    wall_.resize(rays_.size());
+    for (size_t i = 0; i < rays_.size(); ++i) {
+      const cv::Vec3d p = scene.wall_z_mm / rays_[i][2] * rays_[i];
+      const cv::Vec3d q = calibration_.proj_from_cam_rotation * p + calibration_.proj_from_cam_translation_mm;
+      WallPixel& wp = wall_[i];
+      wp.depth = static_cast<float>(p[2]);
+      wp.shadow_index = -1;
+      if (q[2] <= 0) continue;
+      const cv::Matx33d& kp = calibration_.projector_matrix;
+      const double u = (kp(0, 0) * q[0] + kp(0, 1) * q[1]) / q[2] + kp(0, 2), v = kp(1, 1) * q[1] / q[2] + kp(1, 2);
+      if (u < -0.5 || v < -0.5 || u > calibration_.projector_size.width - 0.5 || v > calibration_.projector_size.height - 0.5)
+        continue;
+      const double cos_in = cv::Vec3d(0, 0, -1).dot(cv::normalize(projector_centre_ - p));
+      if (cos_in <= 0) continue;
+      wp.u = static_cast<float>(u);
+      wp.v = static_cast<float>(v);
+      wp.gain = static_cast<float>(o.projector_gain * cos_in / 255.0);
+      const int sc = std::clamp(static_cast<int>((u + 0.5) / shadow_scale_), 0, shadow_.cols - 1);
+      const int sr = std::clamp(static_cast<int>((v + 0.5) / shadow_scale_), 0, shadow_.rows - 1);
+      wp.shadow_index = sr * shadow_.cols + sc;
+    }
+    wall_z_cached_ = scene.wall_z_mm;
+  }
+  // Pixels outside the head's image bounding box see the wall (through a
+  // lens without distortion, where the box's projection bounds the head).
+  cv::Rect box(0, 0, size.width, size.height);
+  if (pinhole_) {
+    const HeightMap& m = *scene.head.map;
+    double x_lo = 1e9, x_hi = -1e9, y_lo = 1e9, y_hi = -1e9;
+    for (double hx : {m.x0, m.x0 + m.step_mm * (m.z.cols - 1)})
+      for (double hy : {m.y0, m.y0 + m.step_mm * (m.z.rows - 1)})
+        for (double hz : {static_cast<double>(m.z_min), static_cast<double>(m.z_max)}) {
+          const cv::Vec3d c = scene.head.cam_from_head_rotation * cv::Vec3d(hx, hy, hz) + scene.head.cam_from_head_translation_mm;
+          const cv::Matx33d& k = calibration_.camera_matrix;
+          const double u = k(0, 0) * c[0] / c[2] + k(0, 2), v = k(1, 1) * c[1] / c[2] + k(1, 2);
+          x_lo = std::min(x_lo, u);
+          x_hi = std::max(x_hi, u);
+          y_lo = std::min(y_lo, v);
+          y_hi = std::max(y_hi, v);
+        }
+    box = cv::Rect(cv::Point(static_cast<int>(std::floor(x_lo)) - 2, static_cast<int>(std::floor(y_lo)) - 2),
+                   cv::Point(static_cast<int>(std::ceil(x_hi)) + 3, static_cast<int>(std::ceil(y_hi)) + 3)) &
+          cv::Rect(0, 0, size.width, size.height);
+  }
+  const float* shadow = shadow_.ptr<float>(0);
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < size.width; ++x) {
+        if (!box.contains(cv::Point(x, y))) {
+          const WallPixel& wp = wall_[static_cast<size_t>(y) * size.width + x];
+          const bool lit = wp.shadow_index >= 0 && !std::isfinite(shadow[wp.shadow_index]);
+          g->shade(y, x) = cv::Vec4f(static_cast<float>(scene.wall_albedo), lit ? wp.gain : 0.0f, wp.u, wp.v);
+          g->depth(y, x) = wp.depth;
+          g->kind(y, x) = lit ? 16 : 0;
+          g->surface_xy(y, x) = cv::Vec2f(kNaN, kNaN);
+          head_s_(y, x) = key_s_prev_(y, x) = kNaN;
+          continue;
+        }
         // Warm start extrapolated from the last two calls (smooth motion):
         // Newton then mostly stops at its first evaluation.
         const float s1 = head_s_(y, x), s0 = key_s_prev_(y, x);

@@ -112,6 +112,13 @@ class HeadRenderer {
   cv::Matx33d head_from_cam_;        // of the frame being rendered
   cv::Vec3d camera_in_head_;
   float read_var_ = 0, shot_ = 0;
+  bool pinhole_ = false;             // no lens distortion
+  struct WallPixel {                 // the wall through one raw pixel
+    float depth = 0, u = 0, v = 0, gain = 0;
+    int shadow_index = -1;           // -1: the projector cannot light it
+  };
+  std::vector<WallPixel> wall_;
+  double wall_z_cached_ = -1;
   cv::Mat1f between_s_;              // warm starts of RenderBetween's exact traces
   int64_t traced_ = 0;
 };
