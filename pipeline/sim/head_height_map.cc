@@ -220,7 +220,18 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
         }
       }
   });
-  UpdateRange(map);
+  // Bounds without resampling: each sample is a's, b's or between them, so
+  // the depth range and the nearest depth per tile are those of the two
+  // maps together. Slopes are not bounded (a sample taken from the other
+  // map where materials differ can make a cell steeper than either's), so
+  // renderers always look back on this map.
+  map->z_min = std::min(a.z_min, b.z_min);
+  map->z_max = std::max(a.z_max, b.z_max);
+  cv::Mat nearest;
+  cv::min(cv::Mat(a.tile_min_z), cv::Mat(b.tile_min_z), nearest);
+  map->tile_min_z = nearest;
+  map->slope_bound = cv::Mat1f(a.slope_bound.size(), std::numeric_limits<float>::infinity());
+  map->slope_bound_near = map->slope_bound;
 }
 
 bool PlacedHead::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, double s_max, double* s_hit,

@@ -69,7 +69,8 @@ class HeightMapBuilder {
 // The surface between two poses' maps of the same grid, a fraction w of
 // the way from a to b: depth, albedo and material coordinates interpolated
 // where both samples are the same material, the nearer pose's sample where
-// they differ (a lip margin passing over the sample).
+// they differ (a lip margin passing over the sample). Its slope bounds are
+// infinite (unknown) and its nearest depths per tile those of a and b.
 std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightMap& b, double w);
 // The same into *out, reusing its buffers (no allocation in steady state).
 void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* out);

@@ -203,7 +203,7 @@ SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose, double xm, 
     const cv::Vec2d next(x - d[0], y - d[1]);
     const double step = cv::norm(next - X);
     X = next;
-    if (step < 1e-4) break;  // 0.1 micrometre
+    if (step < 1e-3) break;  // 1 micrometre
   }
   X[1] = upper ? std::min(X[1], kMouthY) : std::max(X[1], kMouthY + 1e-9);
   const double z0 = NeutralDepth(X[0], X[1]);
