@@ -161,6 +161,17 @@ SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose) const {
 SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose, double xm, const cv::Vec2d* guess) const {
   SurfacePoint s;
   const double aperture = pose.articulation.LipApertureMm();
+  // Off the face whatever the articulation: the skin moves by at most
+  // |dx| <= |0.12 spread - 0.25 round| * max(X0 exp(-X0^2 / (2 22^2))) = 13.35 * that,
+  // |dy| <= max(0.7 aperture, 0.9 jaw) (Displacement), so if no neutral
+  // point within those of (x, y) is on the face (r^2 < 0.97), none is.
+  {
+    const auto& a = pose.articulation;
+    const double dx = 13.35 * std::abs(0.12 * a.lip_spread - 0.25 * a.lip_round) + 0.01;
+    const double dy = std::max(0.7 * aperture, 0.9 * a.jaw_open_mm) + 0.01;
+    const double ax = std::max(std::abs(x) - dx, 0.0) / kHalfWidth, ay = std::max(std::abs(y) - dy, 0.0) / kHalfHeight;
+    if (ax * ax + ay * ay >= 0.97) return s;
+  }
   const double y_upper = kMouthY - 0.3 * aperture * Profile(xm);
   const double y_lower = kMouthY + 0.7 * aperture * Profile(xm);
   if (std::abs(xm) < kNeutralMouthWidth / 2 && y > y_upper && y < y_lower) {
