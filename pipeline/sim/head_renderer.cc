@@ -208,9 +208,34 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
   const cv::Vec3d centre = c.ProjectorCentreInCam();
   const cv::Matx33d rt = head.cam_from_head_rotation.t();
   const cv::Vec3d o_h = rt * (centre - head.cam_from_head_translation_mm);
+  // Texels whose ray passes outside the head's box in the projector image
+  // see no head (the projector has no distortion in this model).
+  const HeightMap& m = *head.map;
+  double u_lo = 1e9, u_hi = -1e9, v_lo = 1e9, v_hi = -1e9;
+  bool box_ok = true;
+  for (double hx : {m.x0, m.x0 + m.step_mm * (m.z.cols - 1)})
+    for (double hy : {m.y0, m.y0 + m.step_mm * (m.z.rows - 1)})
+      for (double hz : {static_cast<double>(m.z_min), static_cast<double>(m.z_max)}) {
+        const cv::Vec3d q = c.proj_from_cam_rotation * (head.cam_from_head_rotation * cv::Vec3d(hx, hy, hz) +
+                                                        head.cam_from_head_translation_mm) +
+                            c.proj_from_cam_translation_mm;
+        if (q[2] <= 0) box_ok = false;
+        const double u = (c.projector_matrix(0, 0) * q[0] + c.projector_matrix(0, 1) * q[1]) / q[2] + c.projector_matrix(0, 2);
+        const double v = c.projector_matrix(1, 1) * q[1] / q[2] + c.projector_matrix(1, 2);
+        u_lo = std::min(u_lo, u);
+        u_hi = std::max(u_hi, u);
+        v_lo = std::min(v_lo, v);
+        v_hi = std::max(v_hi, v);
+      }
   tbb::parallel_for(tbb::blocked_range<int>(0, shadow_.rows), [&](const tbb::blocked_range<int>& rows) {
     for (int r = rows.begin(); r != rows.end(); ++r)
       for (int col = 0; col < shadow_.cols; ++col) {
+        const double tu = (col + 0.5) * shadow_scale_ - 0.5, tv = (r + 0.5) * shadow_scale_ - 0.5;
+        if (box_ok && (tu < u_lo - 1 || tu > u_hi + 1 || tv < v_lo - 1 || tv > v_hi + 1)) {
+          shadow_(r, col) = kInf;
+          shadow_s_(r, col) = shadow_s_prev_(r, col) = kNaN;
+          continue;
+        }
         const cv::Vec3d rp = kp_inv * cv::Vec3d((col + 0.5) * shadow_scale_ - 0.5, (r + 0.5) * shadow_scale_ - 0.5, 1);
         const cv::Vec3d d_h = rt * (cam_from_proj * rp);
         double s = 0;
