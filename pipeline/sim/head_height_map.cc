@@ -201,9 +201,16 @@ std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightM
 }
 
 void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* map) {
-  CopyInto(a, map);
+  map->x0 = a.x0;
+  map->y0 = a.y0;
+  map->step_mm = a.step_mm;
+  map->inv_step_mm = a.inv_step_mm;
+  map->z.create(a.z.size());
+  map->albedo.create(a.z.size());
+  map->material.create(a.z.size());
+  map->material_xy.create(a.z.size());
   const float wf = static_cast<float>(w), vf = 1 - wf;
-  const bool take_b = w >= 0.5;
+  const HeightMap& nearer = w >= 0.5 ? b : a;
   tbb::parallel_for(tbb::blocked_range<int>(0, a.z.rows), [&](const tbb::blocked_range<int>& range) {
     for (int r = range.begin(); r != range.end(); ++r)
       for (int c = 0; c < a.z.cols; ++c) {
@@ -211,12 +218,13 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
         if (same) {
           map->z(r, c) = vf * a.z(r, c) + wf * b.z(r, c);
           map->albedo(r, c) = vf * a.albedo(r, c) + wf * b.albedo(r, c);
+          map->material(r, c) = a.material(r, c);
           map->material_xy(r, c) = vf * a.material_xy(r, c) + wf * b.material_xy(r, c);
-        } else if (take_b) {
-          map->z(r, c) = b.z(r, c);
-          map->albedo(r, c) = b.albedo(r, c);
-          map->material(r, c) = b.material(r, c);
-          map->material_xy(r, c) = b.material_xy(r, c);
+        } else {
+          map->z(r, c) = nearer.z(r, c);
+          map->albedo(r, c) = nearer.albedo(r, c);
+          map->material(r, c) = nearer.material(r, c);
+          map->material_xy(r, c) = nearer.material_xy(r, c);
         }
       }
   });
