@@ -121,13 +121,15 @@ BENCHMARK(BM_RenderBetween)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseR
 // Second argument 1: with the ground truth of every 3D frame.
 void BM_RigSimulatorFrame(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  // 20 s of speech (a phrase repeated), so no run of the loop reaches its end.
   std::vector<speech::Phone> phones;
   const char* names[] = {"pau", "dh", "ax", "b", "er", "ch", "k", "ax", "n", "uw", "s", "l", "ih", "d", "aa", "n", "pau"};
   double t = 0;
-  for (const char* n : names) {
-    phones.push_back({n, t, t + 0.09});
-    t += 0.09;
-  }
+  while (t < 20)
+    for (const char* n : names) {
+      phones.push_back({n, t, t + 0.09});
+      t += 0.09;
+    }
   const Performance performance(speech::Coarticulation(phones, speech::CoarticulationOptions()), HeadMotionOptions(), 1);
   auto sim = RigSimulator::Create(RigSimulatorOptions(), &performance);
   if (!sim) {
@@ -135,9 +137,11 @@ void BM_RigSimulatorFrame(benchmark::State& state) {
     return;
   }
   CameraFrame frame;
-  uint64_t index = 0;
-  int64_t traced = 0;
   const int n = (*sim)->pattern_count();
+  // Steady state: the first groups start cold (no warm starts) and are not timed.
+  uint64_t index = 0;
+  for (; index < static_cast<uint64_t>(3 * n); ++index) (*sim)->RenderFrame(index, &frame);
+  int64_t traced = 0;
   for (auto _ : state) {
     (*sim)->RenderFrame(index, &frame);
     if (state.range(1) && frame.pattern_index == n - 1) {
@@ -147,7 +151,6 @@ void BM_RigSimulatorFrame(benchmark::State& state) {
     }
     traced += (*sim)->traced_pixels();
     ++index;
-    if (index >= 300) index = 0;  // stay within the phones (1.5 s)
     benchmark::DoNotOptimize(frame.image.data);
   }
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
