@@ -91,9 +91,11 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     return true;
   };
   // Rays that pass beside the face never meet it: the closest approach of the
-  // ray's slab segment to the face's ellipse decides without marching.
+  // ray's slab segment to the face's ellipse decides without marching. A ray
+  // that met the head last time skips the test (Newton, or the march if
+  // Newton fails, decides).
   const double inv_dz = 1.0 / d[2];
-  {
+  if (!std::isfinite(s_guess)) {
     double front = (map.z_min - 1 - o[2]) * inv_dz, end = (map.z_max + 1 - o[2]) * inv_dz;
     const double ax = 1.0 / HeadModel::kHalfWidth, ay = 1.0 / HeadModel::kHalfHeight;
     const cv::Vec2d a((o[0] + front * d[0]) * ax, (o[1] + front * d[1]) * ay);
@@ -101,7 +103,10 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     const double bb = b.dot(b);
     const double t = bb > 0 ? std::clamp(-a.dot(b) / bb, 0.0, 1.0) : 0.0;
     const cv::Vec2d closest = a + t * b;
-    if (closest.dot(closest) > 0.97) return false;  // where HeadModel's surface ends
+    // Where HeadModel's neutral surface ends. (A jaw opened wide carries the
+    // chin's bottom edge up to 3.5 mm past it, to the map's border; that band
+    // is not drawn, in the frames and the ground truth alike.)
+    if (closest.dot(closest) > 0.97) return false;
   }
   double s = s_guess;
   if (!std::isfinite(s)) s = (0.5 * (map.z_min + map.z_max) - o[2]) * inv_dz;
@@ -126,12 +131,19 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
   // 30 mm back along the ray lies within lateral * 30 mm (< kSlopeReachMm)
   // of the hit, where the surface stays above z_hit - K * lateral * depth,
   // behind the ray while K * lateral < 1 (K the map's slope bound there).
-  const double lateral = std::sqrt(d[0] * d[0] + d[1] * d[1]) * std::abs(inv_dz);
-  const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  const double lateral2 = (d[0] * d[0] + d[1] * d[1]) * inv_dz * inv_dz;
   bool occluded = !converged;
-  const cv::Vec3d p_hit = o + s * d;
-  const bool provably_clear = converged && lateral * 30 < HeightMap::kSlopeReachMm &&
-                              map.SlopeBound(p_hit[0], p_hit[1], lateral * 30) * lateral < 0.9;
+  bool provably_clear = false;
+  if (converged && lateral2 * 900 < HeightMap::kSlopeReachMm * HeightMap::kSlopeReachMm) {
+    const cv::Vec3d p_hit = o + s * d;
+    const double reach = lateral2 * 900 <= HeightMap::kSlopeReachNearMm * HeightMap::kSlopeReachNearMm
+                             ? HeightMap::kSlopeReachNearMm
+                             : HeightMap::kSlopeReachMm;
+    const double k = map.SlopeBound(p_hit[0], p_hit[1], reach);
+    provably_clear = k * k * lateral2 < 0.81;
+  }
+  const double lateral = provably_clear ? 0.0 : std::sqrt(lateral2);
+  const double len = provably_clear ? 1.0 : std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
   if (converged && !provably_clear)
     for (double back : {1.0, 3.0, 7.0, 15.0, 30.0}) {
       double bv = 0, bdv = 0, bx = 0, by = 0;
