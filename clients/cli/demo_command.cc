@@ -124,13 +124,15 @@ int SpeakingFace(const fs::path& out) {
   job.sentences = {kSentence};
   job.seconds = 3.0;
   job.ground_truth_dir = truth.string();
+  job.truth_every = 10;  // the frames scored below
   job.output = session.string();
   auto sim = RunSimulateJob(job);
   if (!sim) return Fail(sim.message());
   std::printf("      session      %s (%.1f s, %llu camera frames, %.0f MB; rendered at %.0f frames/s)\n",
               session.string().c_str(), sim->seconds, static_cast<unsigned long long>(sim->frames),
               fs::file_size(session) / 1e6, sim->frames_per_s);
-  std::printf("      ground truth %s (depth, surface coordinates, markers, phones; truth.json)\n", truth.string().c_str());
+  std::printf("      ground truth %s (every 10th 3D frame: depth, surface coordinates, markers; phones; truth.json)\n",
+              truth.string().c_str());
 
   std::printf("[2/3] reconstruct every 3D frame of the session\n");
   std::fflush(stdout);

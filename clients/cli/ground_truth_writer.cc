@@ -113,6 +113,7 @@ Status GroundTruthWriter::Commit(const std::vector<speech::Phone>& phones, const
   json += rate;
   json += ",\n";
   json += "  \"frames\": " + std::to_string(written_) + ",\n";
+  json += "  \"frames_note\": \"the 3D frames with truth are those listed in frames.csv\",\n";
   json += "  \"time\": \"each 3D frame's truth is at the exposure of its middle camera frame (pattern "
           + std::to_string(pattern_count / 2) + ")\",\n";
   json += "  \"depth\": \"NNNNNN.pcd: organized x y z (mm, camera frame, pinhole grid of Kc), intensity = albedo * 255\",\n";

@@ -23,7 +23,8 @@ constexpr const char* kDefaultCorpus = "../shared/data/speech/harvard.txt";
 
 constexpr const char* kHelp =
     "usage: articula simulate (--text \"...\" | --sentences FILE) [--seconds S] [--seed N] [--noise SCALE]\n"
-    "                         [--codec NAME] [--static-groups] [--ground-truth DIR] -o SESSION.mcap\n\n"
+    "                         [--codec NAME] [--static-groups] [--ground-truth DIR [--truth-every N]]\n"
+    "                         -o SESSION.mcap\n\n"
     "  --text \"...\"          what the face says (spoken by Festival)\n"
     "  --sentences FILE      one sentence per line, spoken in order with 0.4 s pauses\n"
     "                        (default: ../shared/data/speech/harvard.txt)\n"
@@ -35,6 +36,7 @@ constexpr const char* kHelp =
     "  --static-groups       hold the head still during each pattern group (the motion-free control)\n"
     "  --ground-truth DIR    per 3D frame: true depth (.pcd), surface coordinates and labels (.npy);\n"
     "                        markers, articulation, head pose and phones (.csv); DIR/truth.json\n"
+    "  --truth-every N       ground truth of every Nth 3D frame only (default 1; each is 7.7 MB)\n"
     "  -o SESSION.mcap       the session file\n";
 
 int Fail(const std::string& message) {
@@ -46,7 +48,7 @@ int Fail(const std::string& message) {
 
 int SimulateCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1,
-                        {"--text", "--sentences", "--seconds", "--seed", "--noise", "--codec", "--ground-truth", "-o"},
+                        {"--text", "--sentences", "--seconds", "--seed", "--noise", "--codec", "--ground-truth", "--truth-every", "-o"},
                         {"--help", "-h", "--static-groups"}, {});
   if (!args) return Fail(args.message() + " (see articula simulate --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -60,6 +62,9 @@ int SimulateCommand(int argc, char** argv) {
   auto seconds = args->GetDouble("--seconds", args->Has("--text") ? 0.0 : 10.0);
   auto seed = args->GetInt("--seed", 1);
   auto noise = args->GetDouble("--noise", 1.0);
+  auto truth_every = args->GetInt("--truth-every", 1);
+  if (!truth_every) return Fail(truth_every.message());
+  if (*truth_every < 1) return Fail("--truth-every must be >= 1");
   if (!seconds) return Fail(seconds.message());
   if (!seed) return Fail(seed.message());
   if (!noise) return Fail(noise.message());
@@ -88,6 +93,7 @@ int SimulateCommand(int argc, char** argv) {
   job.codec = args->Get("--codec", "ps3+2");
   job.static_groups = args->Has("--static-groups");
   job.ground_truth_dir = args->Get("--ground-truth");
+  job.truth_every = *truth_every;
   job.output = out;
   auto summary = RunSimulateJob(job);
   if (!summary) return Fail(summary.message());

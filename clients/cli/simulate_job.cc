@@ -22,6 +22,7 @@ constexpr double kAudioBlockS = 0.1;
 }  // namespace
 
 Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
+  if (job.truth_every < 1) return Status::Error("--truth-every must be >= 1");
   // Check everything the rig needs before the slow part.
   sim::RigSimulatorOptions options;
   options.codec.name = job.codec;
@@ -91,7 +92,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
     }
     if (Status s = (*writer)->WriteTrigger(source.last_trigger()); !s) return s;
     if (Status s = (*writer)->WriteFrame(frame); !s) return s;
-    if (truth && frame.pattern_index == n - 1) {
+    if (truth && frame.pattern_index == n - 1 && (i / n) % static_cast<uint64_t>(job.truth_every) == 0) {
       sim::GroupTruth t;
       rig.RenderTruth(i / n, &t);
       if (Status s = truth->Write(t, rig.head()); !s) return s;

@@ -20,6 +20,7 @@ struct SimulateJob {
   std::string codec = "ps3+2";
   bool static_groups = false;
   std::string ground_truth_dir;  // empty: none
+  int truth_every = 1;           // ground truth of every Nth 3D frame (7.7 MB each)
   std::string output;            // SESSION.mcap
 };
 

@@ -162,6 +162,7 @@ TEST(SimulateCli, BadInputGivesOneErrorAndNoOutput) {
       {std::string(kText) + " --seconds 0.001 -o " + out, "shorter than one pattern group"},
       {std::string(kText) + " --seconds -2 -o " + out, "--seconds"},
       {std::string(kText) + " --noise -1 -o " + out, "--noise"},
+      {std::string(kText) + " --ground-truth " + (dir / "t").string() + " --truth-every 0 -o " + out, "--truth-every"},
       {std::string(kText), "missing -o"},
       {std::string(kText) + " --ground-truth " + (dir / "full").string() + " -o " + out, "not empty"},
       {"--sentences " + (dir / "missing.txt").string() + " -o " + out, "missing.txt: cannot open"},
