@@ -14,17 +14,27 @@
 namespace articula::sim {
 namespace {
 
+// The rig's calibration, its ps3+2 patterns and the head saying "ah".
+struct FaceSetup {
+  Calibration calib = DefaultRigCalibration();
+  std::vector<cv::Mat1b> patterns;
+  HeadFrameScene scene;
+  FaceSetup() {
+    codec::CodecOptions o;
+    o.projector_size = calib.projector_size;
+    patterns = (*codec::CreateCodec(o))->GeneratePatterns();
+    HeadPose pose;
+    pose.articulation = speech::PhoneTarget("aa");
+    scene.head = FaceScene(pose).heads[0];
+  }
+};
+
 void BM_HeadRenderFrame(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
-  const Calibration calib = DefaultRigCalibration();
-  codec::CodecOptions o;
-  o.projector_size = calib.projector_size;
-  const auto patterns = (*codec::CreateCodec(o))->GeneratePatterns();
-  HeadPose pose;
-  pose.articulation = speech::PhoneTarget("aa");
-  HeadFrameScene scene;
-  scene.head = FaceScene(pose).heads[0];
-  HeadRenderer renderer(calib, RenderOptions());
+  FaceSetup face;
+  const auto& patterns = face.patterns;
+  HeadFrameScene& scene = face.scene;
+  HeadRenderer renderer(face.calib, RenderOptions());
   cv::Mat1b image;
   uint64_t frame = 0;
   renderer.Render(scene, patterns[0], frame, &image);
@@ -73,12 +83,9 @@ BENCHMARK(BM_HeadHeightMapBuilder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond
 // interpolated in-between frame.
 void BM_TraceGeometry(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
-  const Calibration calib = DefaultRigCalibration();
-  HeadPose pose;
-  pose.articulation = speech::PhoneTarget("aa");
-  HeadFrameScene scene;
-  scene.head = FaceScene(pose).heads[0];
-  HeadRenderer renderer(calib, RenderOptions());
+  FaceSetup face;
+  HeadFrameScene& scene = face.scene;
+  HeadRenderer renderer(face.calib, RenderOptions());
   FrameGeometry g;
   uint64_t k = 0;
   for (auto _ : state) {
@@ -91,15 +98,10 @@ BENCHMARK(BM_TraceGeometry)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseR
 
 void BM_RenderBetween(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
-  const Calibration calib = DefaultRigCalibration();
-  codec::CodecOptions o;
-  o.projector_size = calib.projector_size;
-  const auto patterns = (*codec::CreateCodec(o))->GeneratePatterns();
-  HeadPose pose;
-  pose.articulation = speech::PhoneTarget("aa");
-  HeadFrameScene scene;
-  scene.head = FaceScene(pose).heads[0];
-  HeadRenderer renderer(calib, RenderOptions());
+  FaceSetup face;
+  const auto& patterns = face.patterns;
+  HeadFrameScene& scene = face.scene;
+  HeadRenderer renderer(face.calib, RenderOptions());
   FrameGeometry a, b;
   renderer.TraceGeometry(scene, &a);
   scene.head.cam_from_head_translation_mm[0] = 0.17;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "clients/cli/ground_truth_writer.h"
 #include "clients/cli/speech_script.h"
@@ -71,6 +72,21 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
   const int rate = script->audio.sample_rate_hz;
   const size_t block = static_cast<size_t>(std::llround(kAudioBlockS * rate));
   size_t audio_next = 0;
+  // Writes the audio blocks that start at or before until_ns.
+  const auto write_audio = [&](int64_t until_ns) -> Status {
+    const std::vector<int16_t>& pcm = script->audio.samples;
+    while (audio_next < pcm.size() && static_cast<int64_t>(audio_next) * 1000000000 / rate <= until_ns) {
+      io::AudioBlock a;
+      a.sample_rate_hz = rate;
+      a.first_sample = audio_next;
+      a.time_ns = static_cast<int64_t>(audio_next) * 1000000000 / rate;
+      const size_t end = std::min(pcm.size(), audio_next + block);
+      a.samples.assign(pcm.begin() + static_cast<std::ptrdiff_t>(audio_next), pcm.begin() + static_cast<std::ptrdiff_t>(end));
+      if (Status s = (*writer)->WriteAudio(a); !s) return s;
+      audio_next = end;
+    }
+    return Status::Ok();
+  };
   const auto start = std::chrono::steady_clock::now();
   std::fprintf(stderr, "[simulate] %.2f s of speech: %llu camera frames, %llu 3D frames of %s (%d patterns)\n",
                script->duration_s, static_cast<unsigned long long>(frames), static_cast<unsigned long long>(groups),
@@ -79,17 +95,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
   for (uint64_t i = 0; i < frames; ++i) {
     if (Status s = source.Next(&frame); !s) return s;
     // Audio blocks up to this frame's time, in time order with the frames.
-    while (audio_next < script->audio.samples.size() &&
-           static_cast<int64_t>(audio_next) * 1000000000 / rate <= frame.sensor_time_ns) {
-      io::AudioBlock a;
-      a.sample_rate_hz = rate;
-      a.first_sample = audio_next;
-      a.time_ns = static_cast<int64_t>(audio_next) * 1000000000 / rate;
-      const size_t end = std::min(script->audio.samples.size(), audio_next + block);
-      a.samples.assign(script->audio.samples.begin() + audio_next, script->audio.samples.begin() + end);
-      if (Status s = (*writer)->WriteAudio(a); !s) return s;
-      audio_next = end;
-    }
+    if (Status s = write_audio(frame.sensor_time_ns); !s) return s;
     if (Status s = (*writer)->WriteTrigger(source.last_trigger()); !s) return s;
     if (Status s = (*writer)->WriteFrame(frame); !s) return s;
     if (truth && frame.pattern_index == n - 1 && (i / n) % static_cast<uint64_t>(job.truth_every) == 0) {
@@ -108,16 +114,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
     }
   }
   // Audio after the last frame.
-  while (audio_next < script->audio.samples.size()) {
-    io::AudioBlock a;
-    a.sample_rate_hz = rate;
-    a.first_sample = audio_next;
-    a.time_ns = static_cast<int64_t>(audio_next) * 1000000000 / rate;
-    const size_t end = std::min(script->audio.samples.size(), audio_next + block);
-    a.samples.assign(script->audio.samples.begin() + audio_next, script->audio.samples.begin() + end);
-    if (Status s = (*writer)->WriteAudio(a); !s) return s;
-    audio_next = end;
-  }
+  if (Status s = write_audio(std::numeric_limits<int64_t>::max()); !s) return s;
   if (Status s = (*writer)->Close(); !s) return s;
   if (Status s = session_file.Commit(); !s) return s;
   if (truth) {

@@ -37,6 +37,7 @@
 #include "pipeline/sim/pattern_renderer.h"
 #include "pipeline/speech/coarticulation.h"
 #include "pipeline/triangulate/triangulator.h"
+#include "tests/support/noise_bound.h"
 
 namespace articula {
 namespace {
@@ -58,12 +59,6 @@ sim::Scene MakeScene(const std::string& name) {
     return sim::FaceScene(pose);
   }
   return sim::StepScene();
-}
-
-int FinePeriods(const std::string& codec) {
-  if (codec == "ps3+2") return 8;
-  if (codec == "ps2x3") return 16;
-  return 1;
 }
 
 class RoundTrip : public ::testing::TestWithParam<Case> {};
@@ -105,7 +100,7 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   const double width = calib.projector_size.width;
   const bool gray = c.codec == "gray";
   const double stripe = gray ? std::ldexp(1.0, codec::GrayCode::ColumnBits(calib.projector_size.width) - 10) : 0;
-  const double pitch = width / FinePeriods(c.codec);
+  const double pitch = width / ::articula::testing::FinePeriods(c.codec);
 
   double sum_e2 = 0, sum_pred2 = 0;
   int n = 0, outliers = 0, lit_clean = 0, lit_clean_valid = 0;
