@@ -267,7 +267,7 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
 }
 
 HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d,
-                                               float* s_warm) const {
+                                               float* s_warm, bool stop_on_wall) const {
   const Calibration& c = calibration_;
   const PlacedHead& head = scene.head;
   const cv::Matx33d& rt = head_from_cam_;
@@ -284,6 +284,7 @@ HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, cons
     head.map->Surface(p_h[0], p_h[1], &out.albedo, &out.material, &out.material_xy);
   } else {
     *s_warm = kNaN;
+    if (stop_on_wall) return out;  // the caller has the wall's geometry
     s = scene.wall_z_mm / d[2];
     out.albedo = scene.wall_albedo;
   }
@@ -417,17 +418,20 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
           cv::Rect(0, 0, size.width, size.height);
   }
   const float* shadow = shadow_.ptr<float>(0);
+  const auto wall_pixel = [&](int y, int x) {
+    const WallPixel& wp = wall_[static_cast<size_t>(y) * size.width + x];
+    const bool lit = wp.shadow_index >= 0 && !std::isfinite(shadow[wp.shadow_index]);
+    g->shade(y, x) = cv::Vec4f(static_cast<float>(scene.wall_albedo), lit ? wp.gain : 0.0f, wp.u, wp.v);
+    g->depth(y, x) = wp.depth;
+    g->kind(y, x) = lit ? 16 : 0;
+    g->surface_xy(y, x) = cv::Vec2f(kNaN, kNaN);
+  };
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < size.width; ++x) {
         if (!box.contains(cv::Point(x, y))) {
-          const WallPixel& wp = wall_[static_cast<size_t>(y) * size.width + x];
-          const bool lit = wp.shadow_index >= 0 && !std::isfinite(shadow[wp.shadow_index]);
-          g->shade(y, x) = cv::Vec4f(static_cast<float>(scene.wall_albedo), lit ? wp.gain : 0.0f, wp.u, wp.v);
-          g->depth(y, x) = wp.depth;
-          g->kind(y, x) = lit ? 16 : 0;
-          g->surface_xy(y, x) = cv::Vec2f(kNaN, kNaN);
           head_s_(y, x) = key_s_prev_(y, x) = kNaN;
+          wall_pixel(y, x);
           continue;
         }
         // Warm start extrapolated from the last two calls (smooth motion):
@@ -435,8 +439,12 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
         const float s1 = head_s_(y, x), s0 = key_s_prev_(y, x);
         key_s_prev_(y, x) = s1;
         float warm = std::isnan(s0) ? s1 : 2 * s1 - s0;
-        PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &warm);
+        PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &warm, true);
         head_s_(y, x) = warm;
+        if (!p.on_head) {
+          wall_pixel(y, x);
+          continue;
+        }
         g->shade(y, x) = cv::Vec4f(static_cast<float>(p.albedo),
                                    p.lit ? static_cast<float>(o.projector_gain * p.cos_incidence / 255.0) : 0.0f,
                                    static_cast<float>(p.u), static_cast<float>(p.v));

@@ -90,7 +90,9 @@ class HeadRenderer {
   };
   // What the camera ray d (camera frame) sees; *s_warm is the head hit
   // parameter of the previous frame (NaN for none), updated.
-  PixelSurface Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d, float* s_warm) const;
+  // stop_on_wall: return as soon as the ray misses the head (on_head false).
+  PixelSurface Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d, float* s_warm,
+                     bool stop_on_wall = false) const;
   void BeginFrame(const HeadFrameScene& scene);  // the head's placement and shadow map
   void PlaceHead(const HeadFrameScene& scene);   // the placement only
   // One row of noise-free intensities to 8-bit pixels: gamma, noise, rounding.
