@@ -1,6 +1,7 @@
 #include "pipeline/sim/head_height_map.h"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
@@ -211,8 +212,19 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
   map->material_xy.create(a.z.size());
   const float wf = static_cast<float>(w), vf = 1 - wf;
   const HeightMap& nearer = w >= 0.5 ? b : a;
+  const size_t row_z = a.z.cols * sizeof(float), row_m = a.z.cols;
   tbb::parallel_for(tbb::blocked_range<int>(0, a.z.rows), [&](const tbb::blocked_range<int>& range) {
-    for (int r = range.begin(); r != range.end(); ++r)
+    for (int r = range.begin(); r != range.end(); ++r) {
+      // Rows the articulation does not move are the same in both: copied.
+      if (std::memcmp(a.z.ptr(r), b.z.ptr(r), row_z) == 0 && std::memcmp(a.material.ptr(r), b.material.ptr(r), row_m) == 0 &&
+          std::memcmp(a.albedo.ptr(r), b.albedo.ptr(r), row_z) == 0 &&
+          std::memcmp(a.material_xy.ptr(r), b.material_xy.ptr(r), 2 * row_z) == 0) {
+        std::memcpy(map->z.ptr(r), a.z.ptr(r), row_z);
+        std::memcpy(map->albedo.ptr(r), a.albedo.ptr(r), row_z);
+        std::memcpy(map->material.ptr(r), a.material.ptr(r), row_m);
+        std::memcpy(map->material_xy.ptr(r), a.material_xy.ptr(r), 2 * row_z);
+        continue;
+      }
       for (int c = 0; c < a.z.cols; ++c) {
         const bool same = a.material(r, c) == b.material(r, c) && !std::isnan(a.z(r, c)) && !std::isnan(b.z(r, c));
         if (same) {
@@ -227,6 +239,7 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
           map->material_xy(r, c) = nearer.material_xy(r, c);
         }
       }
+    }
   });
   // Bounds without resampling: each sample is a's, b's or between them, so
   // the depth range and the nearest depth per tile are those of the two

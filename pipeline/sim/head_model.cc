@@ -60,6 +60,17 @@ HeadModel::HeadModel() {
   markers_.emplace_back(0, 80);                                                          // chin
   markers_.emplace_back(-20, 78);
   markers_.emplace_back(20, 78);
+  const size_t n = static_cast<size_t>(std::lround(2 * kTableHalf / kTableStep)) + 2;
+  for (auto& t : tables_) t.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double v = -kTableHalf + static_cast<double>(i) * kTableStep;
+    tables_[0][i] = static_cast<float>(std::sin(0.31 * v));
+    tables_[1][i] = static_cast<float>(std::sin(0.23 * v));
+    tables_[2][i] = static_cast<float>(std::sin(1.7 * v));
+    tables_[3][i] = static_cast<float>(std::cos(1.7 * v));
+    tables_[4][i] = static_cast<float>(std::sin(2.1 * v));
+    tables_[5][i] = static_cast<float>(std::cos(2.1 * v));
+  }
   marker_cols_ = static_cast<int>(std::ceil(2 * kHalfWidth / kMarkerCell));
   marker_rows_ = static_cast<int>(std::ceil(2 * kHalfHeight / kMarkerCell));
   marker_cells_.resize(static_cast<size_t>(marker_cols_) * marker_rows_);
@@ -72,6 +83,19 @@ HeadModel::HeadModel() {
         if (dx * dx + dy * dy < kMarkerRadius * kMarkerRadius) marker_cells_[r * marker_cols_ + c].push_back(static_cast<int>(i));
       }
     }
+}
+
+double HeadModel::Lookup(const std::vector<float>& t, double v) {
+  const double f = std::clamp((v + kTableHalf) / kTableStep, 0.0, static_cast<double>(t.size() - 2));
+  const size_t i = static_cast<size_t>(f);
+  const double w = f - static_cast<double>(i);
+  return t[i] + w * (t[i + 1] - t[i]);
+}
+
+// 0.55 (1 + 0.06 sin(0.31 x) sin(0.23 y) + 0.04 sin(1.7 x + 2.1 y)).
+double HeadModel::SkinAlbedo(const cv::Vec2d& X) const {
+  const double s12 = Lookup(tables_[2], X[0]) * Lookup(tables_[5], X[1]) + Lookup(tables_[3], X[0]) * Lookup(tables_[4], X[1]);
+  return 0.55 * (1 + 0.06 * Lookup(tables_[0], X[0]) * Lookup(tables_[1], X[1]) + 0.04 * s12);
 }
 
 bool HeadModel::OnMarker(const cv::Vec2d& X) const {
@@ -225,9 +249,7 @@ SurfacePoint HeadModel::At(double x, double y, const HeadPose& pose, double xm, 
   const double lip = (X[0] / (kNeutralMouthWidth / 2)) * (X[0] / (kNeutralMouthWidth / 2)) +
                      ((X[1] - kMouthY) / kLipHalfHeight) * ((X[1] - kMouthY) / kLipHalfHeight);
   s.material = lip < 1 ? Material::kLip : Material::kSkin;
-  s.albedo = lip < 1 ? 0.42
-                     : 0.55 * (1 + 0.06 * std::sin(0.31 * X[0]) * std::sin(0.23 * X[1]) +
-                               0.04 * std::sin(1.7 * X[0] + 2.1 * X[1]));
+  s.albedo = lip < 1 ? 0.42 : SkinAlbedo(X);
   // Eyes (they do not move with speech); the upper lid closes over them.
   const double ex = std::abs(x) - kEyeX;
   const double half_open = kEyeHalfHeight * (1 - std::clamp(pose.blink, 0.0, 1.0));

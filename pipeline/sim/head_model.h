@@ -71,6 +71,13 @@ class HeadModel {
   cv::Vec3d Displacement(const cv::Vec2d& X, const HeadPose& pose) const;
   double LipWeight(const cv::Vec2d& X) const;
   bool OnMarker(const cv::Vec2d& X) const;
+  double SkinAlbedo(const cv::Vec2d& X) const;
+  // The skin's albedo pattern is separable into sines and cosines of x and
+  // y (sin(a + b) = sin a cos b + cos a sin b), tabulated every 0.01 mm and
+  // interpolated linearly (error ~(k h)^2 / 8 < 1e-4 of a term).
+  static constexpr double kTableStep = 0.01, kTableHalf = 120;
+  std::vector<float> tables_[6];  // sin .31x, sin .23y, sin 1.7x, cos 1.7x, sin 2.1y, cos 2.1y
+  static double Lookup(const std::vector<float>& t, double v);
   std::vector<cv::Vec2d> markers_;
   // Markers by 8 mm cell of material coordinates (each cell lists the
   // markers within a radius of it), for OnMarker.
