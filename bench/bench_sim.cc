@@ -102,6 +102,7 @@ void BM_RenderBetween(benchmark::State& state) {
   const auto& patterns = face.patterns;
   HeadFrameScene& scene = face.scene;
   HeadRenderer renderer(face.calib, RenderOptions());
+  std::vector<PreparedPattern> prepared(patterns.begin(), patterns.end());
   FrameGeometry a, b;
   renderer.TraceGeometry(scene, &a);
   scene.head.cam_from_head_translation_mm[0] = 0.17;
@@ -110,7 +111,7 @@ void BM_RenderBetween(benchmark::State& state) {
   cv::Mat1b image;
   uint64_t k = 0;
   for (auto _ : state) {
-    renderer.RenderBetween(a, b, 0.5, scene, patterns[k % 5], k, &image);
+    renderer.RenderBetween(a, b, 0.5, scene, prepared[k % 5], k, &image);
     ++k;
     benchmark::DoNotOptimize(image.data);
   }

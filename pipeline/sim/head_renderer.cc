@@ -456,8 +456,19 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
   });
 }
 
+PreparedPattern::PreparedPattern(const cv::Mat1b& pattern) : image(pattern) {
+  columns_only = !pattern.empty();
+  for (int r = 1; r < pattern.rows && columns_only; ++r)
+    columns_only = std::memcmp(pattern.ptr(r), pattern.ptr(0), pattern.cols) == 0;
+  if (!columns_only) return;
+  row.resize(static_cast<size_t>(pattern.cols) + 1);
+  for (int c = 0; c < pattern.cols; ++c) row[c] = pattern(0, c);
+  row[pattern.cols] = row[pattern.cols - 1];
+}
+
 void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b, double w, const HeadFrameScene& scene,
-                                 const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image) {
+                                 const PreparedPattern& prepared, uint64_t seed, cv::Mat1b* image) {
+  const PreparedPattern& pattern = prepared;
   const cv::Size size = calibration_.camera_size;
   PlaceHead(scene);
   image->create(size);
@@ -466,16 +477,9 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
   const RenderOptions& o = options_;
   const float ambient_outer = static_cast<float>(o.ambient);
   const float wf_outer = static_cast<float>(w), vf_outer = 1.0f - wf_outer;
-  // Patterns that vary along columns only (every codec's stripes) are
-  // sampled from one row: SamplePattern's bilinear value is the same.
-  bool columns_only = true;
-  for (int r = 1; r < pattern.rows && columns_only; ++r)
-    columns_only = std::memcmp(pattern.ptr(r), pattern.ptr(0), pattern.cols) == 0;
-  // The row as floats, one past the end repeated (the bilinear's clamp).
-  std::vector<float> row0(static_cast<size_t>(pattern.cols) + 1);
-  for (int c = 0; c < pattern.cols; ++c) row0[c] = pattern(0, c);
-  row0[pattern.cols] = row0[pattern.cols - 1];
-  const float last_outer = static_cast<float>(pattern.cols - 1);
+  const bool columns_only = pattern.columns_only;
+  const float* row0 = pattern.row.data();
+  const float last_outer = static_cast<float>(pattern.image.cols - 1);
   std::atomic<int64_t> traced{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     int64_t local = 0;
@@ -493,7 +497,7 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
       const float max_jump = static_cast<float>(kMaxLerpDepthMm);
       const float* __restrict__ pa = reinterpret_cast<const float*>(a_shade);
       const float* __restrict__ pb = reinterpret_cast<const float*>(b_shade);
-      const float* __restrict__ row = row0.data();
+      const float* __restrict__ row = row0;
       float* __restrict__ out = value.data();
       uint8_t* __restrict__ same = agree.data();
       const int width = size.width;
@@ -517,7 +521,7 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
           const cv::Vec4f& sa = a_shade[x];
           const cv::Vec4f& sb = b_shade[x];
           const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
-          value[x] = albedo * (ambient + gain * SamplePattern(pattern, vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
+          value[x] = albedo * (ambient + gain * SamplePattern(pattern.image, vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
         }
       }
       for (int x = 0; x < size.width; ++x) {
@@ -526,7 +530,7 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
         if (std::isnan(warm)) warm = head_s_(y, x);
         const PixelSurface p = Trace(scene, shadow, rays_[static_cast<size_t>(y) * size.width + x], &warm);
         double v = p.albedo * o.ambient;
-        if (p.lit) v += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
+        if (p.lit) v += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern.image, p.u, p.v) / 255.0;
         value[x] = static_cast<float>(v);
         ++local;
       }

@@ -46,6 +46,16 @@ struct FrameGeometry {
   cv::Mat1f shadow;      // the projector-view head depth map of that instant
 };
 
+// A projector pattern ready for RenderBetween: whether all its rows are
+// alike (every codec's stripes), and then its row as floats with the last
+// value repeated once (the bilinear sample's clamp).
+struct PreparedPattern {
+  cv::Mat1b image;
+  bool columns_only = false;
+  std::vector<float> row;
+  explicit PreparedPattern(const cv::Mat1b& pattern);
+};
+
 class HeadRenderer {
  public:
   HeadRenderer(const Calibration& calibration, const RenderOptions& options);
@@ -69,7 +79,7 @@ class HeadRenderer {
   // under the nearer instant's projector shadows.
   static constexpr double kMaxLerpDepthMm = 3.0;
   void RenderBetween(const FrameGeometry& a, const FrameGeometry& b, double w, const HeadFrameScene& scene,
-                     const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image);
+                     const PreparedPattern& pattern, uint64_t seed, cv::Mat1b* image);
   // Pixels RenderBetween traced exactly in its last call.
   int64_t last_traced_pixels() const { return traced_; }
   // The ground truth of a geometry traced through a lens without distortion

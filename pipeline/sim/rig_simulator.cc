@@ -44,7 +44,7 @@ Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorO
                        cv::BORDER_REPLICATE);
     else
       blurred = p.clone();
-    sim->patterns_.push_back(blurred);
+    sim->patterns_.emplace_back(blurred);
   }
   return sim;
 }

@@ -96,7 +96,7 @@ class RigSimulator {
   const Performance* performance_;
   HeadModel head_;
   HeightMapBuilder builder_;
-  std::vector<cv::Mat1b> patterns_;  // defocused
+  std::vector<PreparedPattern> patterns_;  // defocused
   std::unique_ptr<HeadRenderer> renderer_, truth_renderer_;
   std::map<int64_t, std::shared_ptr<const HeightMap>> key_maps_;
   std::map<int64_t, std::unique_ptr<FrameGeometry>> key_geometry_;
