@@ -73,8 +73,13 @@ int64_t RigSimulator::GroupTimeNs(uint64_t group) const {
 std::shared_ptr<const HeightMap> RigSimulator::KeyMap(int64_t group) {
   auto it = key_maps_.find(group);
   if (it != key_maps_.end()) return it->second;
-  // Groups come in order: keep the last few.
-  while (key_maps_.size() > 3) key_maps_.erase(key_maps_.begin());
+  // Keep the few nearest this group.
+  while (key_maps_.size() > 3) {
+    auto far = key_maps_.begin();
+    for (auto i = key_maps_.begin(); i != key_maps_.end(); ++i)
+      if (std::abs(i->first - group) > std::abs(far->first - group)) far = i;
+    key_maps_.erase(far);
+  }
   auto map = builder_.Build(performance_->At(GroupTimeS(group)).head);
   key_maps_[group] = map;
   return map;
@@ -83,9 +88,15 @@ std::shared_ptr<const HeightMap> RigSimulator::KeyMap(int64_t group) {
 const FrameGeometry& RigSimulator::KeyGeometry(int64_t group) {
   auto it = key_geometry_.find(group);
   if (it != key_geometry_.end()) return *it->second;
+  // Keep at most four, evicting the farthest from this group: never its
+  // neighbours, which the in-between frames hold references to.
   while (key_geometry_.size() > 3) {
-    spare_geometry_ = std::move(key_geometry_.begin()->second);
-    key_geometry_.erase(key_geometry_.begin());
+    auto far = key_geometry_.begin();
+    for (auto i = key_geometry_.begin(); i != key_geometry_.end(); ++i)
+      if (std::abs(i->first - group) > std::abs(far->first - group)) far = i;
+    if (std::abs(far->first - group) <= 1) break;
+    spare_geometry_ = std::move(far->second);
+    key_geometry_.erase(far);
   }
   auto g = spare_geometry_ ? std::move(spare_geometry_) : std::make_unique<FrameGeometry>();
   renderer_->TraceGeometry(Scene(performance_->At(GroupTimeS(group)), KeyMap(group)), g.get());

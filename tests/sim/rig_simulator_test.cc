@@ -211,6 +211,33 @@ TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
   EXPECT_GT(within8, 0.995 * n);
 }
 
+// Frames asked for out of order (a replay seeking backwards) are the same
+// frames as in order.
+TEST(RigSimulator, FramesDoNotDependOnTheOrderAsked) {
+  const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  auto forward = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  auto backward = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  ASSERT_TRUE(forward && backward);
+  std::vector<cv::Mat1b> want;
+  for (uint64_t i = 40; i < 60; ++i) {
+    CameraFrame f;
+    (*forward)->RenderFrame(i, &f);
+    want.push_back(f.image.clone());
+  }
+  int differing = 0;
+  for (uint64_t i = 60; i-- > 40;) {
+    CameraFrame f;
+    (*backward)->RenderFrame(i, &f);
+    // Warm starts differ, so Newton stops a few micrometres elsewhere: a
+    // grey level here and there, nothing more.
+    cv::Mat1b diff;
+    cv::absdiff(f.image, want[i - 40], diff);
+    differing += cv::countNonZero(diff > 1);
+  }
+  std::printf("frames 59..40 backwards: %d pixels off by 2 or more grey levels in 20 frames\n", differing);
+  EXPECT_LT(differing, 20 * 640 * 480 / 1000) << "more than 0.1% of pixels off by 2+ levels";
+}
+
 INSTANTIATE_TEST_SUITE_P(Codecs, RigAccuracy,
                          ::testing::Combine(::testing::Values("ps3+2", "gray", "ps2x3"), ::testing::Bool()),
                          [](const auto& info) {
