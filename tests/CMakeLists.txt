@@ -29,3 +29,4 @@ articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_trian
 articula_test(festival_test SOURCES cli/festival_test.cc LIBS articula_cli_lib)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc cli/simulate_cli_test.cc LIBS articula_io articula_sim articula_codec articula_sync)
 add_dependencies(cli_test articula)
+articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc LIBS articula_driver_sim)

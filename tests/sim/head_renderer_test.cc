@@ -59,5 +59,35 @@ TEST(HeadRenderer, MatchesTheReferenceRenderer) {
   EXPECT_GT(grey_ok, 0.98 * n);
 }
 
+// The camera response: with gamma 2 a noise-free pixel reads
+// 255 sqrt(I / 255) of the linear intensity I (rounded, clipped).
+TEST(HeadRenderer, GammaBendsTheResponse) {
+  const Calibration calib = DefaultRigCalibration();
+  codec::CodecOptions o;
+  o.projector_size = calib.projector_size;
+  const cv::Mat1b pattern = (*codec::CreateCodec(o))->GeneratePatterns()[0];
+  HeadPose pose;
+  HeadFrameScene scene;
+  scene.head = FaceScene(pose).heads[0];
+  RenderOptions linear;
+  linear.read_noise = 0;
+  linear.shot_noise = 0;
+  RenderOptions bent = linear;
+  bent.gamma = 2;
+  HeadRenderer a(calib, linear), b(calib, bent);
+  cv::Mat1b la, gb;
+  a.Render(scene, pattern, 1, &la);
+  b.Render(scene, pattern, 1, &gb);
+  int n = 0, ok = 0;
+  for (int y = 0; y < 480; y += 3)
+    for (int x = 0; x < 640; x += 3) {
+      const double want = std::min(255.0, 255.0 * std::sqrt(std::max<double>(a.clean()(y, x), 0) / 255.0));
+      ++n;
+      ok += std::abs(gb(y, x) - want) <= 0.5 + 1e-3;
+    }
+  EXPECT_EQ(ok, n);
+  EXPECT_GT(cv::mean(gb)[0], cv::mean(la)[0] + 20);  // gamma 2 brightens the dark half of the range
+}
+
 }  // namespace
 }  // namespace articula::sim
