@@ -4,7 +4,11 @@
 // which ray-marches everything); this one is built for the rig's 200 frames
 // per second: each camera ray meets the height field by Newton's method
 // warm-started from the previous frame's depth, with a short look back along
-// the ray for occluders, and shadows come from a projector-view depth map.
+// the ray for occluders (skipped where a slope bound proves none), misses
+// end at a tile test, and shadows come from a projector-view depth map.
+// Render traces one frame exactly; the virtual rig instead traces the exact
+// geometry once per pattern group (TraceGeometry) and renders the frames in
+// between from two such instants (RenderBetween).
 #pragma once
 
 #include <cstdint>
@@ -62,8 +66,8 @@ class HeadRenderer {
 
   // One camera frame of `pattern`; the noise is drawn from `seed`.
   void Render(const HeadFrameScene& scene, const cv::Mat1b& pattern, uint64_t seed, cv::Mat1b* image);
-  // Noise-free intensities and per-pixel ray depth (mm along z) of the last
-  // Render (not RenderBetween).
+  // Noise-free linear intensities (before gamma) and per-pixel ray depth (mm
+  // along z) of the last Render (not RenderBetween).
   const cv::Mat1f& clean() const { return clean_; }
   const cv::Mat1f& depth() const { return depth_; }
   // The scene's ground truth (independent of Render's warm starts).
