@@ -34,6 +34,19 @@ if(_arch)
   add_compile_options(-march=${_arch})
 endif()
 message(STATUS "Articula: instruction set ${_arch}")
+# GCC's generic tuning never emits AVX2 gathers, so loops that look values up
+# by a computed index stay scalar; the simulator's interpolation and noise
+# loops are such (measured: see docs/PERFORMANCE.md). GCC's tuning switch
+# use_gather allows them where the compiler knows it; pipeline/ applies it to
+# the simulator only.
+set(ARTICULA_GATHER_FLAGS "")
+if(_arch MATCHES "v3|native")
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-mtune-ctrl=use_gather ARTICULA_HAS_USE_GATHER)
+  if(ARTICULA_HAS_USE_GATHER)
+    set(ARTICULA_GATHER_FLAGS -mtune-ctrl=use_gather)
+  endif()
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 find_package(OpenCVParts REQUIRED)           # cmake/FindOpenCVParts.cmake

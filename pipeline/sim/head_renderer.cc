@@ -48,6 +48,24 @@ inline uint32_t NoiseIndex(uint32_t row, int x) {
   return h >> (32 - kGaussBits);
 }
 
+// One row of in-between light, albedo * (ambient + gain * P(u)), from two
+// instants' (albedo, gain, u, v) per pixel, for a pattern whose rows are
+// alike (`row`: its values, the last repeated once). A plain function of
+// restrict pointers, so that GCC vectorises it (with AVX2 gathers for the
+// pattern where the build allows them: ARTICULA_GATHER_FLAGS).
+void InterpolateRow(const float* __restrict__ pa, const float* __restrict__ pb, const float* __restrict__ row, float vf,
+                    float wf, float ambient, float last, int width, float* __restrict__ out) {
+  for (int x = 0; x < width; ++x) {
+    const float albedo = vf * pa[4 * x] + wf * pb[4 * x], gain = vf * pa[4 * x + 1] + wf * pb[4 * x + 1];
+    float u = vf * pa[4 * x + 2] + wf * pb[4 * x + 2];
+    u = u < 0.0f ? 0.0f : (u > last ? last : u);
+    const int x0 = static_cast<int>(u);
+    const float f = u - static_cast<float>(x0);
+    const float p = row[x0] + f * (row[x0 + 1] - row[x0]);
+    out[x] = albedo * (ambient + gain * p);
+  }
+}
+
 }  // namespace
 
 HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) : calibration_(c), options_(options) {
@@ -506,15 +524,7 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
       if (columns_only) {
         for (int x = 0; x < width; ++x)
           same[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
-        for (int x = 0; x < width; ++x) {
-          const float albedo = vf * pa[4 * x] + wf * pb[4 * x], gain = vf * pa[4 * x + 1] + wf * pb[4 * x + 1];
-          float u = vf * pa[4 * x + 2] + wf * pb[4 * x + 2];
-          u = u < 0.0f ? 0.0f : (u > last ? last : u);
-          const int x0 = static_cast<int>(u);
-          const float f = u - static_cast<float>(x0);
-          const float p = row[x0] + f * (row[x0 + 1] - row[x0]);
-          out[x] = albedo * (ambient + gain * p);
-        }
+        InterpolateRow(pa, pb, row, vf, wf, ambient, last, width, out);
       } else {
         for (int x = 0; x < size.width; ++x) {
           agree[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
