@@ -19,13 +19,9 @@
 #include "clients/cli/reconstruct_session.h"
 #include "clients/cli/simulate_job.h"
 #include "pipeline/io/atomic_file.h"
+#include "pipeline/io/calibration_io.h"
 #include "pipeline/io/npy.h"
 #include "pipeline/io/pcd.h"
-#include "pipeline/io/calibration_io.h"
-#include "pipeline/sim/analytic_scene.h"
-#include "pipeline/sim/default_rig.h"
-#include "pipeline/speech/coarticulation.h"
-#include "pipeline/sim/pattern_renderer.h"
 
 namespace articula::cli {
 

@@ -86,6 +86,8 @@ class HeadRenderer {
                      const PreparedPattern& pattern, uint64_t seed, cv::Mat1b* image);
   // Pixels RenderBetween traced exactly in its last call.
   int64_t last_traced_pixels() const { return traced_; }
+  // Whether the camera lens has no distortion (its raw grid is the pinhole grid).
+  bool pinhole() const { return pinhole_; }
   // The ground truth of a geometry traced through a lens without distortion
   // (its raw grid is the pinhole grid).
   void TruthFromGeometry(const FrameGeometry& geometry, HeadTruth* truth) const;

@@ -52,9 +52,7 @@ Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorO
 RigSimulator::RigSimulator(const RigSimulatorOptions& options, const Performance* performance)
     : options_(options), performance_(performance), builder_(head_) {
   renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
-  pinhole_camera_ = std::all_of(options_.calibration.camera_distortion.begin(),
-                                options_.calibration.camera_distortion.end(), [](double k) { return k == 0; });
-  if (!pinhole_camera_) truth_renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
+  if (!renderer_->pinhole()) truth_renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
 }
 
 double RigSimulator::GroupTimeS(int64_t group) const {
@@ -145,7 +143,7 @@ void RigSimulator::RenderTruth(uint64_t group, GroupTruth* truth) {
   truth->group = group;
   truth->time_ns = GroupTimeNs(group);
   truth->pose = performance_->At(t);
-  if (pinhole_camera_) {
+  if (renderer_->pinhole()) {
     renderer_->TruthFromGeometry(KeyGeometry(static_cast<int64_t>(group)), &truth->truth);
   } else {
     const HeadFrameScene scene = Scene(truth->pose, KeyMap(static_cast<int64_t>(group)));

@@ -102,7 +102,6 @@ class RigSimulator {
   std::map<int64_t, std::unique_ptr<FrameGeometry>> key_geometry_;
   std::unique_ptr<FrameGeometry> spare_geometry_;  // an evicted one, refilled next
   std::shared_ptr<HeightMap> between_map_;         // refilled per in-between frame
-  bool pinhole_camera_ = false;  // no lens distortion: raw grid = truth grid
 };
 
 }  // namespace articula::sim

@@ -9,7 +9,7 @@
 // tests/triangulate/roundtrip_test.cc) within 15% for frozen groups (second
 // order terms and the RMS's sampling; measured 1-6%) and 25% with motion
 // (the head moves up to ~0.1 mm and the lips up to ~1 mm between a group's
-// frames and its reference instant; measured 3-13%). Pixels beyond 6 sigma
+// frames and its reference instant; measured 2-10%). Pixels beyond 6 sigma
 // are outliers, counted by the 5 mm rule instead. At least 98% of those lit,
 // clean pixels are valid (the mask rejects low modulation: irises, the
 // mouth's cavity and grazing flanks; measured 98.5% for the phase codecs).

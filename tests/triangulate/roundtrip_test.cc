@@ -24,14 +24,12 @@
 // be under 0.1% of valid pixels; the ps3+2 design argument puts wrong orders at
 // 1 in 10^6 at the mask threshold.
 #include <cmath>
-#include <numbers>
 #include <string>
 #include <tuple>
 
 #include <gtest/gtest.h>
 
 #include "pipeline/codec/codec_factory.h"
-#include "pipeline/codec/gray_code.h"
 #include "pipeline/sim/analytic_scene.h"
 #include "pipeline/sim/default_rig.h"
 #include "pipeline/sim/pattern_renderer.h"
@@ -83,24 +81,11 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   DepthField depth;
   ASSERT_TRUE(tri->Triangulate(&decoded, &depth));
 
-  // dp/du on the output grid: triangulate the (already resampled) columns and
-  // columns + 0.5 with a distortion-free copy of the calibration.
-  Calibration pinhole = calib;
-  pinhole.camera_distortion.assign(5, 0.0);
-  auto tri_pinhole = Triangulator::Create(pinhole);
-  ASSERT_TRUE(tri_pinhole);
-  codec::DecodedGroup shifted;
-  shifted.column = depth.proj_column + 0.5f;
-  shifted.mask = depth.valid.clone();
-  shifted.texture = depth.texture.clone();
-  shifted.quality = depth.quality.clone();
-  DepthField depth_shifted;
-  ASSERT_TRUE(tri_pinhole->Triangulate(&shifted, &depth_shifted));
-
-  const double width = calib.projector_size.width;
-  const bool gray = c.codec == "gray";
-  const double stripe = gray ? std::ldexp(1.0, codec::GrayCode::ColumnBits(calib.projector_size.width) - 10) : 0;
-  const double pitch = width / ::articula::testing::FinePeriods(c.codec);
+  // The predicted error per pixel (tests/support/noise_bound.h implements
+  // the derivation above; dp/du comes from triangulating the resampled
+  // columns + 0.5 with a distortion-free copy of the calibration).
+  ::articula::testing::NoiseBound bound(calib, c.codec, render);
+  bound.Prepare(depth);
 
   double sum_e2 = 0, sum_pred2 = 0;
   int n = 0, outliers = 0, lit_clean = 0, lit_clean_valid = 0;
@@ -113,18 +98,7 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
       if (!clean) continue;
       const cv::Vec3d p(depth.points_mm(y, x)), truth(group.truth.points_mm(y, x));
       const double e = cv::norm(p - truth);
-      double sigma_u;
-      if (gray) {
-        sigma_u = stripe / std::sqrt(12.0);
-      } else {
-        const double m = depth.quality(y, x);  // 3 B
-        const double b = m / 3.0;
-        const double a = depth.texture(y, x) - b;
-        const double s2 = sim::PixelVariance(render, a) + 1.0 / 12.0;
-        sigma_u = std::sqrt(2.0 / 3.0 * s2) / b * pitch / (2.0 * std::numbers::pi);
-      }
-      const double dpdu = cv::norm(cv::Vec3d(depth_shifted.points_mm(y, x)) - p) / 0.5;
-      const double sigma_p = dpdu * sigma_u;
+      const double sigma_p = bound.Sigma(y, x);
       if (!std::isfinite(sigma_p)) continue;
       if (e > 6.0 * sigma_p) {
         ++outliers;
@@ -148,9 +122,10 @@ TEST_P(RoundTrip, DepthErrorWithinNoiseBound) {
   // Lit pixels away from edges have modulation well above the threshold except
   // on the sphere's limb, where the projector grazes (cos < 0.2); with the
   // rig's 26.6 degree triangulation angle that band is under 4% of the lit
-  // area (measured 96.9-97.7%). On the open-mouthed face the cavity (albedo
-  // 0.06), the irises (0.15) and the grazing sides of the head are below the
-  // threshold by design: measured 94.1% valid, bound 93%.
+  // area (measured 96.9-97.1% for phase codecs, 98.8-99.0% for gray). On
+  // the open-mouthed face the cavity (albedo 0.06), the irises (0.15) and the
+  // grazing sides of the head are below the threshold by design: measured
+  // 94.0-94.1% valid, bound 93%.
   EXPECT_GT(valid_fraction, c.scene == "face" ? 0.93 : 0.96);
 }
 
