@@ -15,48 +15,10 @@ bool HeightMap::Depth(double x, double y, double* out) const {
   return DepthAndGradient(x, y, out, &zx, &zy);
 }
 
-bool HeightMap::DepthAndGradient(double x, double y, double* out, double* zx, double* zy) const {
-  const double fc = (x - x0) * inv_step_mm, fr = (y - y0) * inv_step_mm;
-  if (!(fc >= 0 && fr >= 0 && fc < z.cols - 1 && fr < z.rows - 1)) return false;
-  const int c = static_cast<int>(fc), r = static_cast<int>(fr);
-  const double u = fc - c, v = fr - r;
-  const float a = z(r, c), b = z(r, c + 1), cc = z(r + 1, c), d = z(r + 1, c + 1);
-  if (std::isnan(a) || std::isnan(b) || std::isnan(cc) || std::isnan(d)) return false;
-  *out = (1 - v) * ((1 - u) * a + u * b) + v * ((1 - u) * cc + u * d);
-  *zx = ((1 - v) * (b - a) + v * (d - cc)) * inv_step_mm;
-  *zy = ((1 - u) * (cc - a) + u * (d - b)) * inv_step_mm;
-  return true;
-}
-
 cv::Vec3d HeightMap::Normal(double x, double y) const {
   double z = 0, zx = 0, zy = 0;
   if (DepthAndGradient(x, y, &z, &zx, &zy)) return cv::normalize(cv::Vec3d(zx, zy, -1.0));
   return cv::Vec3d(0, 0, -1);
-}
-
-float HeightMap::TileMinZ(double x, double y) const {
-  constexpr double kInvTile = 1.0 / kSlopeTile;
-  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
-  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
-  if (c < 0 || r < 0 || c >= tile_min_z.cols || r >= tile_min_z.rows) return std::numeric_limits<float>::infinity();
-  return tile_min_z(r, c);
-}
-
-double HeightMap::SlopeBound(double x, double y, double reach_mm) const {
-  constexpr double kInvTile = 1.0 / kSlopeTile;
-  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
-  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
-  if (c < 0 || r < 0 || c >= slope_bound.cols || r >= slope_bound.rows) return std::numeric_limits<double>::infinity();
-  return reach_mm <= kSlopeReachNearMm ? slope_bound_near(r, c) : slope_bound(r, c);
-}
-
-void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
-  // Nearest sample (the clamp keeps the +0.5 truncation a rounding).
-  const int c = std::clamp(static_cast<int>(std::max((x - x0) * inv_step_mm + 0.5, 0.0)), 0, z.cols - 1);
-  const int r = std::clamp(static_cast<int>(std::max((y - y0) * inv_step_mm + 0.5, 0.0)), 0, z.rows - 1);
-  *a = albedo(r, c);
-  *m = static_cast<Material>(material(r, c));
-  *xy = cv::Vec2d(material_xy(r, c)[0], material_xy(r, c)[1]);
 }
 
 namespace {
