@@ -39,7 +39,7 @@ target_link_libraries(articula_sync PUBLIC articula_core)
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc)
 target_link_libraries(articula_speech PUBLIC articula_core)
 
-add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc
+add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
   sim/performance.cc sim/rig_simulator.cc)
 target_compile_options(articula_sim PRIVATE ${ARTICULA_HOT_FLAGS} ${ARTICULA_GATHER_FLAGS})
 target_link_libraries(articula_sim PUBLIC articula_core articula_codec articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)

@@ -84,6 +84,7 @@ void UpdateRange(HeightMap* map) {
   map->slope_bound.release();  // never write into buffers another map shares
   map->slope_bound_near.release();
   map->tile_min_z.release();
+  map->coarse_min_z.release();
   double lo = 0, hi = 0;
   cv::Mat1b finite = map->z == map->z;  // NaN != NaN
   cv::minMaxLoc(map->z, &lo, &hi, nullptr, nullptr, finite);
@@ -94,7 +95,13 @@ void UpdateRange(HeightMap* map) {
   const int t = HeightMap::kSlopeTile;
   const int tiles_c = (map->z.cols - 1 + t - 1) / t, tiles_r = (map->z.rows - 1 + t - 1) / t;
   cv::Mat1f tile(tiles_r, tiles_c, 0.0f);
-  cv::Mat1f near(tiles_r, tiles_c, std::numeric_limits<float>::infinity());
+  // Depth tiles are finer (a ray is tested against the nearest depth within
+  // one tile of it, and the face's edge is steep); kSlopeTile is a multiple
+  // of kDepthTile, so each task below writes its own rows of both.
+  constexpr int td = HeightMap::kDepthTile;
+  static_assert(HeightMap::kSlopeTile % HeightMap::kDepthTile == 0);
+  cv::Mat1f near((map->z.rows - 1 + td - 1) / td, (map->z.cols - 1 + td - 1) / td,
+                 std::numeric_limits<float>::infinity());
   const float inv = static_cast<float>(1.0 / map->step_mm);
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_r), [&](const tbb::blocked_range<int>& range) {
     for (int tr = range.begin(); tr != range.end(); ++tr)
@@ -102,7 +109,7 @@ void UpdateRange(HeightMap* map) {
         const float* z0 = map->z.ptr<float>(r);
         const float* z1 = map->z.ptr<float>(r + 1);
         float* out = tile.ptr<float>(tr);
-        float* nearest = near.ptr<float>(tr);
+        float* nearest = near.ptr<float>(r / td);
         for (int c = 0; c + 1 < map->z.cols; ++c) {
           const float gx = std::max(std::abs(z0[c + 1] - z0[c]), std::abs(z1[c + 1] - z1[c]));
           const float gy = std::max(std::abs(z1[c] - z0[c]), std::abs(z1[c + 1] - z0[c + 1]));
@@ -110,10 +117,18 @@ void UpdateRange(HeightMap* map) {
           if (g > out[c / t]) out[c / t] = g;
           // The cell's surface is no nearer than its nearest corner (bilinear).
           const float m = std::min(std::min(z0[c], z0[c + 1]), std::min(z1[c], z1[c + 1]));
-          if (m < nearest[c / t]) nearest[c / t] = m;  // NaN: not surface
+          if (m < nearest[c / td]) nearest[c / td] = m;  // NaN: not surface
         }
       }
   });
+  constexpr int kc = HeightMap::kCoarseDepthTile / HeightMap::kDepthTile;
+  static_assert(HeightMap::kCoarseDepthTile % HeightMap::kDepthTile == 0);
+  cv::Mat1f coarse((near.rows + kc - 1) / kc, (near.cols + kc - 1) / kc, std::numeric_limits<float>::infinity());
+  for (int r = 0; r < near.rows; ++r)
+    for (int c = 0; c < near.cols; ++c)
+      if (near(r, c) < coarse(r / kc, c / kc)) coarse(r / kc, c / kc) = near(r, c);
+  cv::erode(coarse, map->coarse_min_z, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)), cv::Point(-1, -1), 1,
+            cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::infinity()));
   cv::erode(near, map->tile_min_z, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)), cv::Point(-1, -1), 1,
             cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::infinity()));
   for (const auto& [reach_mm, out] : {std::pair<double, cv::Mat1f*>{HeightMap::kSlopeReachMm, &map->slope_bound},
@@ -213,6 +228,9 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
   cv::Mat nearest;
   cv::min(cv::Mat(a.tile_min_z), cv::Mat(b.tile_min_z), nearest);
   map->tile_min_z = nearest;
+  cv::Mat coarse;
+  cv::min(cv::Mat(a.coarse_min_z), cv::Mat(b.coarse_min_z), coarse);
+  map->coarse_min_z = coarse;
   map->slope_bound = cv::Mat1f(a.slope_bound.size(), std::numeric_limits<float>::infinity());
   map->slope_bound_near = map->slope_bound;
 }

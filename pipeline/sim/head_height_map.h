@@ -32,11 +32,14 @@ struct HeightMap {
   cv::Mat1f slope_bound, slope_bound_near;      // reach 12 mm, 4 mm
   // The bound over a reach of at least `reach_mm` (<= kSlopeReachMm).
   double SlopeBound(double x, double y, double reach_mm = kSlopeReachMm) const;
-  // Per 2 mm tile, the nearest depth of the surface within one tile of it
+  // Per 1 mm tile, the nearest depth of the surface within one tile of it
   // (+inf where there is none): a ray still in front of that depth while it
-  // crosses the tile cannot meet the surface there.
-  cv::Mat1f tile_min_z;
+  // crosses the tile cannot meet the surface there. The same per 4 mm tile
+  // (coarse_min_z), for long strides where nothing is near.
+  static constexpr int kDepthTile = 2, kCoarseDepthTile = 8;  // samples per tile side
+  cv::Mat1f tile_min_z, coarse_min_z;
   float TileMinZ(double x, double y) const;
+  float CoarseMinZ(double x, double y) const;
 
   // Bilinear depth at (x, y); false outside the map or next to a hole.
   bool Depth(double x, double y, double* z_out) const;
@@ -64,11 +67,19 @@ inline bool HeightMap::DepthAndGradient(double x, double y, double* out, double*
 }
 
 inline float HeightMap::TileMinZ(double x, double y) const {
-  constexpr double kInvTile = 1.0 / kSlopeTile;
+  constexpr double kInvTile = 1.0 / kDepthTile;
   const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
   const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
   if (c < 0 || r < 0 || c >= tile_min_z.cols || r >= tile_min_z.rows) return std::numeric_limits<float>::infinity();
   return tile_min_z(r, c);
+}
+
+inline float HeightMap::CoarseMinZ(double x, double y) const {
+  constexpr double kInvTile = 1.0 / kCoarseDepthTile;
+  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
+  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
+  if (c < 0 || r < 0 || c >= coarse_min_z.cols || r >= coarse_min_z.rows) return std::numeric_limits<float>::infinity();
+  return coarse_min_z(r, c);
 }
 
 inline double HeightMap::SlopeBound(double x, double y, double reach_mm) const {

@@ -20,6 +20,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // per-pixel hash: a 1/65536 quantisation of the distribution.
 constexpr int kGaussBits = 16;
 
+inline bool IsSkin(Material m) { return m == Material::kSkin || m == Material::kLip || m == Material::kMarker; }
+
 inline uint64_t SplitMix(uint64_t& x) {
   uint64_t z = (x += 0x9E3779B97F4A7C15ull);
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -75,7 +77,11 @@ HeadRenderer::HeadRenderer(const Calibration& c, const RenderOptions& options) :
     for (int x = 0; x < size.width; ++x) raw.emplace_back(static_cast<float>(x), static_cast<float>(y));
   cv::undistortPoints(raw, norm, c.camera_matrix, c.camera_distortion, cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
-  for (const auto& n : norm) rays_.emplace_back(n.x, n.y, 1.0);
+  for (const auto& n : norm) {
+    rays_.emplace_back(n.x, n.y, 1.0);
+    ray_x_.push_back(n.x);
+    ray_y_.push_back(n.y);
+  }
   const cv::Matx33d kinv = c.camera_matrix.inv();
   for (int y = 0; y < size.height; ++y)
     for (int x = 0; x < size.width; ++x) pinhole_rays_.push_back(kinv * cv::Vec3d(x, y, 1.0));
@@ -113,8 +119,9 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
   // that met the head last time skips the test (Newton, or the march if
   // Newton fails, decides).
   const double inv_dz = 1.0 / d[2];
+  double front = (map.z_min - 1 - o[2]) * inv_dz, end = (map.z_max + 1 - o[2]) * inv_dz;
+  if (front > end) std::swap(front, end);
   if (!std::isfinite(s_guess)) {
-    double front = (map.z_min - 1 - o[2]) * inv_dz, end = (map.z_max + 1 - o[2]) * inv_dz;
     const double ax = 1.0 / HeadModel::kHalfWidth, ay = 1.0 / HeadModel::kHalfHeight;
     const cv::Vec2d a((o[0] + front * d[0]) * ax, (o[1] + front * d[1]) * ay);
     const cv::Vec2d b((end - front) * d[0] * ax, (end - front) * d[1] * ay);
@@ -126,8 +133,40 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     // is not drawn, in the frames and the ground truth alike.)
     if (closest.dot(closest) > 0.97) return false;
   }
+  // Skip to the first tile crossing where the ray reaches the nearest
+  // surface depth within a tile of it (HeightMap::tile_min_z, and
+  // coarse_min_z for long strides): each step moves the ray under one tile
+  // sideways, so the surface it could meet during the step is within a
+  // tile of where the step starts. A ray that never gets there misses
+  // (most misses end here, not in the march). Done at most once per ray,
+  // when needed: for a ray without a warm start, or Newton failing.
+  const double side = std::max({std::abs(d[0]), std::abs(d[1]), 1e-9});
+  const double ds_fine = std::min(map.step_mm * HeightMap::kDepthTile / side, (end - front) / 4);
+  const double ds_coarse = std::min(map.step_mm * HeightMap::kCoarseDepthTile / side, (end - front) / 4);
+  // How far from t the ray provably meets no surface (0: not proven).
+  const auto clear_step = [&](double t) {
+    const cv::Vec3d p = o + t * d;
+    if (o[2] + std::min(t + ds_coarse, end) * d[2] < map.CoarseMinZ(p[0], p[1])) return ds_coarse;
+    if (o[2] + std::min(t + ds_fine, end) * d[2] < map.TileMinZ(p[0], p[1])) return ds_fine;
+    return 0.0;
+  };
+  double reachable = 0;
+  bool reachable_known = false;
+  const auto first_reachable = [&]() {
+    if (!reachable_known) {
+      double t = front;
+      for (double step = 0; t < end && (step = clear_step(t)) > 0;) t += step;
+      reachable = t;
+      reachable_known = true;
+    }
+    return reachable;
+  };
+  // A ray without a warm start begins at its first reachable tile, or misses.
   double s = s_guess;
-  if (!std::isfinite(s)) s = (0.5 * (map.z_min + map.z_max) - o[2]) * inv_dz;
+  if (!std::isfinite(s)) {
+    s = first_reachable();
+    if (s >= end) return false;
+  }
   double v = 0, dv = 0, zx = 0, zy = 0;
   bool converged = false;
   // Newton on the piecewise-bilinear surface; done when the point is within
@@ -176,22 +215,8 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     // before the ray has advanced f / (1 + kMaxSlope * lateral) in depth; a
     // step that lands behind the surface is refined by bisection.
     constexpr double kMaxSlope = 8.0;  // the face's limb reaches ~7.3 where it ends
-    double front = (map.z_min - 1 - o[2]) / d[2], end = (map.z_max + 1 - o[2]) / d[2];
-    if (front > end) std::swap(front, end);
-    // Skip to the first tile crossing where the ray reaches the nearest
-    // surface depth within a tile of it (HeightMap::tile_min_z): each step
-    // moves the ray under one tile sideways, so the surface it could meet
-    // during the step is within a tile of where the step starts. A ray that
-    // never gets there misses (most misses end here, not in the march).
     {
-      const double tile_mm = map.step_mm * HeightMap::kSlopeTile;
-      const double side = std::max({std::abs(d[0]), std::abs(d[1]), 1e-9});
-      const double ds = std::min(tile_mm / side, (end - front) / 4);
-      double t = front;
-      for (; t < end; t += ds) {
-        const cv::Vec3d p = o + t * d;
-        if (o[2] + std::min(t + ds, end) * d[2] >= map.TileMinZ(p[0], p[1])) break;
-      }
+      const double t = first_reachable();
       if (t >= end) return false;
       front = t;
     }
@@ -202,8 +227,12 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     for (int k = 0; k < 400 && prev < end; ++k) {
       // Off the surface's domain nothing can be hit (a crossing needs a valid
       // point in front of the surface first): stride 1 mm there.
-      const double advance = !pok ? 5 * min_step
-                                  : (pv < 0 ? std::max(min_step, -pv / (1 + kMaxSlope * lateral) / std::abs(d[2])) : min_step);
+      double advance = !pok ? 5 * min_step
+                            : (pv < 0 ? std::max(min_step, -pv / (1 + kMaxSlope * lateral) / std::abs(d[2])) : min_step);
+      // A whole tile step where the tiles prove it clear (past the face's
+      // receding edge, off the map): the ray then ends in front of any
+      // surface there, so the crossing test below stays valid.
+      if (advance < ds_coarse) advance = std::max(advance, clear_step(prev));
       const double t = prev + advance;
       double tv = 0, tdv = 0, tx = 0, ty = 0;
       const bool ok = f(t, &tv, &tdv, &tx, &ty);
@@ -444,21 +473,46 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
     g->kind(y, x) = lit ? 16 : 0;
     g->surface_xy(y, x) = cv::Vec2f(kNaN, kNaN);
   };
+  const RowKernelFrame kernel = KernelFrame(scene);
+  const HeightMap& map = *scene.head.map;
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
-    for (int y = rows.begin(); y != rows.end(); ++y)
-      for (int x = 0; x < size.width; ++x) {
+    const int n = box.width;
+    std::vector<float> warm(n), s(n), albedo(n), gain(n), u(n), v(n);
+    std::vector<int32_t> sample(n);
+    std::vector<uint8_t> lit(n), settled(n);
+    const RowKernelOut out{s.data(), albedo.data(), gain.data(), u.data(), v.data(), sample.data(), lit.data(), settled.data()};
+    for (int y = rows.begin(); y != rows.end(); ++y) {
+      for (int x = 0; x < size.width; ++x)
         if (!box.contains(cv::Point(x, y))) {
           head_s_(y, x) = key_s_prev_(y, x) = kNaN;
           wall_pixel(y, x);
+        }
+      if (n <= 0 || y < box.y || y >= box.y + box.height) continue;
+      // Warm starts extrapolated from the last two calls (smooth motion):
+      // Newton then mostly stops at its first evaluation.
+      float* s1 = head_s_.ptr<float>(y) + box.x;
+      float* s0 = key_s_prev_.ptr<float>(y) + box.x;
+      for (int i = 0; i < n; ++i) {
+        warm[i] = std::isnan(s0[i]) ? s1[i] : 2 * s1[i] - s0[i];
+        s0[i] = s1[i];
+      }
+      const size_t first = static_cast<size_t>(y) * size.width + box.x;
+      TraceRowWarm(kernel, &ray_x_[first], &ray_y_[first], warm.data(), n, out);
+      for (int i = 0; i < n; ++i) {
+        const int x = box.x + i;
+        if (settled[i]) {
+          const Material material = static_cast<Material>(map.material.data[sample[i]]);
+          s1[i] = s[i];
+          g->shade(y, x) = cv::Vec4f(albedo[i], gain[i], u[i], v[i]);
+          g->depth(y, x) = s[i];
+          g->kind(y, x) = static_cast<uint8_t>(static_cast<int>(material) + (lit[i] ? 16 : 0));
+          g->surface_xy(y, x) = IsSkin(material) ? map.material_xy.ptr<cv::Vec2f>(0)[sample[i]] : cv::Vec2f(kNaN, kNaN);
           continue;
         }
-        // Warm start extrapolated from the last two calls (smooth motion):
-        // Newton then mostly stops at its first evaluation.
-        const float s1 = head_s_(y, x), s0 = key_s_prev_(y, x);
-        key_s_prev_(y, x) = s1;
-        float warm = std::isnan(s0) ? s1 : 2 * s1 - s0;
-        PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &warm, true);
-        head_s_(y, x) = warm;
+        // The exact path: cold rays, Newton unsettled, a possible occluder.
+        float w = warm[i];
+        PixelSurface p = Trace(scene, shadow_, rays_[first + i], &w, true);
+        s1[i] = w;
         if (!p.on_head) {
           wall_pixel(y, x);
           continue;
@@ -468,10 +522,61 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
                                    static_cast<float>(p.u), static_cast<float>(p.v));
         g->depth(y, x) = static_cast<float>(p.point[2]);
         g->kind(y, x) = static_cast<uint8_t>(static_cast<int>(p.material) + (p.lit ? 16 : 0));
-        const bool skin = p.material == Material::kSkin || p.material == Material::kLip || p.material == Material::kMarker;
-        g->surface_xy(y, x) = skin ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
+        g->surface_xy(y, x) = IsSkin(p.material) ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
       }
+    }
   });
+}
+
+RowKernelFrame HeadRenderer::KernelFrame(const HeadFrameScene& scene) const {
+  const Calibration& c = calibration_;
+  const HeightMap& map = *scene.head.map;
+  RowKernelFrame f;
+  for (int i = 0; i < 9; ++i) {
+    f.head_from_cam[i] = static_cast<float>(head_from_cam_.val[i]);
+    f.cam_from_head[i] = static_cast<float>(scene.head.cam_from_head_rotation.val[i]);
+    f.proj_from_cam[i] = static_cast<float>(c.proj_from_cam_rotation.val[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    f.camera_in_head[i] = static_cast<float>(camera_in_head_[i]);
+    f.proj_translation[i] = static_cast<float>(c.proj_from_cam_translation_mm[i]);
+    f.projector_centre[i] = static_cast<float>(projector_centre_[i]);
+  }
+  CV_Assert(map.z.isContinuous() && map.albedo.isContinuous() && map.material.isContinuous() &&
+            map.material_xy.isContinuous());
+  f.z = map.z.ptr<float>(0);
+  f.albedo = map.albedo.ptr<float>(0);
+  f.cols = map.z.cols;
+  f.rows = map.z.rows;
+  f.stride = map.z.cols;
+  f.x0 = static_cast<float>(map.x0);
+  f.y0 = static_cast<float>(map.y0);
+  f.inv_step = static_cast<float>(map.inv_step_mm);
+  f.slope_far = map.slope_bound.ptr<float>(0);
+  f.slope_near = map.slope_bound_near.ptr<float>(0);
+  f.tile_cols = map.slope_bound.cols;
+  f.tile_rows = map.slope_bound.rows;
+  f.tile_stride = static_cast<int>(map.slope_bound.step1());
+  CV_Assert(map.slope_bound_near.size() == map.slope_bound.size() &&
+            map.slope_bound_near.step1() == map.slope_bound.step1());
+  f.inv_tile = 1.0f / HeightMap::kSlopeTile;
+  f.reach_far2 = static_cast<float>(HeightMap::kSlopeReachMm * HeightMap::kSlopeReachMm);
+  f.reach_near2 = static_cast<float>(HeightMap::kSlopeReachNearMm * HeightMap::kSlopeReachNearMm);
+  const cv::Matx33d& kp = c.projector_matrix;
+  f.k00 = static_cast<float>(kp(0, 0));
+  f.k01 = static_cast<float>(kp(0, 1));
+  f.k02 = static_cast<float>(kp(0, 2));
+  f.k11 = static_cast<float>(kp(1, 1));
+  f.k12 = static_cast<float>(kp(1, 2));
+  f.proj_width = static_cast<float>(c.projector_size.width);
+  f.proj_height = static_cast<float>(c.projector_size.height);
+  f.shadow = shadow_.ptr<float>(0);
+  f.shadow_cols = shadow_.cols;
+  f.shadow_rows = shadow_.rows;
+  f.shadow_stride = static_cast<int>(shadow_.step1());
+  f.inv_shadow_scale = 1.0f / static_cast<float>(shadow_scale_);
+  f.gain = static_cast<float>(options_.projector_gain / 255.0);
+  return f;
 }
 
 PreparedPattern::PreparedPattern(const cv::Mat1b& pattern) : image(pattern) {

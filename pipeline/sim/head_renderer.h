@@ -19,6 +19,7 @@
 
 #include "pipeline/core/calibration.h"
 #include "pipeline/sim/head_height_map.h"
+#include "pipeline/sim/head_row_kernel.h"
 #include "pipeline/sim/pattern_renderer.h"
 
 namespace articula::sim {
@@ -111,12 +112,14 @@ class HeadRenderer {
                      bool stop_on_wall = false) const;
   void BeginFrame(const HeadFrameScene& scene);  // the head's placement and shadow map
   void PlaceHead(const HeadFrameScene& scene);   // the placement only
+  RowKernelFrame KernelFrame(const HeadFrameScene& scene) const;  // after BeginFrame
   // One row of noise-free intensities to 8-bit pixels: gamma, noise, rounding.
   void Expose(const float* value, uint32_t row_state, int width, uint8_t* out) const;
 
   Calibration calibration_;
   RenderOptions options_;
   std::vector<cv::Vec3d> rays_;      // camera rays through the lens, z = 1
+  std::vector<float> ray_x_, ray_y_; // the same in single precision
   std::vector<cv::Vec3d> pinhole_rays_;  // rays of the Kc grid (ground truth)
   cv::Mat1f truth_s_;                // warm starts of the ground truth's rays
   cv::Mat1f depth_, clean_;          // per camera pixel; depth_ warm-starts the next frame
