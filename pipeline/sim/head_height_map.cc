@@ -1,6 +1,7 @@
 #include "pipeline/sim/head_height_map.h"
 
 #include <cmath>
+#include <vector>
 #include <cstring>
 #include <limits>
 
@@ -73,6 +74,7 @@ void CopyInto(const HeightMap& src, HeightMap* dst) {
   dst->inv_step_mm = src.inv_step_mm;
   dst->z_min = src.z_min;
   dst->z_max = src.z_max;
+  dst->radial_min_z = src.radial_min_z;
   src.z.copyTo(dst->z);
   src.albedo.copyTo(dst->albedo);
   src.material.copyTo(dst->material);
@@ -129,6 +131,34 @@ void UpdateRange(HeightMap* map) {
       if (near(r, c) < coarse(r / kc, c / kc)) coarse(r / kc, c / kc) = near(r, c);
   cv::erode(coarse, map->coarse_min_z, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)), cv::Point(-1, -1), 1,
             cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::infinity()));
+  // Radial bounds: a surface point at radius rho lies in a cell whose
+  // corners are within a step of it in x and y, so the corner radius taken
+  // a step further out (rho_hi) is at least rho; each sample's depth then
+  // bounds every bin up to its rho_hi's (the suffix minimum below).
+  {
+    constexpr int kb = HeightMap::kRadialBins;
+    std::vector<float> row_min(static_cast<size_t>(map->z.rows) * kb, std::numeric_limits<float>::infinity());
+    const double ax = 1.0 / HeadModel::kHalfWidth, ay = 1.0 / HeadModel::kHalfHeight;
+    tbb::parallel_for(tbb::blocked_range<int>(0, map->z.rows), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) {
+        const float* zr = map->z.ptr<float>(r);
+        float* bins = &row_min[static_cast<size_t>(r) * kb];
+        const double y = (std::abs(map->y0 + r * map->step_mm) + map->step_mm) * ay;
+        for (int c = 0; c < map->z.cols; ++c) {
+          if (std::isnan(zr[c])) continue;
+          const double x = (std::abs(map->x0 + c * map->step_mm) + map->step_mm) * ax;
+          const double rho = std::min(x * x + y * y, HeightMap::kRadialMax);
+          const int k = std::min(static_cast<int>(rho * (kb / HeightMap::kRadialMax)), kb - 1);
+          if (zr[c] < bins[k]) bins[k] = zr[c];
+        }
+      }
+    });
+    map->radial_min_z.fill(std::numeric_limits<float>::infinity());
+    for (int r = 0; r < map->z.rows; ++r)
+      for (int k = 0; k < kb; ++k)
+        map->radial_min_z[k] = std::min(map->radial_min_z[k], row_min[static_cast<size_t>(r) * kb + k]);
+    for (int k = kb - 2; k >= 0; --k) map->radial_min_z[k] = std::min(map->radial_min_z[k], map->radial_min_z[k + 1]);
+  }
   cv::erode(near, map->tile_min_z, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)), cv::Point(-1, -1), 1,
             cv::BORDER_CONSTANT, cv::Scalar(std::numeric_limits<float>::infinity()));
   for (const auto& [reach_mm, out] : {std::pair<double, cv::Mat1f*>{HeightMap::kSlopeReachMm, &map->slope_bound},
@@ -231,6 +261,7 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
   cv::Mat coarse;
   cv::min(cv::Mat(a.coarse_min_z), cv::Mat(b.coarse_min_z), coarse);
   map->coarse_min_z = coarse;
+  for (int k = 0; k < HeightMap::kRadialBins; ++k) map->radial_min_z[k] = std::min(a.radial_min_z[k], b.radial_min_z[k]);
   map->slope_bound = cv::Mat1f(a.slope_bound.size(), std::numeric_limits<float>::infinity());
   map->slope_bound_near = map->slope_bound;
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -40,6 +41,23 @@ struct HeightMap {
   cv::Mat1f tile_min_z, coarse_min_z;
   float TileMinZ(double x, double y) const;
   float CoarseMinZ(double x, double y) const;
+  // The nearest depth of the surface at or beyond each ellipse radius
+  // rho = (x / HeadModel::kHalfWidth)^2 + (y / HeadModel::kHalfHeight)^2
+  // (kRadialBins bins over [0, kRadialMax], beyond the map's corners; +inf
+  // where there is none): the face recedes towards its outline, so rays
+  // passing beside it are proven to miss without marching.
+  static constexpr int kRadialBins = 96;
+  static constexpr double kRadialMax = 2.25;
+  std::array<float, kRadialBins> radial_min_z = NoRadialBound();  // -inf: no bound known
+  static constexpr std::array<float, kRadialBins> NoRadialBound() {
+    std::array<float, kRadialBins> a{};
+    for (float& v : a) v = -std::numeric_limits<float>::infinity();
+    return a;
+  }
+  float RadialMinZ(double rho) const {
+    const int k = static_cast<int>(std::clamp(rho, 0.0, kRadialMax) * (kRadialBins / kRadialMax));
+    return radial_min_z[std::min(k, kRadialBins - 1)];
+  }
 
   // Bilinear depth at (x, y); false outside the map or next to a hole.
   bool Depth(double x, double y, double* z_out) const;

@@ -125,13 +125,34 @@ bool HeadRenderer::HitHead(const PlacedHead& head, const cv::Vec3d& o, const cv:
     const double ax = 1.0 / HeadModel::kHalfWidth, ay = 1.0 / HeadModel::kHalfHeight;
     const cv::Vec2d a((o[0] + front * d[0]) * ax, (o[1] + front * d[1]) * ay);
     const cv::Vec2d b((end - front) * d[0] * ax, (end - front) * d[1] * ay);
-    const double bb = b.dot(b);
-    const double t = bb > 0 ? std::clamp(-a.dot(b) / bb, 0.0, 1.0) : 0.0;
+    const double aa = a.dot(a), ab = a.dot(b), bb = b.dot(b);
+    const double t = bb > 0 ? std::clamp(-ab / bb, 0.0, 1.0) : 0.0;
     const cv::Vec2d closest = a + t * b;
     // Where HeadModel's neutral surface ends. (A jaw opened wide carries the
     // chin's bottom edge up to 3.5 mm past it, to the map's border; that band
     // is not drawn, in the frames and the ground truth alike.)
-    if (closest.dot(closest) > 0.97) return false;
+    constexpr double kOutline = 0.97;
+    const double rho_closest = closest.dot(closest);
+    if (rho_closest > kOutline) return false;
+    // Towards its outline the face recedes (HeightMap::radial_min_z): split
+    // the segment into pieces; a piece whose deepest point is still in front
+    // of the nearest surface at the piece's smallest radius meets nothing.
+    // (The whole segment, not only its part within the outline: an open
+    // jaw's chin band lies beyond it.) Rays passing beside the face end here.
+    if (d[2] > 0) {
+      constexpr int kPieces = 12;
+      constexpr double piece = 1.0 / kPieces;
+      const auto rho = [&](double u) { return aa + u * (2 * ab + u * bb); };
+      int first = kPieces;
+      for (int k = 0; k < kPieces && first == kPieces; ++k) {
+        const double u0 = k * piece, u1 = u0 + piece;
+        const double rho_min = (t >= u0 && t <= u1) ? rho_closest : std::min(rho(u0), rho(u1));
+        const double z_deepest = o[2] + (front + u1 * (end - front)) * d[2];
+        if (z_deepest >= map.RadialMinZ(rho_min)) first = k;
+      }
+      if (first == kPieces) return false;
+      front += first * piece * (end - front);
+    }
   }
   // Skip to the first tile crossing where the ray reaches the nearest
   // surface depth within a tile of it (HeightMap::tile_min_z, and
