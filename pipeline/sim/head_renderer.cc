@@ -334,12 +334,13 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
   });
 }
 
-HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d,
+HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, const Placement& placement,
+                                               const cv::Mat1f& shadow, const cv::Vec3d& d,
                                                float* s_warm, bool stop_on_wall) const {
   const Calibration& c = calibration_;
   const PlacedHead& head = scene.head;
-  const cv::Matx33d& rt = head_from_cam_;
-  const cv::Vec3d& o_h = camera_in_head_;
+  const cv::Matx33d& rt = placement.head_from_cam;
+  const cv::Vec3d& o_h = placement.camera_in_head;
   PixelSurface out;
   double s = 0;
   cv::Vec3d n_cam(0, 0, -1), n_h;
@@ -375,13 +376,15 @@ HeadRenderer::PixelSurface HeadRenderer::Trace(const HeadFrameScene& scene, cons
   return out;
 }
 
-void HeadRenderer::PlaceHead(const HeadFrameScene& scene) {
-  head_from_cam_ = scene.head.cam_from_head_rotation.t();
-  camera_in_head_ = head_from_cam_ * (-scene.head.cam_from_head_translation_mm);
+HeadRenderer::Placement HeadRenderer::Place(const HeadFrameScene& scene) {
+  Placement p;
+  p.head_from_cam = scene.head.cam_from_head_rotation.t();
+  p.camera_in_head = p.head_from_cam * (-scene.head.cam_from_head_translation_mm);
+  return p;
 }
 
 void HeadRenderer::BeginFrame(const HeadFrameScene& scene) {
-  PlaceHead(scene);
+  placement_ = Place(scene);
   RenderShadowMap(scene.head);
 }
 
@@ -418,7 +421,7 @@ void HeadRenderer::Render(const HeadFrameScene& scene, const cv::Mat1b& pattern,
     for (int y = rows.begin(); y != rows.end(); ++y) {
       float* clean = clean_.ptr<float>(y);
       for (int x = 0; x < size.width; ++x) {
-        const PixelSurface p = Trace(scene, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
+        const PixelSurface p = Trace(scene, placement_, shadow_, rays_[static_cast<size_t>(y) * size.width + x], &head_s_(y, x));
         depth_(y, x) = static_cast<float>(p.point[2]);
         double value = p.albedo * o.ambient;
         if (p.lit) value += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern, p.u, p.v) / 255.0;
@@ -532,7 +535,7 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
         }
         // The exact path: cold rays, Newton unsettled, a possible occluder.
         float w = warm[i];
-        PixelSurface p = Trace(scene, shadow_, rays_[first + i], &w, true);
+        PixelSurface p = Trace(scene, placement_, shadow_, rays_[first + i], &w, true);
         s1[i] = w;
         if (!p.on_head) {
           wall_pixel(y, x);
@@ -554,12 +557,12 @@ RowKernelFrame HeadRenderer::KernelFrame(const HeadFrameScene& scene) const {
   const HeightMap& map = *scene.head.map;
   RowKernelFrame f;
   for (int i = 0; i < 9; ++i) {
-    f.head_from_cam[i] = static_cast<float>(head_from_cam_.val[i]);
+    f.head_from_cam[i] = static_cast<float>(placement_.head_from_cam.val[i]);
     f.cam_from_head[i] = static_cast<float>(scene.head.cam_from_head_rotation.val[i]);
     f.proj_from_cam[i] = static_cast<float>(c.proj_from_cam_rotation.val[i]);
   }
   for (int i = 0; i < 3; ++i) {
-    f.camera_in_head[i] = static_cast<float>(camera_in_head_[i]);
+    f.camera_in_head[i] = static_cast<float>(placement_.camera_in_head[i]);
     f.proj_translation[i] = static_cast<float>(c.proj_from_cam_translation_mm[i]);
     f.projector_centre[i] = static_cast<float>(projector_centre_[i]);
   }
@@ -611,23 +614,34 @@ PreparedPattern::PreparedPattern(const cv::Mat1b& pattern) : image(pattern) {
 }
 
 void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b, double w, const HeadFrameScene& scene,
-                                 const PreparedPattern& prepared, uint64_t seed, cv::Mat1b* image) {
-  const PreparedPattern& pattern = prepared;
+                                 const PreparedPattern& pattern, uint64_t seed, cv::Mat1b* image) {
+  BetweenFrame frame;
+  frame.w = w;
+  frame.scene = &scene;
+  frame.pattern = &pattern;
+  frame.seed = seed;
+  frame.image = image;
+  RenderBetween(a, b, &frame, 1);
+}
+
+void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b, const BetweenFrame* frames, int count) {
   const cv::Size size = calibration_.camera_size;
-  PlaceHead(scene);
-  image->create(size);
   if (between_s_.size() != size) between_s_ = cv::Mat1f(size, kNaN);
-  const cv::Mat1f& shadow = w < 0.5 ? a.shadow : b.shadow;
+  std::vector<Placement> placements;
+  for (int k = 0; k < count; ++k) {
+    frames[k].image->create(size);
+    placements.push_back(Place(*frames[k].scene));
+  }
   const RenderOptions& o = options_;
   const float ambient_outer = static_cast<float>(o.ambient);
-  const float wf_outer = static_cast<float>(w), vf_outer = 1.0f - wf_outer;
-  const bool columns_only = pattern.columns_only;
-  const float* row0 = pattern.row.data();
-  const float last_outer = static_cast<float>(pattern.image.cols - 1);
   std::atomic<int64_t> traced{0};
+  // One pass over the two instants' geometry for all the frames (it is the
+  // memory traffic, 42 bytes a pixel, that bounds this): per row the
+  // interpolated light of every frame (branch-free; an unlit pixel's gain is
+  // 0), then exact traces where the instants disagree, then the exposure.
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     int64_t local = 0;
-    std::vector<float> value(static_cast<size_t>(size.width));
+    std::vector<float> values(static_cast<size_t>(size.width) * count);
     std::vector<uint8_t> agree(static_cast<size_t>(size.width));
     for (int y = rows.begin(); y != rows.end(); ++y) {
       const cv::Vec4f* a_shade = a.shade.ptr<cv::Vec4f>(y);
@@ -636,41 +650,47 @@ void HeadRenderer::RenderBetween(const FrameGeometry& a, const FrameGeometry& b,
       const float* b_depth = b.depth.ptr<float>(y);
       const uint8_t* a_kind = a.kind.ptr<uint8_t>(y);
       const uint8_t* b_kind = b.kind.ptr<uint8_t>(y);
-      // Interpolated light for every pixel (branch-free; an unlit pixel's
-      // gain is 0), then exact traces where the two instants disagree.
       const float max_jump = static_cast<float>(kMaxLerpDepthMm);
       const float* __restrict__ pa = reinterpret_cast<const float*>(a_shade);
       const float* __restrict__ pb = reinterpret_cast<const float*>(b_shade);
-      const float* __restrict__ row = row0;
-      float* __restrict__ out = value.data();
       uint8_t* __restrict__ same = agree.data();
       const int width = size.width;
-      // Locals, not the closure's references (which block vectorising).
-      const float vf = vf_outer, wf = wf_outer, ambient = ambient_outer, last = last_outer;
-      if (columns_only) {
-        for (int x = 0; x < width; ++x)
-          same[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
-        InterpolateRow(pa, pb, row, vf, wf, ambient, last, width, out);
-      } else {
-        for (int x = 0; x < size.width; ++x) {
-          agree[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
-          const cv::Vec4f& sa = a_shade[x];
-          const cv::Vec4f& sb = b_shade[x];
-          const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
-          value[x] = albedo * (ambient + gain * SamplePattern(pattern.image, vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
+      for (int x = 0; x < width; ++x)
+        same[x] = (a_kind[x] == b_kind[x]) & (std::abs(a_depth[x] - b_depth[x]) <= max_jump);
+      for (int k = 0; k < count; ++k) {
+        const BetweenFrame& frame = frames[k];
+        const PreparedPattern& pattern = *frame.pattern;
+        float* __restrict__ out = &values[static_cast<size_t>(k) * width];
+        // Locals, not the closure's references (which block vectorising).
+        const float wf = static_cast<float>(frame.w), vf = 1.0f - wf, ambient = ambient_outer;
+        if (pattern.columns_only) {
+          InterpolateRow(pa, pb, pattern.row.data(), vf, wf, ambient, static_cast<float>(pattern.image.cols - 1), width, out);
+        } else {
+          for (int x = 0; x < width; ++x) {
+            const cv::Vec4f& sa = a_shade[x];
+            const cv::Vec4f& sb = b_shade[x];
+            const float albedo = vf * sa[0] + wf * sb[0], gain = vf * sa[1] + wf * sb[1];
+            out[x] = albedo * (ambient + gain * SamplePattern(pattern.image, vf * sa[2] + wf * sb[2], vf * sa[3] + wf * sb[3]));
+          }
         }
       }
-      for (int x = 0; x < size.width; ++x) {
-        if (agree[x]) continue;
+      for (int x = 0; x < width; ++x) {
+        if (same[x]) continue;
+        const size_t i = static_cast<size_t>(y) * width + x;
         float& warm = between_s_(y, x);
         if (std::isnan(warm)) warm = head_s_(y, x);
-        const PixelSurface p = Trace(scene, shadow, rays_[static_cast<size_t>(y) * size.width + x], &warm);
-        double v = p.albedo * o.ambient;
-        if (p.lit) v += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(pattern.image, p.u, p.v) / 255.0;
-        value[x] = static_cast<float>(v);
-        ++local;
+        for (int k = 0; k < count; ++k) {
+          const BetweenFrame& frame = frames[k];
+          if (!frame.trace_edges) continue;
+          const PixelSurface p = Trace(*frame.scene, placements[k], frame.w < 0.5 ? a.shadow : b.shadow, rays_[i], &warm);
+          double v = p.albedo * o.ambient;
+          if (p.lit) v += p.albedo * o.projector_gain * p.cos_incidence * SamplePattern(frame.pattern->image, p.u, p.v) / 255.0;
+          values[static_cast<size_t>(k) * width + x] = static_cast<float>(v);
+          ++local;
+        }
       }
-      Expose(value.data(), RowState(seed, y), size.width, image->ptr<uint8_t>(y));
+      for (int k = 0; k < count; ++k)
+        Expose(&values[static_cast<size_t>(k) * width], RowState(frames[k].seed, y), width, frames[k].image->ptr<uint8_t>(y));
     }
     traced += local;
   });
@@ -713,7 +733,7 @@ void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < size.width; ++x) {
-        const PixelSurface p = Trace(scene, shadow_, pinhole_rays_[static_cast<size_t>(y) * size.width + x], &truth_s_(y, x));
+        const PixelSurface p = Trace(scene, placement_, shadow_, pinhole_rays_[static_cast<size_t>(y) * size.width + x], &truth_s_(y, x));
         gt.points_mm(y, x) = cv::Vec3f(p.point);
         gt.lit(y, x) = p.lit ? 255 : 0;
         gt.primitive(y, x) = p.on_head ? 1 : 0;

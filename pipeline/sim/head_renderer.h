@@ -85,7 +85,20 @@ class HeadRenderer {
   static constexpr double kMaxLerpDepthMm = 3.0;
   void RenderBetween(const FrameGeometry& a, const FrameGeometry& b, double w, const HeadFrameScene& scene,
                      const PreparedPattern& pattern, uint64_t seed, cv::Mat1b* image);
-  // Pixels RenderBetween traced exactly in its last call.
+  // Many frames between the same two instants in one pass over their
+  // geometry (the pass is memory-bound; frames are computed alike). A frame
+  // with trace_edges false takes the interpolation everywhere: at w 0 or 1
+  // it is then the instant itself (a pattern group's reference frame).
+  struct BetweenFrame {
+    double w = 0;
+    const HeadFrameScene* scene = nullptr;  // the frame's own head, for the exact traces
+    const PreparedPattern* pattern = nullptr;
+    uint64_t seed = 0;
+    cv::Mat1b* image = nullptr;
+    bool trace_edges = true;
+  };
+  void RenderBetween(const FrameGeometry& a, const FrameGeometry& b, const BetweenFrame* frames, int count);
+  // Pixels RenderBetween traced exactly in its last call (all its frames).
   int64_t last_traced_pixels() const { return traced_; }
   // Whether the camera lens has no distortion (its raw grid is the pinhole grid).
   bool pinhole() const { return pinhole_; }
@@ -108,10 +121,16 @@ class HeadRenderer {
   // What the camera ray d (camera frame) sees; *s_warm is the head hit
   // parameter of the previous frame (NaN for none), updated.
   // stop_on_wall: return as soon as the ray misses the head (on_head false).
-  PixelSurface Trace(const HeadFrameScene& scene, const cv::Mat1f& shadow, const cv::Vec3d& d, float* s_warm,
+  // The head's placement seen from the camera.
+  struct Placement {
+    cv::Matx33d head_from_cam;
+    cv::Vec3d camera_in_head;
+  };
+  static Placement Place(const HeadFrameScene& scene);
+  PixelSurface Trace(const HeadFrameScene& scene, const Placement& placement, const cv::Mat1f& shadow,
+                     const cv::Vec3d& d, float* s_warm,
                      bool stop_on_wall = false) const;
-  void BeginFrame(const HeadFrameScene& scene);  // the head's placement and shadow map
-  void PlaceHead(const HeadFrameScene& scene);   // the placement only
+  void BeginFrame(const HeadFrameScene& scene);  // placement_ and the shadow map
   RowKernelFrame KernelFrame(const HeadFrameScene& scene) const;  // after BeginFrame
   // One row of noise-free intensities to 8-bit pixels: gamma, noise, rounding.
   void Expose(const float* value, uint32_t row_state, int width, uint8_t* out) const;
@@ -130,8 +149,7 @@ class HeadRenderer {
   int shadow_scale_ = 4;             // projector pixels per shadow map pixel
   std::vector<float> gauss_;         // standard normal table
   cv::Vec3d projector_centre_;       // camera frame
-  cv::Matx33d head_from_cam_;        // of the frame being rendered
-  cv::Vec3d camera_in_head_;
+  Placement placement_;              // of the frame Render, TraceGeometry or RenderTruth renders
   float read_var_ = 0, shot_ = 0;
   bool pinhole_ = false;             // no lens distortion
   struct WallPixel {                 // the wall through one raw pixel

@@ -112,30 +112,77 @@ HeadFrameScene RigSimulator::Scene(const ScenePose& pose, std::shared_ptr<const 
 
 void RigSimulator::RenderFrame(uint64_t index, CameraFrame* frame) {
   const int n = pattern_count(), m = n / 2;
-  const int64_t g = static_cast<int64_t>(index / n);
-  const int j = static_cast<int>(index % n);
-  const uint64_t seed = Mix(options_.seed ^ Mix(index));
-  if (!options_.motion_within_group || j == m) {
-    const FrameGeometry& key = KeyGeometry(g);
-    renderer_->RenderBetween(key, key, 0.0, Scene(performance_->At(GroupTimeS(g)), KeyMap(g)), patterns_[j], seed,
-                             &frame->image);
+  // The batch holding this frame: with motion, the n frames after one
+  // reference instant up to and including the next (pair g0: frames
+  // g0 n + m + 1 ... (g0 + 1) n + m); without, its pattern group.
+  int64_t batch = 0, slot = 0;
+  if (options_.motion_within_group) {
+    const int64_t from = static_cast<int64_t>(index) - m - 1;
+    batch = from >= 0 ? from / n : -1;
+    slot = from - batch * n;
   } else {
-    const int64_t g0 = j < m ? g - 1 : g;
-    const double w = j < m ? static_cast<double>(j - m + n) / n : static_cast<double>(j - m) / n;
-    // Both instants' geometry first (they may evict older maps).
-    const FrameGeometry& a = KeyGeometry(g0);
-    const FrameGeometry& b = KeyGeometry(g0 + 1);
-    const double t = (FrameTimeNs(index) - options_.start_time_ns) * 1e-9;
-    if (!between_map_ || between_map_.use_count() > 1) between_map_ = std::make_shared<HeightMap>();
-    LerpHeightMap(*KeyMap(g0), *KeyMap(g0 + 1), w, between_map_.get());
-    const HeadFrameScene scene = Scene(performance_->At(t), between_map_);
-    renderer_->RenderBetween(a, b, w, scene, patterns_[j], seed, &frame->image);
+    batch = static_cast<int64_t>(index / n);
+    slot = static_cast<int64_t>(index % n);
   }
+  if (!batch_ready_ || batch != batch_) RenderBatch(batch);
+  batch_images_[static_cast<size_t>(slot)].copyTo(frame->image);
   frame->sequence = index;
-  frame->pattern_index = j;
+  frame->pattern_index = static_cast<int>(index % n);
   frame->sensor_time_ns = FrameTimeNs(index);
   frame->host_time_ns = frame->sensor_time_ns + options_.host_latency_ns +
                         static_cast<int64_t>(Mix(options_.seed * 31 + index) % 100000);
+}
+
+void RigSimulator::RenderBatch(int64_t batch) {
+  const int n = pattern_count(), m = n / 2;
+  batch_images_.resize(static_cast<size_t>(n));
+  std::vector<HeadFrameScene> scenes(static_cast<size_t>(n));
+  std::vector<HeadRenderer::BetweenFrame> frames;
+  const auto add = [&](int64_t index, double w, bool trace_edges) {
+    HeadRenderer::BetweenFrame f;
+    f.w = w;
+    f.scene = &scenes[frames.size()];
+    f.pattern = &patterns_[static_cast<size_t>(index % n)];
+    f.seed = Mix(options_.seed ^ Mix(static_cast<uint64_t>(index)));
+    f.image = &batch_images_[frames.size()];
+    f.trace_edges = trace_edges;
+    frames.push_back(f);
+  };
+  if (!options_.motion_within_group) {
+    // Every frame of the group shows its reference instant.
+    const FrameGeometry& key = KeyGeometry(batch);
+    for (int j = 0; j < n; ++j) add(batch * n + j, 1.0, false);
+    renderer_->RenderBetween(key, key, frames.data(), n);
+  } else {
+    // Both instants' geometry first (they may evict older maps).
+    const FrameGeometry& a = KeyGeometry(batch);
+    const FrameGeometry& b = KeyGeometry(batch + 1);
+    if (between_maps_.size() < static_cast<size_t>(n)) between_maps_.resize(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) {
+      const int64_t index = batch * n + m + 1 + k;
+      if (index < 0) {  // before the session's first frame (batch -1)
+        frames.push_back({});
+        continue;
+      }
+      const double w = static_cast<double>(k + 1) / n;
+      if (k == n - 1) {  // the next reference instant itself
+        add(index, w, false);
+        continue;
+      }
+      std::shared_ptr<HeightMap>& map = between_maps_[static_cast<size_t>(k)];
+      if (!map || map.use_count() > 1) map = std::make_shared<HeightMap>();
+      LerpHeightMap(*KeyMap(batch), *KeyMap(batch + 1), w, map.get());
+      const double t = (FrameTimeNs(static_cast<uint64_t>(index)) - options_.start_time_ns) * 1e-9;
+      scenes[frames.size()] = Scene(performance_->At(t), map);
+      add(index, w, true);
+    }
+    // The slots before the session's start hold no frame.
+    const auto first = std::find_if(frames.begin(), frames.end(), [](const auto& f) { return f.image != nullptr; });
+    renderer_->RenderBetween(a, b, &*first, static_cast<int>(frames.end() - first));
+  }
+  traced_per_frame_ = renderer_->last_traced_pixels() / n;
+  batch_ = batch;
+  batch_ready_ = true;
 }
 
 void RigSimulator::RenderTruth(uint64_t group, GroupTruth* truth) {

@@ -82,8 +82,9 @@ class RigSimulator {
   void RenderFrame(uint64_t index, CameraFrame* frame);
   // The ground truth of group `group` at its reference instant.
   void RenderTruth(uint64_t group, GroupTruth* truth);
-  // Pixels of the last frame traced exactly rather than interpolated.
-  int64_t traced_pixels() const { return renderer_->last_traced_pixels(); }
+  // Pixels per frame traced exactly rather than interpolated (the mean over
+  // the frames rendered with the last).
+  int64_t traced_pixels() const { return traced_per_frame_; }
 
  private:
   RigSimulator(const RigSimulatorOptions& options, const Performance* performance);
@@ -91,6 +92,9 @@ class RigSimulator {
   const FrameGeometry& KeyGeometry(int64_t group);
   double GroupTimeS(int64_t group) const;  // clamped to the session start
   HeadFrameScene Scene(const ScenePose& pose, std::shared_ptr<const HeightMap> map) const;
+  // Renders the frames of one batch (see RenderFrame) into batch_images_:
+  // they are rendered together, in one pass over the geometry they share.
+  void RenderBatch(int64_t batch);
 
   RigSimulatorOptions options_;
   const Performance* performance_;
@@ -101,7 +105,10 @@ class RigSimulator {
   std::map<int64_t, std::shared_ptr<const HeightMap>> key_maps_;
   std::map<int64_t, std::unique_ptr<FrameGeometry>> key_geometry_;
   std::unique_ptr<FrameGeometry> spare_geometry_;  // an evicted one, refilled next
-  std::shared_ptr<HeightMap> between_map_;         // refilled per in-between frame
+  std::vector<std::shared_ptr<HeightMap>> between_maps_;  // per in-between frame of a batch, refilled
+  std::vector<cv::Mat1b> batch_images_;
+  int64_t batch_ = 0, traced_per_frame_ = 0;
+  bool batch_ready_ = false;
 };
 
 }  // namespace articula::sim
