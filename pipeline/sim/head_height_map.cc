@@ -208,17 +208,20 @@ std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightM
   return map;
 }
 
-void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* map) {
-  map->x0 = a.x0;
-  map->y0 = a.y0;
-  map->step_mm = a.step_mm;
-  map->inv_step_mm = a.inv_step_mm;
-  map->z.create(a.z.size());
-  map->albedo.create(a.z.size());
-  map->material.create(a.z.size());
-  map->material_xy.create(a.z.size());
-  const float wf = static_cast<float>(w), vf = 1 - wf;
-  const HeightMap& nearer = w >= 0.5 ? b : a;
+void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* map) { LerpHeightMaps(a, b, &w, &map, 1); }
+
+void LerpHeightMaps(const HeightMap& a, const HeightMap& b, const double* ws, HeightMap* const* maps, int count) {
+  for (int k = 0; k < count; ++k) {
+    HeightMap* map = maps[k];
+    map->x0 = a.x0;
+    map->y0 = a.y0;
+    map->step_mm = a.step_mm;
+    map->inv_step_mm = a.inv_step_mm;
+    map->z.create(a.z.size());
+    map->albedo.create(a.z.size());
+    map->material.create(a.z.size());
+    map->material_xy.create(a.z.size());
+  }
   const size_t row_z = a.z.cols * sizeof(float), row_m = a.z.cols;
   tbb::parallel_for(tbb::blocked_range<int>(0, a.z.rows), [&](const tbb::blocked_range<int>& range) {
     for (int r = range.begin(); r != range.end(); ++r) {
@@ -226,44 +229,55 @@ void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* 
       if (std::memcmp(a.z.ptr(r), b.z.ptr(r), row_z) == 0 && std::memcmp(a.material.ptr(r), b.material.ptr(r), row_m) == 0 &&
           std::memcmp(a.albedo.ptr(r), b.albedo.ptr(r), row_z) == 0 &&
           std::memcmp(a.material_xy.ptr(r), b.material_xy.ptr(r), 2 * row_z) == 0) {
-        std::memcpy(map->z.ptr(r), a.z.ptr(r), row_z);
-        std::memcpy(map->albedo.ptr(r), a.albedo.ptr(r), row_z);
-        std::memcpy(map->material.ptr(r), a.material.ptr(r), row_m);
-        std::memcpy(map->material_xy.ptr(r), a.material_xy.ptr(r), 2 * row_z);
+        for (int k = 0; k < count; ++k) {
+          HeightMap* map = maps[k];
+          std::memcpy(map->z.ptr(r), a.z.ptr(r), row_z);
+          std::memcpy(map->albedo.ptr(r), a.albedo.ptr(r), row_z);
+          std::memcpy(map->material.ptr(r), a.material.ptr(r), row_m);
+          std::memcpy(map->material_xy.ptr(r), a.material_xy.ptr(r), 2 * row_z);
+        }
         continue;
       }
-      for (int c = 0; c < a.z.cols; ++c) {
-        const bool same = a.material(r, c) == b.material(r, c) && !std::isnan(a.z(r, c)) && !std::isnan(b.z(r, c));
-        if (same) {
-          map->z(r, c) = vf * a.z(r, c) + wf * b.z(r, c);
-          map->albedo(r, c) = vf * a.albedo(r, c) + wf * b.albedo(r, c);
-          map->material(r, c) = a.material(r, c);
-          map->material_xy(r, c) = vf * a.material_xy(r, c) + wf * b.material_xy(r, c);
-        } else {
-          map->z(r, c) = nearer.z(r, c);
-          map->albedo(r, c) = nearer.albedo(r, c);
-          map->material(r, c) = nearer.material(r, c);
-          map->material_xy(r, c) = nearer.material_xy(r, c);
+      for (int k = 0; k < count; ++k) {
+        HeightMap* map = maps[k];
+        const float wf = static_cast<float>(ws[k]), vf = 1 - wf;
+        const HeightMap& nearer = ws[k] >= 0.5 ? b : a;
+        for (int c = 0; c < a.z.cols; ++c) {
+          const bool same = a.material(r, c) == b.material(r, c) && !std::isnan(a.z(r, c)) && !std::isnan(b.z(r, c));
+          if (same) {
+            map->z(r, c) = vf * a.z(r, c) + wf * b.z(r, c);
+            map->albedo(r, c) = vf * a.albedo(r, c) + wf * b.albedo(r, c);
+            map->material(r, c) = a.material(r, c);
+            map->material_xy(r, c) = vf * a.material_xy(r, c) + wf * b.material_xy(r, c);
+          } else {
+            map->z(r, c) = nearer.z(r, c);
+            map->albedo(r, c) = nearer.albedo(r, c);
+            map->material(r, c) = nearer.material(r, c);
+            map->material_xy(r, c) = nearer.material_xy(r, c);
+          }
         }
       }
     }
   });
   // Bounds without resampling: each sample is a's, b's or between them, so
-  // the depth range and the nearest depth per tile are those of the two
-  // maps together. Slopes are not bounded (a sample taken from the other
-  // map where materials differ can make a cell steeper than either's), so
-  // renderers always look back on this map.
-  map->z_min = std::min(a.z_min, b.z_min);
-  map->z_max = std::max(a.z_max, b.z_max);
-  cv::Mat nearest;
+  // the depth range and the nearest depths are those of the two maps
+  // together. Slopes are not bounded (a sample taken from the other map
+  // where materials differ can make a cell steeper than either's), so
+  // renderers always look back on these maps.
+  cv::Mat nearest, coarse;
   cv::min(cv::Mat(a.tile_min_z), cv::Mat(b.tile_min_z), nearest);
-  map->tile_min_z = nearest;
-  cv::Mat coarse;
   cv::min(cv::Mat(a.coarse_min_z), cv::Mat(b.coarse_min_z), coarse);
-  map->coarse_min_z = coarse;
-  for (int k = 0; k < HeightMap::kRadialBins; ++k) map->radial_min_z[k] = std::min(a.radial_min_z[k], b.radial_min_z[k]);
-  map->slope_bound = cv::Mat1f(a.slope_bound.size(), std::numeric_limits<float>::infinity());
-  map->slope_bound_near = map->slope_bound;
+  const cv::Mat1f unbounded(a.slope_bound.size(), std::numeric_limits<float>::infinity());
+  for (int k = 0; k < count; ++k) {
+    HeightMap* map = maps[k];
+    map->z_min = std::min(a.z_min, b.z_min);
+    map->z_max = std::max(a.z_max, b.z_max);
+    map->tile_min_z = nearest;  // shared, read-only
+    map->coarse_min_z = coarse;
+    for (int i = 0; i < HeightMap::kRadialBins; ++i) map->radial_min_z[i] = std::min(a.radial_min_z[i], b.radial_min_z[i]);
+    map->slope_bound = unbounded;
+    map->slope_bound_near = unbounded;
+  }
 }
 
 bool PlacedHead::Intersect(const cv::Vec3d& o, const cv::Vec3d& d, double s_min, double s_max, double* s_hit,

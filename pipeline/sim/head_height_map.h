@@ -145,6 +145,8 @@ class HeightMapBuilder {
 std::shared_ptr<const HeightMap> LerpHeightMap(const HeightMap& a, const HeightMap& b, double w);
 // The same into *out, reusing its buffers (no allocation in steady state).
 void LerpHeightMap(const HeightMap& a, const HeightMap& b, double w, HeightMap* out);
+// Several fractions at once (one pass over a and b): maps[k] at ws[k].
+void LerpHeightMaps(const HeightMap& a, const HeightMap& b, const double* ws, HeightMap* const* maps, int count);
 
 // The head placed in the camera frame: x_cam = R * x_head + t.
 struct PlacedHead {

@@ -157,7 +157,19 @@ void RigSimulator::RenderBatch(int64_t batch) {
     // Both instants' geometry first (they may evict older maps).
     const FrameGeometry& a = KeyGeometry(batch);
     const FrameGeometry& b = KeyGeometry(batch + 1);
+    // The face of each in-between frame: the two instants' maps
+    // interpolated (all in one pass).
     if (between_maps_.size() < static_cast<size_t>(n)) between_maps_.resize(static_cast<size_t>(n));
+    std::vector<double> ws;
+    std::vector<HeightMap*> maps;
+    for (int k = 0; k + 1 < n; ++k) {
+      std::shared_ptr<HeightMap>& map = between_maps_[static_cast<size_t>(k)];
+      if (!map || map.use_count() > 1) map = std::make_shared<HeightMap>();
+      if (batch * n + m + 1 + k < 0) continue;
+      ws.push_back(static_cast<double>(k + 1) / n);
+      maps.push_back(map.get());
+    }
+    LerpHeightMaps(*KeyMap(batch), *KeyMap(batch + 1), ws.data(), maps.data(), static_cast<int>(maps.size()));
     for (int k = 0; k < n; ++k) {
       const int64_t index = batch * n + m + 1 + k;
       if (index < 0) {  // before the session's first frame (batch -1)
@@ -169,11 +181,8 @@ void RigSimulator::RenderBatch(int64_t batch) {
         add(index, w, false);
         continue;
       }
-      std::shared_ptr<HeightMap>& map = between_maps_[static_cast<size_t>(k)];
-      if (!map || map.use_count() > 1) map = std::make_shared<HeightMap>();
-      LerpHeightMap(*KeyMap(batch), *KeyMap(batch + 1), w, map.get());
       const double t = (FrameTimeNs(static_cast<uint64_t>(index)) - options_.start_time_ns) * 1e-9;
-      scenes[frames.size()] = Scene(performance_->At(t), map);
+      scenes[frames.size()] = Scene(performance_->At(t), between_maps_[static_cast<size_t>(k)]);
       add(index, w, true);
     }
     // The slots before the session's start hold no frame.
