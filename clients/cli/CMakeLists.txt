@@ -1,5 +1,5 @@
 add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc reconstruct_session.cc festival.cc speech_script.cc
-  ground_truth_writer.cc simulate_job.cc)
+  ground_truth_writer.cc simulate_job.cc background_writer.cc)
 target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulate articula_mesh articula_io articula_sync articula_speech articula_sim
   articula_driver_sim)
 

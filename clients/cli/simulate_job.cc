@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <memory>
 
+#include "clients/cli/background_writer.h"
 #include "clients/cli/ground_truth_writer.h"
 #include "clients/cli/speech_script.h"
 #include "drivers/sim/sim_frame_source.h"
@@ -68,6 +70,8 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
   for (const io::TranscriptEntry& e : script->transcript)
     if (Status s = (*writer)->WriteTranscript(e); !s) return s;
 
+  // Compression and file writes overlap the rendering of the next frames.
+  BackgroundWriter background(16);
   drivers::SimFrameSource source(&rig, {frames, false});
   const int rate = script->audio.sample_rate_hz;
   const size_t block = static_cast<size_t>(std::llround(kAudioBlockS * rate));
@@ -82,7 +86,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
       a.time_ns = static_cast<int64_t>(audio_next) * 1000000000 / rate;
       const size_t end = std::min(pcm.size(), audio_next + block);
       a.samples.assign(pcm.begin() + static_cast<std::ptrdiff_t>(audio_next), pcm.begin() + static_cast<std::ptrdiff_t>(end));
-      if (Status s = (*writer)->WriteAudio(a); !s) return s;
+      if (Status s = background.Submit([&w = **writer, a = std::move(a)] { return w.WriteAudio(a); }); !s) return s;
       audio_next = end;
     }
     return Status::Ok();
@@ -96,12 +100,19 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
     if (Status s = source.Next(&frame); !s) return s;
     // Audio blocks up to this frame's time, in time order with the frames.
     if (Status s = write_audio(frame.sensor_time_ns); !s) return s;
-    if (Status s = (*writer)->WriteTrigger(source.last_trigger()); !s) return s;
-    if (Status s = (*writer)->WriteFrame(frame); !s) return s;
+    // The frame is copied: the source reuses its buffer for the next one.
+    auto copy = std::make_shared<CameraFrame>(frame);
+    copy->image = frame.image.clone();
+    if (Status s = background.Submit([&w = **writer, trigger = source.last_trigger(), copy] {
+          if (Status t = w.WriteTrigger(trigger); !t) return t;
+          return w.WriteFrame(*copy);
+        });
+        !s)
+      return s;
     if (truth && frame.pattern_index == n - 1 && (i / n) % static_cast<uint64_t>(job.truth_every) == 0) {
-      sim::GroupTruth t;
-      rig.RenderTruth(i / n, &t);
-      if (Status s = truth->Write(t, rig.head()); !s) return s;
+      auto t = std::make_shared<sim::GroupTruth>();
+      rig.RenderTruth(i / n, t.get());
+      if (Status s = background.Submit([&tw = *truth, &head = rig.head(), t] { return tw.Write(*t, head); }); !s) return s;
     }
     const uint64_t done = i + 1;
     if (done % 200 == 0 || done == frames) {
@@ -115,6 +126,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
   }
   // Audio after the last frame.
   if (Status s = write_audio(std::numeric_limits<int64_t>::max()); !s) return s;
+  if (Status s = background.Finish(); !s) return s;
   if (Status s = (*writer)->Close(); !s) return s;
   if (Status s = session_file.Commit(); !s) return s;
   if (truth) {
