@@ -307,30 +307,59 @@ void HeadRenderer::RenderShadowMap(const PlacedHead& head) {
         v_lo = std::min(v_lo, v);
         v_hi = std::max(v_hi, v);
       }
+  RowKernelFrame frame;
+  FillMapFrame(m, &frame);
+  const cv::Matx33d to_head = rt * cam_from_proj * kp_inv;  // projector pixel (u, v, 1) to a head-frame direction
+  const float origin[3] = {static_cast<float>(o_h[0]), static_cast<float>(o_h[1]), static_cast<float>(o_h[2])};
   tbb::parallel_for(tbb::blocked_range<int>(0, shadow_.rows), [&](const tbb::blocked_range<int>& rows) {
-    for (int r = rows.begin(); r != rows.end(); ++r)
-      for (int col = 0; col < shadow_.cols; ++col) {
-        const double tu = (col + 0.5) * shadow_scale_ - 0.5, tv = (r + 0.5) * shadow_scale_ - 0.5;
-        if (box_ok && (tu < u_lo - 1 || tu > u_hi + 1 || tv < v_lo - 1 || tv > v_hi + 1)) {
-          shadow_(r, col) = kInf;
-          shadow_s_(r, col) = shadow_s_prev_(r, col) = kNaN;
+    std::vector<float> warm(static_cast<size_t>(shadow_.cols)), hit(static_cast<size_t>(shadow_.cols));
+    std::vector<uint8_t> settled(static_cast<size_t>(shadow_.cols));
+    for (int r = rows.begin(); r != rows.end(); ++r) {
+      // The texels whose rays can meet the head's box: one span of the row.
+      const double tv = (r + 0.5) * shadow_scale_ - 0.5;
+      int c0 = 0, c1 = shadow_.cols;
+      if (box_ok) {
+        if (tv < v_lo - 1 || tv > v_hi + 1) c1 = 0;
+        while (c0 < c1 && (c0 + 0.5) * shadow_scale_ - 0.5 < u_lo - 1) ++c0;
+        while (c1 > c0 && (c1 - 0.5) * shadow_scale_ - 0.5 > u_hi + 1) --c1;
+      }
+      float* sh = shadow_.ptr<float>(r);
+      float* s1 = shadow_s_.ptr<float>(r);
+      float* s0 = shadow_s_prev_.ptr<float>(r);
+      for (int col = 0; col < shadow_.cols; ++col)
+        if (col < c0 || col >= c1) {
+          sh[col] = kInf;
+          s1[col] = s0[col] = kNaN;
+        }
+      if (c0 >= c1) continue;
+      const int n = c1 - c0;
+      for (int i = 0; i < n; ++i) {
+        const int col = c0 + i;
+        warm[i] = std::isnan(s0[col]) ? s1[col] : 2 * s1[col] - s0[col];  // extrapolated, as for camera rays
+        s0[col] = s1[col];
+      }
+      const cv::Vec3d a = to_head * cv::Vec3d((c0 + 0.5) * shadow_scale_ - 0.5, tv, 1);
+      const cv::Vec3d step = to_head * cv::Vec3d(shadow_scale_, 0, 0);
+      const float d0[3] = {static_cast<float>(a[0]), static_cast<float>(a[1]), static_cast<float>(a[2])};
+      const float d_step[3] = {static_cast<float>(step[0]), static_cast<float>(step[1]), static_cast<float>(step[2])};
+      TraceShadowRowWarm(frame, origin, d0, d_step, warm.data(), n, hit.data(), settled.data());
+      for (int i = 0; i < n; ++i) {
+        const int col = c0 + i;
+        if (settled[i]) {
+          sh[col] = s1[col] = hit[i];  // rp.z = 1: s is the projector-frame depth
           continue;
         }
-        const cv::Vec3d rp = kp_inv * cv::Vec3d((col + 0.5) * shadow_scale_ - 0.5, (r + 0.5) * shadow_scale_ - 0.5, 1);
-        const cv::Vec3d d_h = rt * (cam_from_proj * rp);
+        const cv::Vec3d d_h = to_head * cv::Vec3d((col + 0.5) * shadow_scale_ - 0.5, tv, 1);
         double s = 0;
-        cv::Vec3d n;
-        const float s1 = shadow_s_(r, col), s0 = shadow_s_prev_(r, col);
-        shadow_s_prev_(r, col) = s1;
-        const float warm = std::isnan(s0) ? s1 : 2 * s1 - s0;  // extrapolated, as for camera rays
-        if (HitHead(head, o_h, d_h, warm, &s, &n)) {
-          shadow_(r, col) = static_cast<float>(s);  // rp.z = 1: s is the projector-frame depth
-          shadow_s_(r, col) = static_cast<float>(s);
+        cv::Vec3d normal;
+        if (HitHead(head, o_h, d_h, warm[i], &s, &normal)) {
+          sh[col] = s1[col] = static_cast<float>(s);
         } else {
-          shadow_(r, col) = kInf;
-          shadow_s_(r, col) = kNaN;
+          sh[col] = kInf;
+          s1[col] = kNaN;
         }
       }
+    }
   });
 }
 
@@ -552,20 +581,8 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
   });
 }
 
-RowKernelFrame HeadRenderer::KernelFrame(const HeadFrameScene& scene) const {
-  const Calibration& c = calibration_;
-  const HeightMap& map = *scene.head.map;
-  RowKernelFrame f;
-  for (int i = 0; i < 9; ++i) {
-    f.head_from_cam[i] = static_cast<float>(placement_.head_from_cam.val[i]);
-    f.cam_from_head[i] = static_cast<float>(scene.head.cam_from_head_rotation.val[i]);
-    f.proj_from_cam[i] = static_cast<float>(c.proj_from_cam_rotation.val[i]);
-  }
-  for (int i = 0; i < 3; ++i) {
-    f.camera_in_head[i] = static_cast<float>(placement_.camera_in_head[i]);
-    f.proj_translation[i] = static_cast<float>(c.proj_from_cam_translation_mm[i]);
-    f.projector_centre[i] = static_cast<float>(projector_centre_[i]);
-  }
+void HeadRenderer::FillMapFrame(const HeightMap& map, RowKernelFrame* out) {
+  RowKernelFrame& f = *out;
   CV_Assert(map.z.isContinuous() && map.albedo.isContinuous() && map.material.isContinuous() &&
             map.material_xy.isContinuous());
   f.z = map.z.ptr<float>(0);
@@ -586,6 +603,23 @@ RowKernelFrame HeadRenderer::KernelFrame(const HeadFrameScene& scene) const {
   f.inv_tile = 1.0f / HeightMap::kSlopeTile;
   f.reach_far2 = static_cast<float>(HeightMap::kSlopeReachMm * HeightMap::kSlopeReachMm);
   f.reach_near2 = static_cast<float>(HeightMap::kSlopeReachNearMm * HeightMap::kSlopeReachNearMm);
+}
+
+RowKernelFrame HeadRenderer::KernelFrame(const HeadFrameScene& scene) const {
+  const Calibration& c = calibration_;
+  const HeightMap& map = *scene.head.map;
+  RowKernelFrame f;
+  for (int i = 0; i < 9; ++i) {
+    f.head_from_cam[i] = static_cast<float>(placement_.head_from_cam.val[i]);
+    f.cam_from_head[i] = static_cast<float>(scene.head.cam_from_head_rotation.val[i]);
+    f.proj_from_cam[i] = static_cast<float>(c.proj_from_cam_rotation.val[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    f.camera_in_head[i] = static_cast<float>(placement_.camera_in_head[i]);
+    f.proj_translation[i] = static_cast<float>(c.proj_from_cam_translation_mm[i]);
+    f.projector_centre[i] = static_cast<float>(projector_centre_[i]);
+  }
+  FillMapFrame(map, &f);
   const cv::Matx33d& kp = c.projector_matrix;
   f.k00 = static_cast<float>(kp(0, 0));
   f.k01 = static_cast<float>(kp(0, 1));

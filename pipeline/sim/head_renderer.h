@@ -132,6 +132,7 @@ class HeadRenderer {
                      bool stop_on_wall = false) const;
   void BeginFrame(const HeadFrameScene& scene);  // placement_ and the shadow map
   RowKernelFrame KernelFrame(const HeadFrameScene& scene) const;  // after BeginFrame
+  static void FillMapFrame(const HeightMap& map, RowKernelFrame* frame);  // its map part
   // One row of noise-free intensities to 8-bit pixels: gamma, noise, rounding.
   void Expose(const float* value, uint32_t row_state, int width, uint8_t* out) const;
 

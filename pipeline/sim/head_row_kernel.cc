@@ -30,6 +30,58 @@ inline int Bilinear(const RowKernelFrame& f, const float* __restrict__ map_z, fl
   return in & static_cast<int>(*z == *z);
 }
 
+// Newton from the warm start *s_io along o + s d (head frame) and the
+// slope-bound proof, as HitHead: 1 where the ray is settled (*s_io, *zx and
+// *zy then hold the hit and the surface gradient there).
+inline int Settle(const RowKernelFrame& f, const float* __restrict__ map_z, const float* __restrict__ slope_near,
+                  const float* __restrict__ slope_far, float ox, float oy, float oz, float dx, float dy, float dz,
+                  float* s_io, float* zx_out, float* zy_out) {
+  float s = *s_io;
+  int alive = s == s;  // a warm start
+  s = alive != 0 ? s : 0.0f;
+  int converged = 0;
+  float zx = 0, zy = 0;
+  // Newton as HitHead: done when the point is within 5 micrometres of the
+  // surface; a step off the map, or along a surface parallel to the ray,
+  // ends it (the exact path then decides).
+#pragma GCC unroll 3
+  for (int k = 0; k < 3; ++k) {
+    float z = 0, gx = 0, gy = 0;
+    const int in = Bilinear(f, map_z, ox + s * dx, oy + s * dy, &z, &gx, &gy);
+    const float value = oz + s * dz - z, slope = dz - (gx * dx + gy * dy);
+    const int now = alive & (1 - converged) & in & static_cast<int>(std::fabs(value) < 0.005f);
+    const int step = alive & (1 - converged) & (1 - now) & in & static_cast<int>(std::fabs(slope) >= 1e-6f);
+    alive = alive & (converged | now | step);
+    zx = now != 0 ? gx : zx;
+    zy = now != 0 ? gy : zy;
+    converged = converged | now;
+    // A multiplied step (not a selected one): GCC would otherwise reuse
+    // the last lookup where the step is 0, which it cannot vectorise.
+    s -= value / (step != 0 ? slope : 1.0f) * static_cast<float>(step);
+  }
+  // The slope-bound proof that nothing nearer hides the hit (HitHead).
+  const float px = ox + s * dx, py = oy + s * dy;
+  const float inv_dz = 1.0f / dz;
+  const float lateral2 = (dx * dx + dy * dy) * inv_dz * inv_dz;
+  float tc = (px - f.x0) * f.inv_step * f.inv_tile, tr = (py - f.y0) * f.inv_step * f.inv_tile;
+  const int tile_in = (tc >= 0.0f) & (tr >= 0.0f) & (tc < static_cast<float>(f.tile_cols)) &
+                      (tr < static_cast<float>(f.tile_rows));
+  const float tc_max = static_cast<float>(f.tile_cols - 1), tr_max = static_cast<float>(f.tile_rows - 1);
+  tc = tc > 0.0f ? tc : 0.0f;
+  tr = tr > 0.0f ? tr : 0.0f;
+  tc = tc < tc_max ? tc : tc_max;
+  tr = tr < tr_max ? tr : tr_max;
+  const int ti = static_cast<int>(tr) * f.tile_stride + static_cast<int>(tc);
+  const float bound_near = slope_near[ti], bound_far = slope_far[ti];
+  const float bound = lateral2 * 900.0f <= f.reach_near2 ? bound_near : bound_far;
+  const int clear = tile_in & static_cast<int>(lateral2 * 900.0f < f.reach_far2) &
+                    static_cast<int>(bound * bound * lateral2 < 0.81f);
+  *s_io = s;
+  *zx_out = zx;
+  *zy_out = zy;
+  return alive & converged & clear;
+}
+
 // The loop, with every array a restrict parameter (GCC honours restrict on
 // parameters, not on locals) and the frame a local copy: the compiler then
 // keeps the constants in registers and gathers without fearing that the
@@ -51,46 +103,10 @@ __attribute__((noinline)) void Kernel(const RowKernelFrame f, const float* __res
     const float dx = rt[0] * rx + rt[1] * ry + rt[2];
     const float dy = rt[3] * rx + rt[4] * ry + rt[5];
     const float dz = rt[6] * rx + rt[7] * ry + rt[8];
-    float s = warm[i];
-    int alive = s == s;  // a warm start
-    s = alive != 0 ? s : 0.0f;
-    int converged = 0;
-    float zx = 0, zy = 0;
-    // Newton as HitHead: done when the point is within 5 micrometres of the
-    // surface; a step off the map, or along a surface parallel to the ray,
-    // ends it (the exact path then decides).
-#pragma GCC unroll 3
-    for (int k = 0; k < 3; ++k) {
-      float z = 0, gx = 0, gy = 0;
-      const int in = Bilinear(f, map_z, f.camera_in_head[0] + s * dx, f.camera_in_head[1] + s * dy, &z, &gx, &gy);
-      const float value = f.camera_in_head[2] + s * dz - z, slope = dz - (gx * dx + gy * dy);
-      const int now = alive & (1 - converged) & in & static_cast<int>(std::fabs(value) < 0.005f);
-      const int step = alive & (1 - converged) & (1 - now) & in & static_cast<int>(std::fabs(slope) >= 1e-6f);
-      alive = alive & (converged | now | step);
-      zx = now != 0 ? gx : zx;
-      zy = now != 0 ? gy : zy;
-      converged = converged | now;
-      // A multiplied step (not a selected one): GCC would otherwise reuse
-      // the last lookup where the step is 0, which it cannot vectorise.
-      s -= value / (step != 0 ? slope : 1.0f) * static_cast<float>(step);
-    }
-    // The slope-bound proof that nothing nearer hides the hit (HitHead).
+    float s = warm[i], zx = 0, zy = 0;
+    const int settled = Settle(f, map_z, slope_near, slope_far, f.camera_in_head[0], f.camera_in_head[1],
+                               f.camera_in_head[2], dx, dy, dz, &s, &zx, &zy);
     const float px = f.camera_in_head[0] + s * dx, py = f.camera_in_head[1] + s * dy;
-    const float inv_dz = 1.0f / dz;
-    const float lateral2 = (dx * dx + dy * dy) * inv_dz * inv_dz;
-    float tc = (px - f.x0) * f.inv_step * f.inv_tile, tr = (py - f.y0) * f.inv_step * f.inv_tile;
-    const int tile_in = (tc >= 0.0f) & (tr >= 0.0f) & (tc < static_cast<float>(f.tile_cols)) &
-                        (tr < static_cast<float>(f.tile_rows));
-    const float tc_max = static_cast<float>(f.tile_cols - 1), tr_max = static_cast<float>(f.tile_rows - 1);
-    tc = tc > 0.0f ? tc : 0.0f;
-    tr = tr > 0.0f ? tr : 0.0f;
-    tc = tc < tc_max ? tc : tc_max;
-    tr = tr < tr_max ? tr : tr_max;
-    const int ti = static_cast<int>(tr) * f.tile_stride + static_cast<int>(tc);
-    const float bound_near = slope_near[ti], bound_far = slope_far[ti];
-    const float bound = lateral2 * 900.0f <= f.reach_near2 ? bound_near : bound_far;
-    const int clear = tile_in & static_cast<int>(lateral2 * 900.0f < f.reach_far2) &
-                      static_cast<int>(bound * bound * lateral2 < 0.81f);
     // The bilinear surface's normal at the hit, in the camera frame.
     const float inv_len = 1.0f / std::sqrt(zx * zx + zy * zy + 1.0f);
     const float nhx = zx * inv_len, nhy = zy * inv_len, nhz = -inv_len;
@@ -136,11 +152,33 @@ __attribute__((noinline)) void Kernel(const RowKernelFrame f, const float* __res
     out_v[i] = front != 0 ? v : 0.0f;
     out_sample[i] = sample;
     out_lit[i] = static_cast<uint8_t>(lit);
-    out_settled[i] = static_cast<uint8_t>(alive & converged & clear);
+    out_settled[i] = static_cast<uint8_t>(settled);
+  }
+}
+
+__attribute__((noinline)) void ShadowKernel(const RowKernelFrame f, const float* __restrict__ map_z,
+                                            const float* __restrict__ slope_far, const float* __restrict__ slope_near,
+                                            const float origin[3], const float d0[3], const float d_step[3],
+                                            const float* __restrict__ warm, int n, float* __restrict__ out_s,
+                                            uint8_t* __restrict__ out_settled) {
+  const float ox = origin[0], oy = origin[1], oz = origin[2];
+  const float ax = d0[0], ay = d0[1], az = d0[2], bx = d_step[0], by = d_step[1], bz = d_step[2];
+  for (int i = 0; i < n; ++i) {
+    const float fi = static_cast<float>(i);
+    float s = warm[i], zx = 0, zy = 0;
+    const int settled = Settle(f, map_z, slope_near, slope_far, ox, oy, oz, ax + fi * bx, ay + fi * by, az + fi * bz, &s,
+                               &zx, &zy);
+    out_s[i] = s;
+    out_settled[i] = static_cast<uint8_t>(settled);
   }
 }
 
 }  // namespace
+
+void TraceShadowRowWarm(const RowKernelFrame& f, const float origin[3], const float d0[3], const float d_step[3],
+                        const float* warm, int n, float* s, uint8_t* settled) {
+  ShadowKernel(f, f.z, f.slope_far, f.slope_near, origin, d0, d_step, warm, n, s, settled);
+}
 
 void TraceRowWarm(const RowKernelFrame& f, const float* ray_x, const float* ray_y, const float* warm, int n,
                   const RowKernelOut& o) {

@@ -56,4 +56,10 @@ struct RowKernelOut {
 void TraceRowWarm(const RowKernelFrame& f, const float* ray_x, const float* ray_y, const float* warm, int n,
                   const RowKernelOut& out);
 
+// Projector rays for the shadow map, o + s d in head coordinates with d =
+// d0 + i d_step for texel i of the span: s where settled (Newton from the
+// warm start and the slope-bound proof, as for camera rays).
+void TraceShadowRowWarm(const RowKernelFrame& f, const float origin[3], const float d0[3], const float d_step[3],
+                        const float* warm, int n, float* s, uint8_t* settled);
+
 }  // namespace articula::sim
