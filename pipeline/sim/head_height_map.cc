@@ -48,15 +48,19 @@ void SampleRows(const HeadModel& head, const HeadPose& pose, int r0, int r1, Hei
   for (int c = 0; c < cols; ++c) mouth_x[c] = head.MouthLineX(map->x0 + c * step, pose);
   tbb::parallel_for(tbb::blocked_range<int>(r0, r1), [&](const tbb::blocked_range<int>& range) {
     for (int r = range.begin(); r != range.end(); ++r) {
-      cv::Vec2d guess;
-      bool have_guess = false;
+      // The inversion's start: the last two skin samples' answers
+      // extrapolated (the map varies smoothly along a row), so that the
+      // fixed-point iteration mostly ends in a step or two.
+      cv::Vec2d guess, last;
+      int run = 0;  // consecutive skin samples just before this one
       for (int c = 0; c < cols; ++c) {
         const double x = map->x0 + c * step, y = map->y0 + r * step;
-        const SurfacePoint s = head.At(x, y, pose, mouth_x[c], have_guess ? &guess : nullptr);
+        const SurfacePoint s = head.At(x, y, pose, mouth_x[c], run > 0 ? &guess : nullptr);
         const bool skin = s.hit && s.material != Material::kTeeth && s.material != Material::kTongue &&
                           s.material != Material::kCavity;
-        have_guess = skin;
-        if (skin) guess = s.material_xy + cv::Vec2d(step, 0);
+        run = skin ? run + 1 : 0;
+        if (skin) guess = run > 1 ? 2 * s.material_xy - last : s.material_xy + cv::Vec2d(step, 0);
+        last = s.material_xy;
         map->z(r, c) = s.hit ? static_cast<float>(s.z_mm) : std::numeric_limits<float>::quiet_NaN();
         map->albedo(r, c) = static_cast<float>(s.albedo);
         map->material(r, c) = static_cast<uint8_t>(s.material);

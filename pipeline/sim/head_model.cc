@@ -14,7 +14,9 @@ double Smoothstep(double a, double b, double v) {
 }
 
 double Gauss2(double dx, double dy, double sx, double sy) {
-  return std::exp(-(dx * dx) / (2 * sx * sx) - (dy * dy) / (2 * sy * sy));
+  const double e = -(dx * dx) / (2 * sx * sx) - (dy * dy) / (2 * sy * sy);
+  // Beyond 9 sigma the bump is below 1e-17 of its height: 0, without exp.
+  return e < -40 ? 0.0 : std::exp(e);
 }
 
 constexpr double kEyeX = 32, kEyeY = -20, kEyeHalfWidth = 13, kEyeHalfHeight = 5.5, kIrisRadius = 5;
@@ -129,8 +131,10 @@ double HeadModel::NeutralDepth(double x, double y) const {
   double h = 0;
   if (y > -35 && y <= 15) h = 20 * std::pow((y + 35) / 50, 1.5);
   else if (y > 15 && y < 25) h = 20 * (1 - (y - 15) / 10) * (1 - (y - 15) / 10);
-  const double sigma = 6 + 0.12 * (y + 25);
-  z -= h * std::exp(-(x * x) / (2 * sigma * sigma));
+  if (h > 0) {
+    const double sigma = 6 + 0.12 * (y + 25);
+    z -= h * std::exp(-(x * x) / (2 * sigma * sigma));
+  }
   z += 7 * Gauss2(std::abs(x) - kEyeX, y - kEyeY, 13, 8);   // eye sockets
   z -= 3 * Gauss2(std::abs(x) - 40, y - 25, 15, 15);        // cheeks
   z -= 6 * Gauss2(x, y - kMouthY, 18, kLipHalfHeight);      // lips
