@@ -518,13 +518,23 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
           cv::Rect(0, 0, size.width, size.height);
   }
   const float* shadow = shadow_.ptr<float>(0);
+  const float wall_albedo = static_cast<float>(scene.wall_albedo);
   const auto wall_pixel = [&](int y, int x) {
     const WallPixel& wp = wall_[static_cast<size_t>(y) * size.width + x];
     const bool lit = wp.shadow_index >= 0 && !std::isfinite(shadow[wp.shadow_index]);
-    g->shade(y, x) = cv::Vec4f(static_cast<float>(scene.wall_albedo), lit ? wp.gain : 0.0f, wp.u, wp.v);
-    g->depth(y, x) = wp.depth;
-    g->kind(y, x) = lit ? 16 : 0;
-    g->surface_xy(y, x) = cv::Vec2f(kNaN, kNaN);
+    g->shade.ptr<cv::Vec4f>(y)[x] = cv::Vec4f(wall_albedo, lit ? wp.gain : 0.0f, wp.u, wp.v);
+    g->depth.ptr<float>(y)[x] = wp.depth;
+    g->kind.ptr<uint8_t>(y)[x] = lit ? 16 : 0;
+    g->surface_xy.ptr<cv::Vec2f>(y)[x] = cv::Vec2f(kNaN, kNaN);
+  };
+  // Pixels [x0, x1) of row y see the wall, no head (no warm start).
+  const auto wall_span = [&](int y, int x0, int x1) {
+    float* s1 = head_s_.ptr<float>(y);
+    float* s0 = key_s_prev_.ptr<float>(y);
+    for (int x = x0; x < x1; ++x) {
+      s1[x] = s0[x] = kNaN;
+      wall_pixel(y, x);
+    }
   };
   const RowKernelFrame kernel = KernelFrame(scene);
   const HeightMap& map = *scene.head.map;
@@ -535,12 +545,12 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
     std::vector<uint8_t> lit(n), settled(n);
     const RowKernelOut out{s.data(), albedo.data(), gain.data(), u.data(), v.data(), sample.data(), lit.data(), settled.data()};
     for (int y = rows.begin(); y != rows.end(); ++y) {
-      for (int x = 0; x < size.width; ++x)
-        if (!box.contains(cv::Point(x, y))) {
-          head_s_(y, x) = key_s_prev_(y, x) = kNaN;
-          wall_pixel(y, x);
-        }
-      if (n <= 0 || y < box.y || y >= box.y + box.height) continue;
+      if (n <= 0 || y < box.y || y >= box.y + box.height) {
+        wall_span(y, 0, size.width);
+        continue;
+      }
+      wall_span(y, 0, box.x);
+      wall_span(y, box.x + n, size.width);
       // Warm starts extrapolated from the last two calls (smooth motion):
       // Newton then mostly stops at its first evaluation.
       float* s1 = head_s_.ptr<float>(y) + box.x;
@@ -551,15 +561,21 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
       }
       const size_t first = static_cast<size_t>(y) * size.width + box.x;
       TraceRowWarm(kernel, &ray_x_[first], &ray_y_[first], warm.data(), n, out);
+      cv::Vec4f* shade = g->shade.ptr<cv::Vec4f>(y) + box.x;
+      float* depth = g->depth.ptr<float>(y) + box.x;
+      uint8_t* kind = g->kind.ptr<uint8_t>(y) + box.x;
+      cv::Vec2f* surface = g->surface_xy.ptr<cv::Vec2f>(y) + box.x;
+      const uint8_t* materials = map.material.ptr<uint8_t>(0);
+      const cv::Vec2f* material_xy = map.material_xy.ptr<cv::Vec2f>(0);
       for (int i = 0; i < n; ++i) {
         const int x = box.x + i;
         if (settled[i]) {
-          const Material material = static_cast<Material>(map.material.data[sample[i]]);
+          const Material material = static_cast<Material>(materials[sample[i]]);
           s1[i] = s[i];
-          g->shade(y, x) = cv::Vec4f(albedo[i], gain[i], u[i], v[i]);
-          g->depth(y, x) = s[i];
-          g->kind(y, x) = static_cast<uint8_t>(static_cast<int>(material) + (lit[i] ? 16 : 0));
-          g->surface_xy(y, x) = IsSkin(material) ? map.material_xy.ptr<cv::Vec2f>(0)[sample[i]] : cv::Vec2f(kNaN, kNaN);
+          shade[i] = cv::Vec4f(albedo[i], gain[i], u[i], v[i]);
+          depth[i] = s[i];
+          kind[i] = static_cast<uint8_t>(static_cast<int>(material) + (lit[i] ? 16 : 0));
+          surface[i] = IsSkin(material) ? material_xy[sample[i]] : cv::Vec2f(kNaN, kNaN);
           continue;
         }
         // The exact path: cold rays, Newton unsettled, a possible occluder.
@@ -570,12 +586,12 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
           wall_pixel(y, x);
           continue;
         }
-        g->shade(y, x) = cv::Vec4f(static_cast<float>(p.albedo),
-                                   p.lit ? static_cast<float>(o.projector_gain * p.cos_incidence / 255.0) : 0.0f,
-                                   static_cast<float>(p.u), static_cast<float>(p.v));
-        g->depth(y, x) = static_cast<float>(p.point[2]);
-        g->kind(y, x) = static_cast<uint8_t>(static_cast<int>(p.material) + (p.lit ? 16 : 0));
-        g->surface_xy(y, x) = IsSkin(p.material) ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
+        shade[i] = cv::Vec4f(static_cast<float>(p.albedo),
+                             p.lit ? static_cast<float>(o.projector_gain * p.cos_incidence / 255.0) : 0.0f,
+                             static_cast<float>(p.u), static_cast<float>(p.v));
+        depth[i] = static_cast<float>(p.point[2]);
+        kind[i] = static_cast<uint8_t>(static_cast<int>(p.material) + (p.lit ? 16 : 0));
+        surface[i] = IsSkin(p.material) ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
       }
     }
   });
