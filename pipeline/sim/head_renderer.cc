@@ -538,7 +538,9 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
   };
   const RowKernelFrame kernel = KernelFrame(scene);
   const HeightMap& map = *scene.head.map;
+  std::atomic<int64_t> settled_total{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height), [&](const tbb::blocked_range<int>& rows) {
+    int64_t settled_here = 0;
     const int n = box.width;
     std::vector<float> warm(n), s(n), albedo(n), gain(n), u(n), v(n);
     std::vector<int32_t> sample(n);
@@ -570,6 +572,7 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
       for (int i = 0; i < n; ++i) {
         const int x = box.x + i;
         if (settled[i]) {
+          ++settled_here;
           const Material material = static_cast<Material>(materials[sample[i]]);
           s1[i] = s[i];
           shade[i] = cv::Vec4f(albedo[i], gain[i], u[i], v[i]);
@@ -594,7 +597,9 @@ void HeadRenderer::TraceGeometry(const HeadFrameScene& scene, FrameGeometry* g) 
         surface[i] = IsSkin(p.material) ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
       }
     }
+    settled_total += settled_here;
   });
+  settled_ = settled_total;
 }
 
 void HeadRenderer::FillMapFrame(const HeightMap& map, RowKernelFrame* out) {

@@ -100,6 +100,9 @@ class HeadRenderer {
   void RenderBetween(const FrameGeometry& a, const FrameGeometry& b, const BetweenFrame* frames, int count);
   // Pixels RenderBetween traced exactly in its last call (all its frames).
   int64_t last_traced_pixels() const { return traced_; }
+  // Pixels the last TraceGeometry settled in its single-precision row kernel
+  // (head_row_kernel.h) rather than on the exact path.
+  int64_t last_settled_pixels() const { return settled_; }
   // Whether the camera lens has no distortion (its raw grid is the pinhole grid).
   bool pinhole() const { return pinhole_; }
   // The ground truth of a geometry traced through a lens without distortion
@@ -160,7 +163,7 @@ class HeadRenderer {
   std::vector<WallPixel> wall_;
   double wall_z_cached_ = -1;
   cv::Mat1f between_s_;              // warm starts of RenderBetween's exact traces
-  int64_t traced_ = 0;
+  int64_t traced_ = 0, settled_ = 0;
 };
 
 }  // namespace articula::sim

@@ -1,6 +1,7 @@
 // The fast head renderer against the reference renderer (which ray-marches
 // every ray and shadow ray): same depths, same image away from edges.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -61,6 +62,61 @@ TEST(HeadRenderer, MatchesTheReferenceRenderer) {
 
 // The camera response: with gamma 2 a noise-free pixel reads
 // 255 sqrt(I / 255) of the linear intensity I (rounded, clipped).
+// TraceGeometry settles most rays in a single-precision vectorised kernel
+// (head_row_kernel.h); what it gives must be what the exact double path
+// gives. Both stop Newton at a 5 micrometre residual, so where the surface
+// faces the camera (|slope| >= 0.5) their depths agree within 2 x 10 um.
+TEST(HeadRenderer, RowKernelMatchesTheExactPath) {
+  const Calibration calib = DefaultRigCalibration();
+  codec::CodecOptions o;
+  o.projector_size = calib.projector_size;
+  const cv::Mat1b pattern = (*codec::CreateCodec(o))->GeneratePatterns()[1];
+  HeadPose pose;
+  pose.articulation = speech::PhoneTarget("aa");
+  HeadFrameScene scene;
+  scene.head = FaceScene(pose).heads[0];
+  scene.wall_z_mm = 680;
+  RenderOptions options;
+
+  HeadRenderer exact(calib, options);
+  cv::Mat1b exact_image;
+  exact.Render(scene, pattern, 7, &exact_image);
+  exact.Render(scene, pattern, 7, &exact_image);
+
+  // The head arriving at the scene's pose at 8 mm/s (a sway), so that the
+  // warm starts are extrapolated as in a session.
+  HeadRenderer fast(calib, options);
+  FrameGeometry g;
+  for (double dx : {-0.4, -0.2, 0.0}) {
+    HeadFrameScene moved = scene;
+    moved.head.cam_from_head_translation_mm[0] += dx;
+    fast.TraceGeometry(moved, &g);
+  }
+  cv::Mat1b fast_image;
+  fast.RenderBetween(g, g, 0.0, scene, PreparedPattern(pattern), 7, &fast_image);
+
+  int head = 0, close = 0, grey_same = 0;
+  for (int y = 1; y < 479; ++y)
+    for (int x = 1; x < 639; ++x) {
+      const float d = exact.depth()(y, x);
+      if (d > 650) continue;  // the wall
+      // Away from depth edges (the exact path's own neighbours within 2 mm).
+      bool edge = false;
+      for (int k = -1; k <= 1; ++k)
+        for (int j = -1; j <= 1; ++j) edge |= std::abs(exact.depth()(y + k, x + j) - d) > 2.0f;
+      if (edge) continue;
+      ++head;
+      close += std::abs(g.depth(y, x) - d) < 0.02f;
+      grey_same += std::abs(static_cast<int>(fast_image(y, x)) - static_cast<int>(exact_image(y, x))) <= 1;
+    }
+  std::printf("row kernel settled %lld px; of %d head px: depth within 0.02 mm %.3f%%, grey within 1 level %.3f%%\n",
+              static_cast<long long>(fast.last_settled_pixels()), head, 100.0 * close / head, 100.0 * grey_same / head);
+  ASSERT_GT(head, 80000);
+  EXPECT_GT(fast.last_settled_pixels(), head * 8 / 10);  // the kernel, not the exact path, did most of it
+  EXPECT_GE(close, head * 999 / 1000);
+  EXPECT_GE(grey_same, head * 999 / 1000);
+}
+
 TEST(HeadRenderer, GammaBendsTheResponse) {
   const Calibration calib = DefaultRigCalibration();
   codec::CodecOptions o;
