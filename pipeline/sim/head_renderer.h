@@ -5,10 +5,14 @@
 // per second: each camera ray meets the height field by Newton's method
 // warm-started from the previous frame's depth, with a short look back along
 // the ray for occluders (skipped where a slope bound proves none), misses
-// end at a tile test, and shadows come from a projector-view depth map.
+// end at a radial depth bound or a tile test, and shadows come from a
+// projector-view depth map. TraceGeometry and the shadow map settle most
+// warm-started rays in a vectorised single-precision row kernel
+// (head_row_kernel.h) and take the rest on the exact double path.
 // Render traces one frame exactly; the virtual rig instead traces the exact
 // geometry once per pattern group (TraceGeometry) and renders the frames in
-// between from two such instants (RenderBetween).
+// between from two such instants (RenderBetween), all those of one pair of
+// instants in one pass.
 #pragma once
 
 #include <cstdint>

@@ -14,11 +14,16 @@
 // geometry (projector coordinates, shading), the rest (edges passing: the
 // lips' margins, silhouettes, shadow borders) is traced exactly at the
 // frame's own instant, on the face shape interpolated between the two
-// (LerpHeightMap) with the rigid pose of that instant. Speech moves the face
+// (LerpHeightMaps) with the rigid pose of that instant. Speech moves the face
 // at under 15 Hz, so interpolating over T = 25 ms errs by a T^2 / 8 for an
 // acceleration a: under 0.1 mm for the lips' ~1 m/s^2, under 0.4 mm at the
 // jaw's peak ~5 m/s^2. With motion_within_group false every frame of a group
 // shows the scene of the group's reference instant (the static control).
+//
+// Frames are rendered in batches, all those that share two reference
+// instants at once (one pass over their geometry; RenderFrame returns the
+// asked one from the batch): the N frames after one instant up to and
+// including the next, or, without motion, a group.
 #pragma once
 
 #include <cstdint>
