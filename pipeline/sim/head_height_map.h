@@ -59,6 +59,8 @@ struct HeightMap {
     return radial_min_z[std::min(k, kRadialBins - 1)];
   }
 
+  float TileValue(const cv::Mat1f& table, int samples, double x, double y, float outside) const;
+
   // Bilinear depth at (x, y); false outside the map or next to a hole.
   bool Depth(double x, double y, double* z_out) const;
   // The same with the bilinear patch's gradient (dz/dx, dz/dy).
@@ -84,28 +86,27 @@ inline bool HeightMap::DepthAndGradient(double x, double y, double* out, double*
   return true;
 }
 
+// The value of per-tile `table` (tiles of `samples` samples a side) at
+// (x, y); `outside` beyond it.
+inline float HeightMap::TileValue(const cv::Mat1f& table, int samples, double x, double y, float outside) const {
+  const double inv_tile = inv_step_mm / samples;
+  const int c = static_cast<int>(std::floor((x - x0) * inv_tile));
+  const int r = static_cast<int>(std::floor((y - y0) * inv_tile));
+  if (c < 0 || r < 0 || c >= table.cols || r >= table.rows) return outside;
+  return table(r, c);
+}
+
 inline float HeightMap::TileMinZ(double x, double y) const {
-  constexpr double kInvTile = 1.0 / kDepthTile;
-  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
-  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
-  if (c < 0 || r < 0 || c >= tile_min_z.cols || r >= tile_min_z.rows) return std::numeric_limits<float>::infinity();
-  return tile_min_z(r, c);
+  return TileValue(tile_min_z, kDepthTile, x, y, std::numeric_limits<float>::infinity());
 }
 
 inline float HeightMap::CoarseMinZ(double x, double y) const {
-  constexpr double kInvTile = 1.0 / kCoarseDepthTile;
-  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
-  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
-  if (c < 0 || r < 0 || c >= coarse_min_z.cols || r >= coarse_min_z.rows) return std::numeric_limits<float>::infinity();
-  return coarse_min_z(r, c);
+  return TileValue(coarse_min_z, kCoarseDepthTile, x, y, std::numeric_limits<float>::infinity());
 }
 
 inline double HeightMap::SlopeBound(double x, double y, double reach_mm) const {
-  constexpr double kInvTile = 1.0 / kSlopeTile;
-  const int c = static_cast<int>(std::floor((x - x0) * inv_step_mm * kInvTile));
-  const int r = static_cast<int>(std::floor((y - y0) * inv_step_mm * kInvTile));
-  if (c < 0 || r < 0 || c >= slope_bound.cols || r >= slope_bound.rows) return std::numeric_limits<double>::infinity();
-  return reach_mm <= kSlopeReachNearMm ? slope_bound_near(r, c) : slope_bound(r, c);
+  return TileValue(reach_mm <= kSlopeReachNearMm ? slope_bound_near : slope_bound, kSlopeTile, x, y,
+                   std::numeric_limits<float>::infinity());
 }
 
 inline void HeightMap::Surface(double x, double y, double* a, Material* m, cv::Vec2d* xy) const {
