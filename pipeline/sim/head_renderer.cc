@@ -794,8 +794,7 @@ void HeadRenderer::RenderTruth(const HeadFrameScene& scene, HeadTruth* truth) {
         gt.primitive(y, x) = p.on_head ? 1 : 0;
         truth->material(y, x) = static_cast<uint8_t>(p.material);
         truth->albedo(y, x) = static_cast<float>(p.albedo);
-        const bool skin = p.material == Material::kSkin || p.material == Material::kLip || p.material == Material::kMarker;
-        truth->surface_xy(y, x) = skin ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
+        truth->surface_xy(y, x) = IsSkin(p.material) ? cv::Vec2f(p.material_xy) : cv::Vec2f(kNaN, kNaN);
       }
   });
   MarkEdges(&gt);
