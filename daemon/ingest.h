@@ -1,0 +1,48 @@
+// The capture stage: the daemon's capture thread pulls every frame from the
+// source into a frame-pool slot and hands the slot to pattern sync over a
+// ring. It never waits for the pipeline: when no slot is free or the ring is
+// full the frame is still read from the source (the camera is never
+// stalled), dropped and counted by cause; sync then drops its whole group.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "daemon/frame_pool.h"
+#include "daemon/spsc_ring.h"
+#include "drivers/frame_source.h"
+
+namespace articula::daemon {
+
+// Counters other threads may read while the stage runs (status reports).
+struct IngestCounters {
+  std::atomic<uint64_t> frames{0};              // read from the source
+  std::atomic<uint64_t> passed{0};              // handed to sync
+  std::atomic<uint64_t> dropped_no_slot{0};     // the pool was empty
+  std::atomic<uint64_t> dropped_queue_full{0};  // sync's ring was full
+};
+
+class Ingest {
+ public:
+  // The stage takes slots from `pool` (it is the pool's acquiring thread)
+  // and pushes them to `out` (it is the ring's producer).
+  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out);
+
+  // The capture loop, on the calling thread: until the source ends or fails
+  // (its status is returned) or Stop() is called (Ok).
+  Status Run();
+  // From any thread: Run returns after the frame it is reading.
+  void Stop() { stop_.store(true, std::memory_order_relaxed); }
+
+  const IngestCounters& counters() const { return counters_; }
+
+ private:
+  drivers::FrameSource* source_;
+  FramePool* pool_;
+  SpscRing<int>* out_;
+  CameraFrame scratch_;  // where frames that find no slot are read, then dropped
+  std::atomic<bool> stop_{false};
+  IngestCounters counters_;
+};
+
+}  // namespace articula::daemon
