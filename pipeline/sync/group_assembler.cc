@@ -10,39 +10,26 @@ bool GroupAssembler::Options::IsValid(std::string* error) const {
   return true;
 }
 
-void GroupAssembler::DropPartial() {
-  if (partial_.frames.empty()) return;
-  ++stats_.groups_dropped;
-  stats_.frames_dropped += partial_.frames.size();
-  partial_.frames.clear();
-}
-
 std::optional<PatternGroup> GroupAssembler::Push(const CameraFrame& frame) {
-  ++stats_.frames_in;
-  if (have_last_ && frame.sequence > last_sequence_ + 1) stats_.sequence_gaps += frame.sequence - last_sequence_ - 1;
-  const bool continues = !partial_.frames.empty() && frame.sequence == last_sequence_ + 1 &&
-                         frame.pattern_index == static_cast<int>(partial_.frames.size());
-  have_last_ = true;
-  last_sequence_ = frame.sequence;
-  if (!continues) {
-    DropPartial();
-    if (frame.pattern_index != 0) {
-      ++stats_.frames_dropped;
-      return std::nullopt;
-    }
+  const GroupTracker::Result r = tracker_.Push(frame.sequence, frame.pattern_index);
+  if (r.discarded > 0) partial_.frames.clear();
+  if (r.step == GroupTracker::Step::kDropped) return std::nullopt;
+  if (partial_.frames.empty()) {  // this frame starts a group
     partial_.first_sequence = frame.sequence;
     partial_.sensor_time_ns = frame.sensor_time_ns;
   }
   CameraFrame copy = frame;
   copy.image = frame.image.clone();
   partial_.frames.push_back(std::move(copy));
-  if (static_cast<int>(partial_.frames.size()) < options_.pattern_count) return std::nullopt;
-  ++stats_.groups;
+  if (r.step != GroupTracker::Step::kCompleted) return std::nullopt;
   PatternGroup done = std::move(partial_);
   partial_ = PatternGroup();
   return done;
 }
 
-void GroupAssembler::Finish() { DropPartial(); }
+void GroupAssembler::Finish() {
+  tracker_.Finish();
+  partial_.frames.clear();
+}
 
 }  // namespace articula::sync

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pipeline/core/camera_frame.h"
+#include "pipeline/sync/group_tracker.h"
 
 namespace articula::sync {
 
@@ -21,35 +22,24 @@ struct PatternGroup {
   int64_t sensor_time_ns = 0;       // of the first frame
 };
 
-struct GroupStats {
-  uint64_t frames_in = 0;
-  uint64_t groups = 0;            // complete groups delivered
-  uint64_t groups_dropped = 0;    // partial groups discarded
-  uint64_t frames_dropped = 0;    // frames not delivered in a group
-  uint64_t sequence_gaps = 0;     // frames missing according to sequence numbers
-};
-
 class GroupAssembler {
  public:
   struct Options {
     int pattern_count = 5;
     bool IsValid(std::string* error) const;
   };
-  explicit GroupAssembler(const Options& options) : options_(options) {}
+  explicit GroupAssembler(const Options& options) : options_(options), tracker_(options.pattern_count) {}
 
   // Takes a frame (its image is copied); returns a group when this frame completes one.
   std::optional<PatternGroup> Push(const CameraFrame& frame);
   // Ends the stream: a partial group left over is counted as dropped.
   void Finish();
-  const GroupStats& stats() const { return stats_; }
+  const GroupStats& stats() const { return tracker_.stats(); }
 
  private:
-  void DropPartial();
   Options options_;
+  GroupTracker tracker_;  // the decisions; this class keeps the frames
   PatternGroup partial_;
-  bool have_last_ = false;
-  uint64_t last_sequence_ = 0;
-  GroupStats stats_;
 };
 
 }  // namespace articula::sync
