@@ -1,0 +1,69 @@
+// The pattern-sync stage: frames arrive from ingest as pool slots, in sensor
+// order; GroupTracker (pipeline/sync) decides which form complete pattern
+// groups; complete groups go on to decode as the slots of their frames.
+// Nothing else is ever passed on: a broken group is discarded whole, its
+// slots freed, and counted. This stage is the frame pool's one releasing
+// thread: it frees the slots of what it drops and of the groups decode
+// hands back when done with them.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+#include "daemon/frame_pool.h"
+#include "daemon/spsc_ring.h"
+#include "pipeline/sync/group_tracker.h"
+
+namespace articula::daemon {
+
+constexpr int kMaxPatterns = 16;
+
+// A complete pattern group: its frames' pool slots in pattern order.
+struct SlotGroup {
+  std::array<int, kMaxPatterns> slots{};
+  int count = 0;
+  uint64_t first_sequence = 0;
+  int64_t last_host_time_ns = 0;  // when its last frame arrived (latency is measured from here)
+};
+
+// Counters other threads may read while the stage runs.
+struct SyncCounters {
+  std::atomic<uint64_t> frames{0};
+  std::atomic<uint64_t> groups{0};               // passed to decode
+  std::atomic<uint64_t> groups_broken{0};        // partial groups discarded
+  std::atomic<uint64_t> frames_dropped{0};       // frames in no complete group
+  std::atomic<uint64_t> sequence_gaps{0};        // frames missing by sequence number
+  std::atomic<uint64_t> groups_dropped_behind{0};  // complete, but decode's ring was full
+};
+
+class SyncStage {
+ public:
+  // Consumer of `in` (from ingest) and of `done` (groups decode finished
+  // with), producer of `out` (to decode). pattern_count in 1..kMaxPatterns.
+  SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done);
+
+  // One pass over what is waiting; false when there was nothing to do (the
+  // stage's thread then idles briefly).
+  bool Step();
+  // The stream ended: frames of a partial group are freed, and so are the
+  // groups decode has handed back.
+  void Finish();
+
+  const SyncCounters& counters() const { return counters_; }
+
+ private:
+  void Free(const int* slots, int count);
+  void Publish();  // the tracker's counts into the atomics
+
+  int pattern_count_;
+  FramePool* pool_;
+  SpscRing<int>* in_;
+  SpscRing<SlotGroup>* out_;
+  SpscRing<SlotGroup>* done_;
+  sync::GroupTracker tracker_;
+  SlotGroup partial_;
+  SyncCounters counters_;
+};
+
+}  // namespace articula::daemon
