@@ -25,8 +25,11 @@ struct IngestCounters {
 class Ingest {
  public:
   // The stage takes slots from `pool` (it is the pool's acquiring thread)
-  // and pushes them to `out` (it is the ring's producer).
-  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out);
+  // and pushes them to `out` (it is the ring's producer). Lossless (replay
+  // as fast as possible, for tests and benchmarks): instead of dropping, it
+  // waits for a slot and for room in the ring, which only a source that can
+  // be paused (a recording) allows.
+  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, bool lossless = false);
 
   // The capture loop, on the calling thread: until the source ends or fails
   // (its status is returned) or Stop() is called (Ok).
@@ -35,12 +38,19 @@ class Ingest {
   void Stop() { stop_.store(true, std::memory_order_relaxed); }
 
   const IngestCounters& counters() const { return counters_; }
+  // After Run: the slot capture took for a next frame that never came (-1:
+  // none); it is out of the pool until the pool is destroyed.
+  int held_slot() const { return held_; }
 
  private:
   drivers::FrameSource* source_;
   FramePool* pool_;
   SpscRing<int>* out_;
   CameraFrame scratch_;  // where frames that find no slot are read, then dropped
+  bool lossless_;
+  // A slot this thread holds but has not handed on (only the releasing
+  // stage may free slots): reused for the next frame.
+  int held_ = -1;
   std::atomic<bool> stop_{false};
   IngestCounters counters_;
 };

@@ -15,12 +15,13 @@ int CheckedPatternCount(int n) {
 }  // namespace
 
 SyncStage::SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out,
-                     SpscRing<SlotGroup>* done)
+                     SpscRing<SlotGroup>* done, bool lossless)
     : pattern_count_(CheckedPatternCount(pattern_count)),
       pool_(pool),
       in_(in),
       out_(out),
       done_(done),
+      lossless_(lossless),
       tracker_(pattern_count) {}
 
 void SyncStage::Free(const int* slots, int count) {
@@ -36,7 +37,11 @@ bool SyncStage::Step() {
   }
   // A bounded batch, so that returned groups are freed often.
   int slot = -1;
-  for (int budget = 4 * pattern_count_; budget > 0 && in_->TryPop(&slot); --budget) {
+  // Lossless: a frame is taken only while decode's ring has room for the
+  // group it may complete (this stage alone fills that ring, so its size
+  // only shrinks meanwhile).
+  const auto room = [&] { return !lossless_ || out_->size() < out_->capacity(); };
+  for (int budget = 4 * pattern_count_; budget > 0 && room() && in_->TryPop(&slot); --budget) {
     worked = true;
     const CameraFrame& frame = pool_->frame(slot);
     const sync::GroupTracker::Result r = tracker_.Push(frame.sequence, frame.pattern_index);

@@ -41,7 +41,10 @@ class SyncStage {
  public:
   // Consumer of `in` (from ingest) and of `done` (groups decode finished
   // with), producer of `out` (to decode). pattern_count in 1..kMaxPatterns.
-  SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done);
+  // Lossless: rather than drop a complete group decode has no room for, it
+  // leaves frames waiting in `in` until there is room.
+  SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done,
+            bool lossless = false);
 
   // One pass over what is waiting; false when there was nothing to do (the
   // stage's thread then idles briefly).
@@ -61,6 +64,7 @@ class SyncStage {
   SpscRing<int>* in_;
   SpscRing<SlotGroup>* out_;
   SpscRing<SlotGroup>* done_;
+  bool lossless_;
   sync::GroupTracker tracker_;
   SlotGroup partial_;
   SyncCounters counters_;
