@@ -1,7 +1,7 @@
 # articulad, the live capture-and-process daemon (issue 4). Built in steps:
 # the dataflow's parts first (lock-free rings, the frame pool), then the
 # stages, the sockets and the service around them.
-add_library(articula_daemon_core STATIC ingest.cc sync_stage.cc decode_stage.cc)
+add_library(articula_daemon_core STATIC ingest.cc sync_stage.cc decode_stage.cc dataflow.cc)
 target_include_directories(articula_daemon_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_daemon_core PUBLIC articula_core articula_drivers articula_sync articula_codec articula_triangulate
   Threads::Threads)

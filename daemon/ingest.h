@@ -22,14 +22,21 @@ struct IngestCounters {
   std::atomic<uint64_t> dropped_queue_full{0};  // sync's ring was full
 };
 
+struct IngestOptions {
+  // Replay as fast as possible, for tests and benchmarks: instead of
+  // dropping, wait for a slot and for room in the ring, which only a source
+  // that can be paused (a recording) allows.
+  bool lossless = false;
+  // Set each frame's host_time_ns to its arrival here (host monotonic
+  // clock, the one latency is measured on), as a camera driver stamps it.
+  bool stamp_arrival = false;
+};
+
 class Ingest {
  public:
   // The stage takes slots from `pool` (it is the pool's acquiring thread)
-  // and pushes them to `out` (it is the ring's producer). Lossless (replay
-  // as fast as possible, for tests and benchmarks): instead of dropping, it
-  // waits for a slot and for room in the ring, which only a source that can
-  // be paused (a recording) allows.
-  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, bool lossless = false);
+  // and pushes them to `out` (it is the ring's producer).
+  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, const IngestOptions& options = {});
 
   // The capture loop, on the calling thread: until the source ends or fails
   // (its status is returned) or Stop() is called (Ok).
@@ -47,7 +54,7 @@ class Ingest {
   FramePool* pool_;
   SpscRing<int>* out_;
   CameraFrame scratch_;  // where frames that find no slot are read, then dropped
-  bool lossless_;
+  IngestOptions options_;
   // A slot this thread holds but has not handed on (only the releasing
   // stage may free slots): reused for the next frame.
   int held_ = -1;

@@ -70,7 +70,7 @@ TEST(DecodeStage, TheDaemonsDepthFieldsAreTheOfflineOnes) {
   SpscRing<SlotGroup> to_decode(2), back_to_sync(4);
   DepthPool depths(3, [](DepthItem&) {});
   SpscRing<int> to_next(4);
-  Ingest ingest(&source, &frames, &to_sync, true);
+  Ingest ingest(&source, &frames, &to_sync, {.lossless = true});
   SyncStage sync(5, &frames, &to_sync, &to_decode, &back_to_sync, true);
   DecodeStage decode(live.codec.get(), live.triangulator.get(), &frames, &to_decode, &back_to_sync, &depths, &to_next,
                      true);

@@ -1,0 +1,158 @@
+#include "daemon/dataflow.h"
+
+#include <algorithm>
+#include <chrono>
+
+namespace articula::daemon {
+
+namespace {
+
+constexpr size_t kLatencyWindow = 4096;
+// How long an idle stage sleeps before looking again: short against the
+// 25 ms between 3D frames, long enough not to burn a core.
+constexpr auto kIdle = std::chrono::microseconds(100);
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibration, const codec::CodecOptions& codec,
+                                                     drivers::FrameSource* source, DepthSink sink,
+                                                     const DataflowOptions& options) {
+  if (options.frame_slots < 1 || options.sync_ring < 1 || options.decode_ring < 1 || options.depth_slots < 1)
+    return Status::Error("dataflow: frame_slots, sync_ring, decode_ring and depth_slots must be at least 1");
+  std::unique_ptr<Dataflow> d(new Dataflow());
+  d->options_ = options;
+  auto c = codec::CreateCodec(codec);
+  if (!c) return c.status();
+  d->codec_ = std::move(*c);
+  if (d->codec_->PatternCount() > kMaxPatterns)
+    return Status::Error("dataflow: the codec's " + std::to_string(d->codec_->PatternCount()) + " patterns exceed " +
+                         std::to_string(kMaxPatterns));
+  auto t = Triangulator::Create(calibration);
+  if (!t) return t.status();
+  d->triangulator_ = std::make_unique<Triangulator>(std::move(*t));
+  d->sink_ = std::move(sink);
+  d->frames_ = std::make_unique<FramePool>(options.frame_slots, calibration.camera_size);
+  d->to_sync_ = std::make_unique<SpscRing<int>>(options.sync_ring);
+  d->to_decode_ = std::make_unique<SpscRing<SlotGroup>>(options.decode_ring);
+  d->back_to_sync_ = std::make_unique<SpscRing<SlotGroup>>(2 * d->to_decode_->capacity());
+  d->depths_ = std::make_unique<DepthPool>(options.depth_slots, [](DepthItem&) {});
+  d->to_output_ = std::make_unique<SpscRing<int>>(options.depth_slots);
+  d->ingest_ = std::make_unique<Ingest>(source, d->frames_.get(), d->to_sync_.get(),
+                                        IngestOptions{.lossless = options.lossless, .stamp_arrival = true});
+  d->sync_ = std::make_unique<SyncStage>(d->codec_->PatternCount(), d->frames_.get(), d->to_sync_.get(),
+                                         d->to_decode_.get(), d->back_to_sync_.get(), options.lossless);
+  d->decode_ = std::make_unique<DecodeStage>(d->codec_.get(), d->triangulator_.get(), d->frames_.get(),
+                                             d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
+                                             d->to_output_.get(), options.lossless);
+  d->latencies_ms_.reserve(kLatencyWindow);
+  return d;
+}
+
+Dataflow::~Dataflow() {
+  if (started_ && !joined_) {
+    Stop();
+    (void)Wait();
+  }
+}
+
+void Dataflow::Start() {
+  if (started_) return;
+  started_ = true;
+  capture_ = std::thread([this] {
+    capture_status_ = ingest_->Run();
+    captured_ = true;
+  });
+  process_ = std::thread([this] { Process(); });
+  output_ = std::thread([this] { Output(); });
+}
+
+void Dataflow::Process() {
+  for (;;) {
+    const bool worked = sync_->Step() | decode_->Step();
+    if (worked) continue;
+    // Done once capture has ended and nothing it sent is left: frames for
+    // sync, and groups for decode.
+    if (captured_.load() && to_sync_->size() == 0 && to_decode_->size() == 0) break;
+    std::this_thread::sleep_for(kIdle);
+  }
+  sync_->Finish();
+  processed_ = true;
+}
+
+void Dataflow::Output() {
+  for (;;) {
+    int slot = -1;
+    if (!to_output_->TryPop(&slot)) {
+      if (processed_.load() && to_output_->size() == 0) break;
+      std::this_thread::sleep_for(kIdle);
+      continue;
+    }
+    const DepthItem& item = depths_->item(slot);
+    OutputTiming timing;
+    timing.last_frame_arrival_ns = item.last_host_time_ns;
+    timing.output_ns = NowNs();
+    if (sink_) sink_(item, timing);
+    depths_->Release(slot);
+    out_.fetch_add(1, std::memory_order_relaxed);
+    std::lock_guard<std::mutex> lock(latency_mu_);
+    if (latencies_ms_.size() < kLatencyWindow) {
+      latencies_ms_.push_back(timing.latency_ms());
+    } else {
+      latencies_ms_[latency_next_] = timing.latency_ms();
+      latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+    }
+  }
+}
+
+Status Dataflow::Wait() {
+  if (!started_ || joined_) return capture_status_;
+  capture_.join();
+  process_.join();
+  output_.join();
+  joined_ = true;
+  return capture_status_;
+}
+
+DataflowStatus Dataflow::status() const {
+  DataflowStatus s;
+  const IngestCounters& i = ingest_->counters();
+  s.frames = i.frames.load();
+  s.frames_dropped_no_slot = i.dropped_no_slot.load();
+  s.frames_dropped_queue_full = i.dropped_queue_full.load();
+  const SyncCounters& y = sync_->counters();
+  s.groups = y.groups.load();
+  s.groups_broken = y.groups_broken.load();
+  s.groups_dropped_behind = y.groups_dropped_behind.load();
+  s.sequence_gaps = y.sequence_gaps.load();
+  const DecodeCounters& d = decode_->counters();
+  s.decoded = d.groups.load();
+  s.decode_skipped_behind = d.skipped_behind.load();
+  s.decode_dropped_no_output = d.dropped_no_output.load();
+  s.decode_failed = d.failed.load();
+  s.out = out_.load();
+  s.sync_queue = to_sync_->size();
+  s.decode_queue = to_decode_->size();
+  s.output_queue = to_output_->size();
+  std::vector<double> window;
+  {
+    std::lock_guard<std::mutex> lock(latency_mu_);
+    window = latencies_ms_;
+  }
+  s.latency_p50_ms = Percentile(window, 0.5);
+  s.latency_p99_ms = Percentile(window, 0.99);
+  s.latency_max_ms = window.empty() ? 0 : *std::max_element(window.begin(), window.end());
+  return s;
+}
+
+}  // namespace articula::daemon

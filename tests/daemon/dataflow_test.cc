@@ -1,0 +1,106 @@
+// Dataflow: the three threads on the virtual rig. Lossless, every 3D frame
+// comes out, in order, reconstructed, with its latency; paced at 200 Hz with
+// drops allowed, whatever comes out is in order and every frame is accounted
+// for (delivered in a group, or counted as dropped by cause).
+#include "daemon/dataflow.h"
+
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "drivers/sim/sim_frame_source.h"
+#include "pipeline/sim/performance.h"
+#include "pipeline/sim/rig_simulator.h"
+
+namespace articula::daemon {
+namespace {
+
+struct Out {
+  uint64_t first_sequence;
+  int valid;
+  double latency_ms;
+};
+
+TEST(Dataflow, LosslessDeliversEveryThreeDFrameInOrder) {
+  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 2);
+  auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
+  ASSERT_TRUE(rig);
+  drivers::SimFrameSource source(rig->get(), {50, false});
+  std::vector<Out> out;  // written by the output thread, read after Wait
+  DataflowOptions options;
+  options.lossless = true;
+  options.frame_slots = 16;
+  auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
+                               [&](const DepthItem& item, const OutputTiming& t) {
+                                 out.push_back({item.first_sequence, item.depth.CountValid(), t.latency_ms()});
+                               },
+                               options);
+  ASSERT_TRUE(flow) << flow.message();
+  (*flow)->Start();
+  const Status end = (*flow)->Wait();
+  EXPECT_NE(end.message().find("end of the simulated session"), std::string::npos) << end.message();
+  ASSERT_EQ(out.size(), 10u);
+  for (size_t k = 0; k < out.size(); ++k) {
+    EXPECT_EQ(out[k].first_sequence, 5 * k);
+    EXPECT_GT(out[k].valid, 50000) << "3D frame " << k;  // the face fills a third of the frame
+    EXPECT_GT(out[k].latency_ms, 0.0);
+  }
+  const DataflowStatus s = (*flow)->status();
+  EXPECT_EQ(s.frames, 50u);
+  EXPECT_EQ(s.groups, 10u);
+  EXPECT_EQ(s.decoded, 10u);
+  EXPECT_EQ(s.out, 10u);
+  EXPECT_EQ(s.frames_dropped_no_slot + s.frames_dropped_queue_full + s.groups_broken + s.decode_skipped_behind, 0u);
+  EXPECT_GT(s.latency_p50_ms, 0.0);
+  std::printf("lossless: 10 3D frames, latency p50 %.1f ms, max %.1f ms (from the last frame's arrival)\n",
+              s.latency_p50_ms, s.latency_max_ms);
+}
+
+TEST(Dataflow, PacedAtTheCameraRateEveryFrameIsAccountedFor) {
+  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 4);
+  auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
+  ASSERT_TRUE(rig);
+  drivers::SimFrameSource source(rig->get(), {200, true});  // 1 s at 200 Hz
+  std::vector<uint64_t> firsts;
+  auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
+                               [&](const DepthItem& item, const OutputTiming&) { firsts.push_back(item.first_sequence); },
+                               DataflowOptions());
+  ASSERT_TRUE(flow) << flow.message();
+  (*flow)->Start();
+  (void)(*flow)->Wait();
+  const DataflowStatus s = (*flow)->status();
+  EXPECT_EQ(s.frames, 200u);
+  // Each group sync passed was decoded, skipped as older, dropped for want
+  // of an output slot or refused; each decoded one came out.
+  EXPECT_EQ(s.groups, s.decoded + s.decode_skipped_behind + s.decode_dropped_no_output + s.decode_failed);
+  EXPECT_EQ(s.out, s.decoded);
+  EXPECT_EQ(firsts.size(), s.out);
+  for (size_t k = 1; k < firsts.size(); ++k) {
+    EXPECT_GT(firsts[k], firsts[k - 1]);  // order kept
+    EXPECT_EQ(firsts[k] % 5, 0u);         // whole groups only
+  }
+  EXPECT_GT(s.out, 0u);
+  std::printf("paced 1 s: %llu 3D frames out of 40; dropped: %llu frames (no slot), %llu (queue), %llu groups broken, "
+              "%llu behind; latency p50 %.1f ms p99 %.1f ms\n",
+              static_cast<unsigned long long>(s.out), static_cast<unsigned long long>(s.frames_dropped_no_slot),
+              static_cast<unsigned long long>(s.frames_dropped_queue_full),
+              static_cast<unsigned long long>(s.groups_broken),
+              static_cast<unsigned long long>(s.groups_dropped_behind + s.decode_skipped_behind), s.latency_p50_ms,
+              s.latency_p99_ms);
+}
+
+TEST(Dataflow, BadOptionsAreRefused) {
+  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
+  auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
+  ASSERT_TRUE(rig);
+  drivers::SimFrameSource source(rig->get(), {5, false});
+  DataflowOptions options;
+  options.frame_slots = 0;
+  auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source, nullptr, options);
+  ASSERT_FALSE(flow);
+  EXPECT_NE(flow.message().find("frame_slots"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace articula::daemon
