@@ -23,8 +23,8 @@ articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticul
 articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
   sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
-articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc
-  LIBS articula_io articula_sim)
+articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc io/depth_encoding_test.cc
+  LIBS articula_io articula_sim articula_triangulate)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
 articula_test(festival_test SOURCES cli/festival_test.cc LIBS articula_cli_lib)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc cli/simulate_cli_test.cc cli/background_writer_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync)
