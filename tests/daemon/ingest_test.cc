@@ -47,8 +47,10 @@ TEST(Ingest, EveryFrameReachesSyncInOrderWhenItKeepsUp) {
     for (;;) {
       int slot = -1;
       if (!to_sync.TryPop(&slot)) {
-        if (done.load()) break;
-        continue;
+        // Ingest may have pushed its last frames after this pop failed:
+        // once it is done, one more pop decides.
+        if (!done.load()) continue;
+        if (!to_sync.TryPop(&slot)) break;
       }
       // In sensor order, and the pixels are that frame's own.
       const CameraFrame& f = pool.frame(slot);
@@ -71,7 +73,7 @@ TEST(Ingest, EveryFrameReachesSyncInOrderWhenItKeepsUp) {
   EXPECT_EQ(c.passed.load() + c.dropped_no_slot.load() + c.dropped_queue_full.load(), kFrames);
   EXPECT_EQ(arrived, c.passed.load());
   EXPECT_EQ(wrong, 0u);
-  std::printf("%llu of %llu frames passed while sync kept up\n", static_cast<unsigned long long>(arrived),
+  std::printf("%llu of %llu frames passed to a sync spinning on its ring\n", static_cast<unsigned long long>(arrived),
               static_cast<unsigned long long>(kFrames));
 }
 
