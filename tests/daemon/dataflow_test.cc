@@ -104,3 +104,69 @@ TEST(Dataflow, BadOptionsAreRefused) {
 
 }  // namespace
 }  // namespace articula::daemon
+
+namespace articula::daemon {
+namespace {
+
+// Frames rendered beforehand and served by copying into the slot the daemon
+// gives (so that the source itself allocates nothing).
+class PrerenderedSource final : public drivers::FrameSource {
+ public:
+  PrerenderedSource(std::vector<CameraFrame> frames, int repeats) : frames_(std::move(frames)), repeats_(repeats) {}
+  Status Next(CameraFrame* frame) override {
+    if (next_ >= frames_.size() * repeats_) return Status::Error("prerendered source: end");
+    const CameraFrame& f = frames_[next_ % frames_.size()];
+    f.image.copyTo(frame->image);
+    frame->pattern_index = f.pattern_index;
+    frame->sequence = next_;
+    frame->sensor_time_ns = static_cast<int64_t>(next_) * 5'000'000;
+    ++next_;
+    return Status::Ok();
+  }
+
+ private:
+  std::vector<CameraFrame> frames_;
+  size_t repeats_, next_ = 0;
+};
+
+}  // namespace
+}  // namespace articula::daemon
+
+extern std::atomic<uint64_t> g_daemon_test_allocations;  // frame_pool_test.cc's operator new
+
+namespace articula::daemon {
+namespace {
+
+// After a warm-up, 3D frames pass capture, sync, decode and output with no
+// heap allocation on any thread.
+TEST(Dataflow, SteadyStateAllocatesNothing) {
+  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 2);
+  auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
+  ASSERT_TRUE(rig);
+  std::vector<CameraFrame> frames(10);
+  for (uint64_t i = 0; i < frames.size(); ++i) (*rig)->RenderFrame(i, &frames[i]);
+  // 40 3D frames; the window (3D frames 6 to 16) closes long before capture
+  // reaches the end (it runs at most the pool's 64 frames ahead), whose
+  // error message is the source's one allocation.
+  PrerenderedSource source(frames, 20);
+  uint64_t out = 0, at_warm = 0, at_end = 0;
+  DataflowOptions options;
+  options.lossless = true;
+  auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
+                               [&](const DepthItem&, const OutputTiming&) {
+                                 ++out;
+                                 if (out == 6) at_warm = g_daemon_test_allocations.load();
+                                 if (out == 16) at_end = g_daemon_test_allocations.load();
+                               },
+                               options);
+  ASSERT_TRUE(flow);
+  (*flow)->Start();
+  (void)(*flow)->Wait();
+  ASSERT_EQ(out, 40u);
+  EXPECT_EQ(at_end - at_warm, 0u) << "heap allocations while 10 3D frames passed";
+  std::printf("allocations while 10 3D frames passed the daemon's stages: %llu\n",
+              static_cast<unsigned long long>(at_end - at_warm));
+}
+
+}  // namespace
+}  // namespace articula::daemon

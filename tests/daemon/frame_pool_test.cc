@@ -1,9 +1,10 @@
 // FramePool: slots are handed out once until released, and a capture thread
 // feeding a consumer through the pool and a ring allocates nothing in the
-// steady state (counted by this binary's operator new).
+// steady state (counted by this binary's malloc).
 #include "daemon/frame_pool.h"
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -12,17 +13,47 @@
 
 #include <gtest/gtest.h>
 
+// Every heap allocation of this test binary, counted (the daemon tests read
+// it to show that steady states allocate nothing): malloc and its kin are
+// interposed here and passed on to glibc's own, so that OpenCV's and TBB's
+// allocations (which bypass operator new) count too.
+std::atomic<uint64_t> g_daemon_test_allocations{0};
 namespace {
-std::atomic<uint64_t> g_allocations{0};
+std::atomic<uint64_t>& g_allocations = g_daemon_test_allocations;
 }  // namespace
 
-void* operator new(size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void __libc_free(void*);
+
+void* malloc(size_t n) {
+  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
+void* calloc(size_t n, size_t size) {
+  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, size_t n) {
+  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+void* memalign(size_t alignment, size_t n) {
+  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(size_t alignment, size_t n) { return memalign(alignment, n); }
+int posix_memalign(void** out, size_t alignment, size_t n) {
+  void* p = memalign(alignment, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void free(void* p) { __libc_free(p); }
+}
 
 namespace articula::daemon {
 namespace {
@@ -49,11 +80,13 @@ TEST(FramePool, RejectsAnEmptyPool) { EXPECT_THROW(FramePool(0, cv::Size(640, 48
 // warm-up, 20,000 more frames pass with no heap allocation at all.
 TEST(FramePool, SteadyStateAllocatesNothing) {
   constexpr int kWarmup = 2000, kCounted = 20000;
-  {  // the counter sees this binary's allocations
+  {  // the counter sees this binary's allocations, C++'s and OpenCV's
     const uint64_t before = g_allocations.load();
     int* volatile p = new int(1);  // volatile: the pair may not be elided
     delete p;
     ASSERT_EQ(g_allocations.load(), before + 1);
+    const cv::Mat1b image(100, 100);  // OpenCV's own allocator, past operator new
+    ASSERT_GT(g_allocations.load(), before + 1);
   }
   FramePool pool(16, cv::Size(640, 480));
   SpscRing<int> ready(16);
