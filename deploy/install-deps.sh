@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libtbb-dev
   libprotobuf-dev protobuf-compiler
   libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev
+  libzmq3-dev
   festival festvox-kallpc16k
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -12,14 +12,6 @@ namespace {
 
 constexpr int kZstdLevel = 1;  // fast: the output thread codes 40 fields a second
 
-Status Compress(const void* data, size_t size, std::vector<uint8_t>* out) {
-  out->resize(ZSTD_compressBound(size));
-  const size_t n = ZSTD_compress(out->data(), out->size(), data, size, kZstdLevel);
-  if (ZSTD_isError(n)) return Status::Error(std::string("depth encoding: zstd: ") + ZSTD_getErrorName(n));
-  out->resize(n);
-  return Status::Ok();
-}
-
 Status Decompress(const std::vector<uint8_t>& in, void* data, size_t size, const char* what) {
   const unsigned long long expected = ZSTD_getFrameContentSize(in.data(), in.size());
   if (expected != size)
@@ -48,14 +40,35 @@ bool Checked(const DepthEncoding& e, std::string* error) {
 
 }  // namespace
 
+DepthEncoder::DepthEncoder() : cctx_(ZSTD_createCCtx()) {}
+DepthEncoder::~DepthEncoder() { ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(cctx_)); }
+
+Status DepthEncoder::Compress(const void* data, size_t size, std::vector<uint8_t>* out) {
+  if (!cctx_) return Status::Error("depth encoding: zstd could not create a context");
+  out->resize(ZSTD_compressBound(size));
+  const size_t n = ZSTD_compressCCtx(static_cast<ZSTD_CCtx*>(cctx_), out->data(), out->size(), data, size, kZstdLevel);
+  if (ZSTD_isError(n)) return Status::Error(std::string("depth encoding: zstd: ") + ZSTD_getErrorName(n));
+  out->resize(n);
+  return Status::Ok();
+}
+
 Status EncodeDepth(const DepthField& depth, const DepthEncoding& e, std::vector<uint8_t>* payload) {
+  return DepthEncoder().EncodeDepth(depth, e, payload);
+}
+
+Status EncodeTexture(const cv::Mat1b& texture, std::vector<uint8_t>* payload) {
+  return DepthEncoder().EncodeTexture(texture, payload);
+}
+
+Status DepthEncoder::EncodeDepth(const DepthField& depth, const DepthEncoding& e, std::vector<uint8_t>* payload) {
   std::string error;
   if (!Checked(e, &error)) return Status::Error(error);
   if (depth.width() != e.width || depth.height() != e.height)
     return Status::Error("depth encoding: the field is " + std::to_string(depth.width()) + "x" +
                          std::to_string(depth.height()) + ", the encoding " + std::to_string(e.width) + "x" +
                          std::to_string(e.height));
-  std::vector<uint16_t> coded(static_cast<size_t>(e.width) * e.height);
+  std::vector<uint16_t>& coded = coded_;
+  coded.resize(static_cast<size_t>(e.width) * e.height);
   const double inv = 1.0 / e.z_unit_mm;
   for (int y = 0; y < e.height; ++y) {
     const cv::Vec3f* p = depth.points_mm.ptr<cv::Vec3f>(y);
@@ -81,7 +94,8 @@ Status EncodeDepth(const DepthField& depth, const DepthEncoding& e, std::vector<
   }
   // Low bytes, then high bytes: each plane's statistics are its own (the
   // high bytes are nearly all 0), which zstd's entropy stage then uses.
-  std::vector<uint8_t> planes(coded.size() * 2);
+  std::vector<uint8_t>& planes = planes_;
+  planes.resize(coded.size() * 2);
   for (size_t i = 0; i < coded.size(); ++i) {
     planes[i] = static_cast<uint8_t>(coded[i] & 0xff);
     planes[coded.size() + i] = static_cast<uint8_t>(coded[i] >> 8);
@@ -89,7 +103,7 @@ Status EncodeDepth(const DepthField& depth, const DepthEncoding& e, std::vector<
   return Compress(planes.data(), planes.size(), payload);
 }
 
-Status EncodeTexture(const cv::Mat1b& texture, std::vector<uint8_t>* payload) {
+Status DepthEncoder::EncodeTexture(const cv::Mat1b& texture, std::vector<uint8_t>* payload) {
   const cv::Mat1b t = texture.isContinuous() ? texture : texture.clone();
   return Compress(t.data, t.total(), payload);
 }

@@ -30,6 +30,25 @@ Status EncodeDepth(const DepthField& depth, const DepthEncoding& encoding, std::
 // The texture payload.
 Status EncodeTexture(const cv::Mat1b& texture, std::vector<uint8_t>* payload);
 
+// The same, many times: its scratch buffers and zstd context are kept, so a
+// stream of fields of one size allocates nothing after the first (payload
+// vectors keep their capacity too).
+class DepthEncoder {
+ public:
+  DepthEncoder();
+  ~DepthEncoder();
+  DepthEncoder(const DepthEncoder&) = delete;
+  DepthEncoder& operator=(const DepthEncoder&) = delete;
+  Status EncodeDepth(const DepthField& depth, const DepthEncoding& encoding, std::vector<uint8_t>* payload);
+  Status EncodeTexture(const cv::Mat1b& texture, std::vector<uint8_t>* payload);
+
+ private:
+  Status Compress(const void* data, size_t size, std::vector<uint8_t>* out);
+  void* cctx_;  // ZSTD_CCtx
+  std::vector<uint16_t> coded_;
+  std::vector<uint8_t> planes_;
+};
+
 // Back to a depth field: points, valid; texture if `texture_payload` is given
 // (else left empty); proj_column and quality are not carried.
 Status DecodeDepth(const DepthEncoding& encoding, const std::vector<uint8_t>& depth_payload,

@@ -1,0 +1,89 @@
+#include "daemon/publisher.h"
+
+#include <cerrno>
+#include <chrono>
+
+#include <zmq.h>
+
+#include "articula/stream.pb.h"
+
+namespace articula::daemon {
+
+namespace {
+
+constexpr char kDepthTopic[] = "depth";
+
+std::string ZmqError() { return zmq_strerror(zmq_errno()); }
+
+}  // namespace
+
+Expected<std::unique_ptr<Publisher>> Publisher::Create(const PublisherOptions& options, const Calibration& calibration) {
+  if (options.send_hwm < 1) return Status::Error("publisher: send_hwm must be at least 1");
+  if (!(options.z_unit_mm > 0)) return Status::Error("publisher: z_unit_mm must be positive");
+  std::unique_ptr<Publisher> p(new Publisher());
+  p->options_ = options;
+  const cv::Matx33d& k = calibration.camera_matrix;
+  p->encoding_ = {calibration.camera_size.width, calibration.camera_size.height, options.z_unit_mm,
+                  k(0, 0), k(1, 1), k(0, 2), k(1, 2)};
+  p->context_ = zmq_ctx_new();
+  if (!p->context_) return Status::Error("publisher: zmq_ctx_new: " + ZmqError());
+  p->socket_ = zmq_socket(p->context_, ZMQ_PUB);
+  if (!p->socket_) return Status::Error("publisher: zmq_socket: " + ZmqError());
+  const int hwm = options.send_hwm, linger = 0;
+  zmq_setsockopt(p->socket_, ZMQ_SNDHWM, &hwm, sizeof hwm);
+  zmq_setsockopt(p->socket_, ZMQ_LINGER, &linger, sizeof linger);
+  if (zmq_bind(p->socket_, options.endpoint.c_str()) != 0)
+    return Status::Error("publisher: cannot bind " + options.endpoint + ": " + ZmqError());
+  char bound[256] = {0};
+  size_t size = sizeof bound;
+  zmq_getsockopt(p->socket_, ZMQ_LAST_ENDPOINT, bound, &size);
+  p->endpoint_ = bound;
+  return p;
+}
+
+Publisher::~Publisher() {
+  if (socket_) zmq_close(socket_);
+  if (context_) zmq_ctx_term(context_);
+}
+
+Status Publisher::Send(const void* data, size_t size, bool more) {
+  // ZMQ_DONTWAIT: never block (a PUB socket drops rather than waits anyway).
+  if (zmq_send(socket_, data, size, ZMQ_DONTWAIT | (more ? ZMQ_SNDMORE : 0)) < 0 && zmq_errno() != EAGAIN)
+    return Status::Error("publisher: send on " + endpoint_ + ": " + ZmqError());
+  return Status::Ok();
+}
+
+Status Publisher::PublishDepth(const DepthItem& item, uint64_t frame_index) {
+  if (Status s = encoder_.EncodeDepth(item.depth, encoding_, &depth_payload_); !s) return s;
+  const bool texture = options_.texture && !item.depth.texture.empty();
+  if (texture)
+    if (Status s = encoder_.EncodeTexture(item.depth.texture, &texture_payload_); !s) return s;
+  proto::DepthFieldHeader h;
+  h.set_schema_version(1);
+  h.set_rig_id(options_.rig_id);
+  h.set_publish_sequence(sequence_);
+  h.set_frame_index(frame_index);
+  h.set_first_sequence(item.first_sequence);
+  h.set_last_frame_arrival_ns(item.last_host_time_ns);
+  h.set_published_ns(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+  h.set_width(static_cast<uint32_t>(encoding_.width));
+  h.set_height(static_cast<uint32_t>(encoding_.height));
+  h.set_z_unit_mm(encoding_.z_unit_mm);
+  h.set_fx(encoding_.fx);
+  h.set_fy(encoding_.fy);
+  h.set_cx(encoding_.cx);
+  h.set_cy(encoding_.cy);
+  h.set_depth_bytes(depth_payload_.size());
+  h.set_texture_bytes(texture ? texture_payload_.size() : 0);
+  h.SerializeToString(&header_bytes_);
+  if (Status s = Send(kDepthTopic, sizeof kDepthTopic - 1, true); !s) return s;
+  if (Status s = Send(header_bytes_.data(), header_bytes_.size(), true); !s) return s;
+  if (Status s = Send(depth_payload_.data(), depth_payload_.size(), texture); !s) return s;
+  if (texture)
+    if (Status s = Send(texture_payload_.data(), texture_payload_.size(), false); !s) return s;
+  ++sequence_;
+  return Status::Ok();
+}
+
+}  // namespace articula::daemon
