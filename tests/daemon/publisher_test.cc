@@ -12,7 +12,12 @@
 #include <zmq.h>
 
 #include "articula/stream.pb.h"
+#include "daemon/dataflow.h"
+#include "drivers/sim/sim_frame_source.h"
+#include "pipeline/codec/codec_factory.h"
 #include "pipeline/sim/default_rig.h"
+#include "pipeline/sim/performance.h"
+#include "pipeline/sim/rig_simulator.h"
 
 namespace articula::daemon {
 namespace {
@@ -172,6 +177,93 @@ TEST(Publisher, ABadEndpointGivesOneClearError) {
   auto pub = Publisher::Create(options, sim::DefaultRigCalibration());
   ASSERT_FALSE(pub);
   EXPECT_NE(pub.message().find("cannot bind carrier-pigeon://roof"), std::string::npos) << pub.message();
+}
+
+}  // namespace
+}  // namespace articula::daemon
+
+namespace articula::daemon {
+namespace {
+
+// The stages and the publisher together on the virtual rig (lossless): a
+// subscriber on loopback receives every 3D frame, in order, each within
+// half a unit of the depth offline reconstruction gives.
+TEST(Publisher, TheStagesPublishEveryThreeDFrameOfTheVirtualRig) {
+  constexpr uint64_t kGroups = 6;
+  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 7);
+  sim::RigSimulatorOptions rig_options;
+  rig_options.seed = 9;
+  // Offline, as `articula reconstruct`.
+  auto offline_rig = sim::RigSimulator::Create(rig_options, &still);
+  ASSERT_TRUE(offline_rig);
+  auto codec = codec::CreateCodec((*offline_rig)->codec());
+  auto triangulator = Triangulator::Create((*offline_rig)->calibration());
+  std::vector<DepthField> expected(kGroups);
+  for (uint64_t g = 0; g < kGroups; ++g) {
+    std::vector<cv::Mat> images;
+    for (uint64_t j = 0; j < 5; ++j) {
+      CameraFrame f;
+      (*offline_rig)->RenderFrame(5 * g + j, &f);
+      images.push_back(f.image);
+    }
+    codec::DecodedGroup decoded;
+    ASSERT_TRUE((*codec)->Decode(images, &decoded));
+    ASSERT_TRUE(triangulator->Triangulate(&decoded, &expected[g]));
+  }
+
+  auto rig = sim::RigSimulator::Create(rig_options, &still);
+  ASSERT_TRUE(rig);
+  PublisherOptions options = LoopbackOptions();
+  options.send_hwm = 100;
+  auto pub = Publisher::Create(options, (*rig)->calibration());
+  ASSERT_TRUE(pub);
+  Subscriber sub((*pub)->endpoint());
+  {  // the slow joiner: wait until a probe arrives
+    const DepthItem probe = Plane((*rig)->calibration(), 500);
+    std::vector<std::string> first;
+    for (int tries = 0; tries < 200 && first.empty(); ++tries) {
+      ASSERT_TRUE((*pub)->PublishDepth(probe, UINT64_MAX));
+      first = sub.Receive(20);
+    }
+    ASSERT_FALSE(first.empty());
+  }
+  drivers::SimFrameSource source(rig->get(), {5 * kGroups, false});
+  DataflowOptions flow_options;
+  flow_options.lossless = true;
+  Status publish_error = Status::Ok();
+  auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
+                               [&](const DepthItem& item, const OutputTiming&) {
+                                 if (Status s = (*pub)->PublishDepth(item, item.first_sequence / 5); !s) publish_error = s;
+                               },
+                               flow_options);
+  ASSERT_TRUE(flow);
+  (*flow)->Start();
+  (void)(*flow)->Wait();
+  ASSERT_TRUE(publish_error) << publish_error.message();
+  uint64_t next = 0;
+  for (std::vector<std::string> parts; next < kGroups && !(parts = sub.Receive(2000)).empty();) {
+    proto::DepthFieldHeader h;
+    ASSERT_TRUE(h.ParseFromString(parts[1]));
+    if (h.frame_index() == UINT64_MAX) continue;  // a probe
+    ASSERT_EQ(h.frame_index(), next) << "3D frames out of order or missing";
+    io::DepthEncoding e{static_cast<int>(h.width()), static_cast<int>(h.height()), h.z_unit_mm(), h.fx(), h.fy(), h.cx(), h.cy()};
+    DepthField back;
+    ASSERT_TRUE(io::DecodeDepth(e, std::vector<uint8_t>(parts[2].begin(), parts[2].end()), nullptr, &back));
+    const DepthField& want = expected[next];
+    int valid_same = 0, n = 0;
+    double worst = 0;
+    for (int y = 0; y < back.height(); ++y)
+      for (int x = 0; x < back.width(); ++x) {
+        const bool v = want.valid(y, x) != 0;
+        valid_same += v == (back.valid(y, x) != 0);
+        ++n;
+        if (v) worst = std::max(worst, static_cast<double>(std::abs(back.points_mm(y, x)[2] - want.points_mm(y, x)[2])));
+      }
+    EXPECT_EQ(valid_same, n) << "3D frame " << next;
+    EXPECT_LE(worst, 0.0101) << "3D frame " << next;
+    ++next;
+  }
+  EXPECT_EQ(next, kGroups);
 }
 
 }  // namespace
