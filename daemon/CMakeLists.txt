@@ -6,7 +6,12 @@ target_include_directories(articula_daemon_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_daemon_core PUBLIC articula_core articula_drivers articula_sync articula_codec articula_triangulate
   Threads::Threads)
 
-# The ZeroMQ side (Debian's libzmq3-dev ships a pkg-config file, no CMake config).
-pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+# The ZeroMQ side (PkgConfig::ZMQ, found in the top CMakeLists).
 add_library(articula_daemon_net STATIC publisher.cc)
 target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_io articula_proto PRIVATE PkgConfig::ZMQ)
+
+add_library(articula_daemon_config STATIC config.cc)
+target_link_libraries(articula_daemon_config PUBLIC articula_core OpenCV::core)
+
+add_executable(articulad main.cc)
+target_link_libraries(articulad PRIVATE articula_daemon_net articula_daemon_config articula_driver_sim)

@@ -1,0 +1,167 @@
+// articulad as a process: started with a config on the virtual rig, it
+// publishes depth fields a subscriber receives in order; SIGTERM stops it
+// cleanly (exit 0); a bad config or flag gives one error naming the field
+// and exit 2; --check-config checks without running.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <zmq.h>
+
+#include "articula/stream.pb.h"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("articulad_test_" + std::to_string(::getpid()));
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+// Starts articulad with `args`, stderr to `log`.
+pid_t Start(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> all = {ARTICULA_DAEMON};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc == 0 ? pid : -1;
+}
+
+// The exit code, or -1 if it has not exited within timeout_s.
+int WaitExit(pid_t pid, double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < until) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return -1;
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int RunDaemon(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = Start(args, log);
+  if (pid < 0) return -2;
+  const int code = WaitExit(pid, 30);
+  if (code == -1) kill(pid, SIGKILL);
+  return code;
+}
+
+TEST(Articulad, PublishesDepthAndStopsCleanlyOnSigterm) {
+  TempDir dir;
+  const std::string endpoint = "ipc://" + (dir.path / "depth.sock").string();
+  {
+    std::ofstream config(dir.path / "articulad.yaml");
+    config << "%YAML:1.0\nsource: \"sim\"\nsim_seconds: 0\npublish_endpoint: \"" << endpoint
+           << "\"\npublish_hwm: 100\nstatus_interval_s: 1\n";
+  }
+  const pid_t pid = Start({"--config", (dir.path / "articulad.yaml").string()}, dir.path / "log.txt");
+  ASSERT_GT(pid, 0);
+  void* context = zmq_ctx_new();
+  void* sub = zmq_socket(context, ZMQ_SUB);
+  zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "depth", 5);
+  ASSERT_EQ(zmq_connect(sub, endpoint.c_str()), 0);
+  int received = 0;
+  uint64_t last_index = 0, last_sequence = 0;
+  bool ordered = true;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (received < 10 && std::chrono::steady_clock::now() < until) {
+    zmq_pollitem_t item{sub, 0, ZMQ_POLLIN, 0};
+    if (zmq_poll(&item, 1, 200) <= 0) continue;
+    std::vector<std::string> parts;
+    int more = 1;
+    while (more) {
+      zmq_msg_t m;
+      zmq_msg_init(&m);
+      zmq_msg_recv(&m, sub, 0);
+      parts.emplace_back(static_cast<const char*>(zmq_msg_data(&m)), zmq_msg_size(&m));
+      zmq_msg_close(&m);
+      size_t size = sizeof more;
+      zmq_getsockopt(sub, ZMQ_RCVMORE, &more, &size);
+    }
+    ASSERT_GE(parts.size(), 3u);
+    articula::proto::DepthFieldHeader h;
+    ASSERT_TRUE(h.ParseFromString(parts[1]));
+    if (received > 0) ordered &= h.frame_index() > last_index && h.publish_sequence() == last_sequence + 1;
+    last_index = h.frame_index();
+    last_sequence = h.publish_sequence();
+    EXPECT_EQ(h.depth_bytes(), parts[2].size());
+    ++received;
+  }
+  zmq_close(sub);
+  zmq_ctx_term(context);
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  const int code = WaitExit(pid, 15);
+  if (code == -1) kill(pid, SIGKILL);
+  const std::string log = Read(dir.path / "log.txt");
+  EXPECT_EQ(received, 10) << log;
+  EXPECT_TRUE(ordered);
+  EXPECT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("articulad: publishing depth on " + endpoint), std::string::npos) << log;
+  EXPECT_NE(log.find("signal 15: stopping"), std::string::npos) << log;
+  EXPECT_NE(log.find("articulad: stopped:"), std::string::npos) << log;
+}
+
+TEST(Articulad, BadConfigsAndFlagsGiveOneErrorAndExitTwo) {
+  TempDir dir;
+  const fs::path log = dir.path / "log.txt";
+  {
+    std::ofstream(dir.path / "typo.yaml") << "%YAML:1.0\npublish_hwn: 3\n";
+    std::ofstream(dir.path / "type.yaml") << "%YAML:1.0\nsim_seconds: \"ten\"\n";
+    std::ofstream(dir.path / "junk.yaml") << "this is not yaml: [\n";
+  }
+  EXPECT_EQ(RunDaemon({"--config", (dir.path / "typo.yaml").string()}, log), 2);
+  EXPECT_NE(Read(log).find("unknown field 'publish_hwn'"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--config", (dir.path / "type.yaml").string()}, log), 2);
+  EXPECT_NE(Read(log).find("field 'sim_seconds': expected a number"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--config", (dir.path / "junk.yaml").string()}, log), 2);
+  EXPECT_NE(Read(log).find("junk.yaml"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--config", (dir.path / "missing.yaml").string()}, log), 2);
+  EXPECT_NE(Read(log).find("no such config file"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--hwm", "0"}, log), 2);
+  EXPECT_NE(Read(log).find("publish_hwm"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--frobnicate", "1"}, log), 2);
+  EXPECT_NE(Read(log).find("unknown flag --frobnicate"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--publish", "carrier-pigeon://roof", "--seconds", "1"}, log), 2);
+  EXPECT_NE(Read(log).find("cannot bind carrier-pigeon://roof"), std::string::npos) << Read(log);
+}
+
+TEST(Articulad, CheckConfigChecksTheShippedDefault) {
+  TempDir dir;
+  EXPECT_EQ(RunDaemon({"--config", ARTICULA_DEFAULT_CONFIG, "--check-config"}, dir.path / "log.txt"), 0)
+      << Read(dir.path / "log.txt");
+}
+
+}  // namespace
