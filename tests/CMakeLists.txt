@@ -35,4 +35,4 @@ articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_tes
 articula_test(articulad_test SOURCES daemon/articulad_test.cc LIBS articula_proto PkgConfig::ZMQ)
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
-add_dependencies(articulad_test articulad)
+add_dependencies(articulad_test articulad articula)

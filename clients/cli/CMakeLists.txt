@@ -3,5 +3,6 @@ add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc reconstruct_sessi
 target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulate articula_mesh articula_io articula_sync articula_speech articula_sim
   articula_driver_sim)
 
-add_executable(articula main.cc reconstruct_command.cc demo_command.cc inspect_command.cc simulate_command.cc)
-target_link_libraries(articula PRIVATE articula_cli_lib)
+add_executable(articula main.cc reconstruct_command.cc demo_command.cc inspect_command.cc simulate_command.cc
+  subscribe_command.cc)
+target_link_libraries(articula PRIVATE articula_cli_lib articula_proto PkgConfig::ZMQ)

@@ -8,5 +8,6 @@ int ReconstructCommand(int argc, char** argv);  // argv[0] is "reconstruct"
 int DemoCommand(int argc, char** argv);
 int InspectCommand(int argc, char** argv);  // argv[0] is "inspect"
 int SimulateCommand(int argc, char** argv);  // argv[0] is "simulate"
+int SubscribeCommand(int argc, char** argv);  // argv[0] is "subscribe"
 
 }  // namespace articula::cli

@@ -144,7 +144,8 @@ Status DecodeDepth(const DepthEncoding& e, const std::vector<uint8_t>& depth_pay
   out->proj_column.release();
   out->quality.release();
   if (!texture_payload) {
-    out->texture.release();
+    out->texture.create(e.height, e.width);
+    out->texture.setTo(0);
     return Status::Ok();
   }
   out->texture.create(e.height, e.width);

@@ -50,7 +50,8 @@ class DepthEncoder {
 };
 
 // Back to a depth field: points, valid; texture if `texture_payload` is given
-// (else left empty); proj_column and quality are not carried.
+// (else all 0, so that every consumer of a DepthField still finds one);
+// proj_column and quality are not carried.
 Status DecodeDepth(const DepthEncoding& encoding, const std::vector<uint8_t>& depth_payload,
                    const std::vector<uint8_t>* texture_payload, DepthField* out);
 

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -156,6 +157,60 @@ TEST(Articulad, BadConfigsAndFlagsGiveOneErrorAndExitTwo) {
   EXPECT_NE(Read(log).find("unknown flag --frobnicate"), std::string::npos) << Read(log);
   EXPECT_EQ(RunDaemon({"--publish", "carrier-pigeon://roof", "--seconds", "1"}, log), 2);
   EXPECT_NE(Read(log).find("cannot bind carrier-pigeon://roof"), std::string::npos) << Read(log);
+}
+
+// `articula subscribe` against the running daemon: five depth fields become
+// files named by 3D frame index, in order, with no gap in the publish
+// sequence; with no publisher, one error and exit 2.
+int RunCli(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> all = {ARTICULA_CLI};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return -2;
+  const int code = WaitExit(pid, 30);
+  if (code == -1) kill(pid, SIGKILL);
+  return code;
+}
+
+TEST(Articulad, SubscribeWritesTheStreamedDepthFields) {
+  TempDir dir;
+  const std::string endpoint = "ipc://" + (dir.path / "depth.sock").string();
+  const pid_t pid = Start({"--publish", endpoint, "--hwm", "100"}, dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  const fs::path out = dir.path / "out";
+  fs::create_directories(out);
+  const int code = RunCli({"subscribe", endpoint, "--count", "5", "-o", out.string(), "--format", "pcd,png"},
+                          dir.path / "cli.txt");
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  EXPECT_EQ(code, 0) << Read(dir.path / "cli.txt");
+  EXPECT_NE(Read(dir.path / "cli.txt").find("5 depth fields from " + endpoint + "; 0 gaps"), std::string::npos)
+      << Read(dir.path / "cli.txt");
+  std::vector<std::string> pcds;
+  for (const auto& e : fs::directory_iterator(out))
+    if (e.path().extension() == ".pcd") pcds.push_back(e.path().stem().string());
+  std::sort(pcds.begin(), pcds.end());
+  ASSERT_EQ(pcds.size(), 5u);
+  // In order; the daemon may skip a 3D frame at its start (decode warming
+  // up: counted in its status), which leaves the publish sequence whole.
+  for (size_t k = 1; k < pcds.size(); ++k) EXPECT_GT(std::stoi(pcds[k]), std::stoi(pcds[k - 1]));
+  // An organized cloud of the camera's grid: 640 x 480 points of 16 bytes.
+  EXPECT_GT(fs::file_size(out / (pcds[0] + ".pcd")), 640u * 480u * 16u);
+  EXPECT_TRUE(fs::exists(out / (pcds[0] + ".png")));
+
+  EXPECT_EQ(RunCli({"subscribe", "ipc://" + (dir.path / "nobody.sock").string(), "--timeout", "0.5"},
+                   dir.path / "cli2.txt"),
+            2);
+  EXPECT_NE(Read(dir.path / "cli2.txt").find("no depth field from"), std::string::npos) << Read(dir.path / "cli2.txt");
 }
 
 TEST(Articulad, CheckConfigChecksTheShippedDefault) {
