@@ -30,9 +30,9 @@ articula_test(festival_test SOURCES cli/festival_test.cc LIBS articula_cli_lib)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc cli/simulate_cli_test.cc cli/background_writer_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync)
 add_dependencies(cli_test articula)
 articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc LIBS articula_driver_sim)
-articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net
+articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
   articula_driver_sim)
-articula_test(articulad_test SOURCES daemon/articulad_test.cc LIBS articula_proto PkgConfig::ZMQ)
+articula_test(articulad_test SOURCES daemon/articulad_test.cc LIBS articula_stream_client PkgConfig::ZMQ)
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_test articulad articula)

@@ -12,10 +12,9 @@
 
 #include <zmq.h>
 
-#include "articula/stream.pb.h"
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
-#include "pipeline/io/depth_encoding.h"
+#include "clients/stream/depth_stream.h"
 #include "pipeline/io/output_files.h"
 
 namespace articula::cli {
@@ -38,41 +37,6 @@ struct Socket {
     zmq_ctx_term(context);
   }
 };
-
-// One multipart message, or none within timeout_ms.
-std::vector<std::string> Receive(void* socket, int timeout_ms) {
-  zmq_pollitem_t item{socket, 0, ZMQ_POLLIN, 0};
-  if (zmq_poll(&item, 1, timeout_ms) <= 0) return {};
-  std::vector<std::string> parts;
-  int more = 1;
-  while (more) {
-    zmq_msg_t m;
-    zmq_msg_init(&m);
-    if (zmq_msg_recv(&m, socket, 0) < 0) break;
-    parts.emplace_back(static_cast<const char*>(zmq_msg_data(&m)), zmq_msg_size(&m));
-    zmq_msg_close(&m);
-    size_t size = sizeof more;
-    zmq_getsockopt(socket, ZMQ_RCVMORE, &more, &size);
-  }
-  return parts;
-}
-
-// The depth field a message carries, or why it cannot be read.
-Status Decode(const std::vector<std::string>& parts, proto::DepthFieldHeader* h, DepthField* depth) {
-  if (parts.size() < 3) return Status::Error("a message of " + std::to_string(parts.size()) + " parts, expected 3 or 4");
-  if (!h->ParseFromString(parts[1])) return Status::Error("a header that is not a DepthFieldHeader");
-  if (h->depth_bytes() != parts[2].size() || (h->texture_bytes() > 0) != (parts.size() > 3) ||
-      (parts.size() > 3 && h->texture_bytes() != parts[3].size()))
-    return Status::Error("payload sizes that differ from the header's");
-  const io::DepthEncoding e{static_cast<int>(h->width()), static_cast<int>(h->height()), h->z_unit_mm(),
-                            h->fx(), h->fy(), h->cx(), h->cy()};
-  const std::vector<uint8_t> z(parts[2].begin(), parts[2].end());
-  if (parts.size() > 3) {
-    const std::vector<uint8_t> t(parts[3].begin(), parts[3].end());
-    return io::DecodeDepth(e, z, &t, depth);
-  }
-  return io::DecodeDepth(e, z, nullptr, depth);
-}
 
 }  // namespace
 
@@ -110,14 +74,14 @@ int SubscribeCommand(int argc, char** argv) {
   uint64_t received = 0, gaps = 0, missing = 0, bad = 0, last = 0;
   const int timeout_ms = static_cast<int>(*timeout * 1000);
   while (*count == 0 || received < static_cast<uint64_t>(*count)) {
-    const std::vector<std::string> parts = Receive(s.socket, timeout_ms);
+    const std::vector<std::string> parts = stream::ReceiveMessage(s.socket, timeout_ms);
     if (parts.empty()) {
       if (received == 0) return Fail("no depth field from " + endpoint + " within " + args->Get("--timeout", "10") + " s");
       break;  // the publisher went quiet
     }
     proto::DepthFieldHeader h;
     DepthField depth;
-    if (Status st = Decode(parts, &h, &depth); !st) {
+    if (Status st = stream::DecodeDepthMessage(parts, &h, &depth); !st) {
       ++bad;
       std::fprintf(stderr, "articula subscribe: warning: skipped %s\n", st.message().c_str());
       continue;

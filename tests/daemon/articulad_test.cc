@@ -21,6 +21,7 @@
 #include <zmq.h>
 
 #include "articula/stream.pb.h"
+#include "clients/stream/depth_stream.h"
 
 extern char** environ;
 
@@ -37,9 +38,11 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-// Starts articulad with `args`, stderr to `log`.
-pid_t Start(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> all = {ARTICULA_DAEMON};
+// Starts `program` with `args`; stderr to `log`, stdout to /dev/null or to
+// the log too.
+pid_t Spawn(const std::string& program, const std::vector<std::string>& args, const fs::path& log,
+            bool stdout_to_log = false) {
+  std::vector<std::string> all = {program};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : all) argv.push_back(a.data());
@@ -47,12 +50,17 @@ pid_t Start(const std::vector<std::string>& args, const fs::path& log) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  if (stdout_to_log)
+    posix_spawn_file_actions_adddup2(&actions, 2, 1);
+  else
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   pid_t pid = -1;
   const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   return rc == 0 ? pid : -1;
 }
+
+pid_t Start(const std::vector<std::string>& args, const fs::path& log) { return Spawn(ARTICULA_DAEMON, args, log); }
 
 // The exit code, or -1 if it has not exited within timeout_s.
 int WaitExit(pid_t pid, double timeout_s) {
@@ -72,13 +80,17 @@ std::string Read(const fs::path& p) {
   return s.str();
 }
 
-int RunDaemon(const std::vector<std::string>& args, const fs::path& log) {
-  const pid_t pid = Start(args, log);
+// Runs `program` to its end (30 s at most); its exit code.
+int RunToEnd(const std::string& program, const std::vector<std::string>& args, const fs::path& log,
+             bool stdout_to_log = false) {
+  const pid_t pid = Spawn(program, args, log, stdout_to_log);
   if (pid < 0) return -2;
   const int code = WaitExit(pid, 30);
   if (code == -1) kill(pid, SIGKILL);
   return code;
 }
+
+int RunDaemon(const std::vector<std::string>& args, const fs::path& log) { return RunToEnd(ARTICULA_DAEMON, args, log); }
 
 TEST(Articulad, PublishesDepthAndStopsCleanlyOnSigterm) {
   TempDir dir;
@@ -99,26 +111,15 @@ TEST(Articulad, PublishesDepthAndStopsCleanlyOnSigterm) {
   bool ordered = true;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (received < 10 && std::chrono::steady_clock::now() < until) {
-    zmq_pollitem_t item{sub, 0, ZMQ_POLLIN, 0};
-    if (zmq_poll(&item, 1, 200) <= 0) continue;
-    std::vector<std::string> parts;
-    int more = 1;
-    while (more) {
-      zmq_msg_t m;
-      zmq_msg_init(&m);
-      zmq_msg_recv(&m, sub, 0);
-      parts.emplace_back(static_cast<const char*>(zmq_msg_data(&m)), zmq_msg_size(&m));
-      zmq_msg_close(&m);
-      size_t size = sizeof more;
-      zmq_getsockopt(sub, ZMQ_RCVMORE, &more, &size);
-    }
-    ASSERT_GE(parts.size(), 3u);
+    const std::vector<std::string> parts = articula::stream::ReceiveMessage(sub, 200);
+    if (parts.empty()) continue;
     articula::proto::DepthFieldHeader h;
-    ASSERT_TRUE(h.ParseFromString(parts[1]));
+    articula::DepthField depth;
+    ASSERT_TRUE(articula::stream::DecodeDepthMessage(parts, &h, &depth));
     if (received > 0) ordered &= h.frame_index() > last_index && h.publish_sequence() == last_sequence + 1;
     last_index = h.frame_index();
     last_sequence = h.publish_sequence();
-    EXPECT_EQ(h.depth_bytes(), parts[2].size());
+    EXPECT_GT(depth.CountValid(), 50000);  // the face, reconstructed
     ++received;
   }
   zmq_close(sub);
@@ -162,24 +163,8 @@ TEST(Articulad, BadConfigsAndFlagsGiveOneErrorAndExitTwo) {
 // `articula subscribe` against the running daemon: five depth fields become
 // files named by 3D frame index, in order, with no gap in the publish
 // sequence; with no publisher, one error and exit 2.
-int RunCli(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> all = {ARTICULA_CLI};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) return -2;
-  const int code = WaitExit(pid, 30);
-  if (code == -1) kill(pid, SIGKILL);
-  return code;
-}
+// The CLI, stdout and stderr to `log`; its exit code.
+int RunCli(const std::vector<std::string>& args, const fs::path& log) { return RunToEnd(ARTICULA_CLI, args, log, true); }
 
 TEST(Articulad, SubscribeWritesTheStreamedDepthFields) {
   TempDir dir;

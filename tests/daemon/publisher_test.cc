@@ -12,6 +12,7 @@
 #include <zmq.h>
 
 #include "articula/stream.pb.h"
+#include "clients/stream/depth_stream.h"
 #include "daemon/dataflow.h"
 #include "drivers/sim/sim_frame_source.h"
 #include "pipeline/codec/codec_factory.h"
@@ -56,23 +57,7 @@ struct Subscriber {
     zmq_close(socket);
     zmq_ctx_term(context);
   }
-  // One multipart message's parts, or none within timeout_ms.
-  std::vector<std::string> Receive(int timeout_ms) {
-    zmq_pollitem_t item{socket, 0, ZMQ_POLLIN, 0};
-    if (zmq_poll(&item, 1, timeout_ms) <= 0) return {};
-    std::vector<std::string> parts;
-    int more = 1;
-    while (more) {
-      zmq_msg_t m;
-      zmq_msg_init(&m);
-      if (zmq_msg_recv(&m, socket, 0) < 0) break;
-      parts.emplace_back(static_cast<const char*>(zmq_msg_data(&m)), zmq_msg_size(&m));
-      zmq_msg_close(&m);
-      size_t size = sizeof more;
-      zmq_getsockopt(socket, ZMQ_RCVMORE, &more, &size);
-    }
-    return parts;
-  }
+  std::vector<std::string> Receive(int timeout_ms) { return stream::ReceiveMessage(socket, timeout_ms); }
 };
 
 PublisherOptions LoopbackOptions() {
@@ -110,17 +95,14 @@ TEST(Publisher, ASubscriberDecodesEveryDepthField) {
     ASSERT_EQ(parts.size(), 4u);
     EXPECT_EQ(parts[0], "depth");
     proto::DepthFieldHeader h;
-    ASSERT_TRUE(h.ParseFromString(parts[1]));
+    DepthField back;
+    // Also checks that the payload sizes are the header's.
+    ASSERT_TRUE(stream::DecodeDepthMessage(parts, &h, &back));
     if (h.frame_index() == 0) continue;  // a retry of the first
     EXPECT_EQ(h.publish_sequence(), expected_sequence++);
     EXPECT_EQ(h.rig_id(), "test-rig");
     EXPECT_EQ(h.first_sequence(), 5 * h.frame_index());
-    EXPECT_EQ(h.depth_bytes(), parts[2].size());
-    EXPECT_EQ(h.texture_bytes(), parts[3].size());
-    io::DepthEncoding e{static_cast<int>(h.width()), static_cast<int>(h.height()), h.z_unit_mm(), h.fx(), h.fy(), h.cx(), h.cy()};
-    const std::vector<uint8_t> depth(parts[2].begin(), parts[2].end()), texture(parts[3].begin(), parts[3].end());
-    DepthField back;
-    ASSERT_TRUE(io::DecodeDepth(e, depth, &texture, &back));
+    EXPECT_GT(h.texture_bytes(), 0u);
     EXPECT_EQ(cv::norm(back.valid, item.depth.valid, cv::NORM_INF), 0.0);
     EXPECT_EQ(cv::norm(back.texture, item.depth.texture, cv::NORM_INF), 0.0);
     double worst = 0;
@@ -243,12 +225,10 @@ TEST(Publisher, TheStagesPublishEveryThreeDFrameOfTheVirtualRig) {
   uint64_t next = 0;
   for (std::vector<std::string> parts; next < kGroups && !(parts = sub.Receive(2000)).empty();) {
     proto::DepthFieldHeader h;
-    ASSERT_TRUE(h.ParseFromString(parts[1]));
+    DepthField back;
+    ASSERT_TRUE(stream::DecodeDepthMessage(parts, &h, &back));
     if (h.frame_index() == UINT64_MAX) continue;  // a probe
     ASSERT_EQ(h.frame_index(), next) << "3D frames out of order or missing";
-    io::DepthEncoding e{static_cast<int>(h.width()), static_cast<int>(h.height()), h.z_unit_mm(), h.fx(), h.fy(), h.cx(), h.cy()};
-    DepthField back;
-    ASSERT_TRUE(io::DecodeDepth(e, std::vector<uint8_t>(parts[2].begin(), parts[2].end()), nullptr, &back));
     const DepthField& want = expected[next];
     int valid_same = 0, n = 0;
     double worst = 0;
