@@ -9,7 +9,8 @@ packages=(
   libeigen3-dev libtbb-dev
   libprotobuf-dev protobuf-compiler
   libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev
-  libzmq3-dev
+  libzmq3-dev libsystemd-dev
+  python3 python3-zmq python3-protobuf python3-numpy python3-zstandard
   festival festvox-kallpc16k
   libgtest-dev libgmock-dev libbenchmark-dev
 )
