@@ -6,3 +6,6 @@ target_link_libraries(articula_drivers INTERFACE articula_core)
 
 add_library(articula_driver_sim STATIC sim/sim_frame_source.cc)
 target_link_libraries(articula_driver_sim PUBLIC articula_drivers articula_sim articula_io)
+
+add_library(articula_driver_replay STATIC replay/session_source.cc)
+target_link_libraries(articula_driver_replay PUBLIC articula_drivers articula_io Threads::Threads)

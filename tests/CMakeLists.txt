@@ -29,7 +29,8 @@ articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_trian
 articula_test(festival_test SOURCES cli/festival_test.cc LIBS articula_cli_lib)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc cli/simulate_cli_test.cc cli/background_writer_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync)
 add_dependencies(cli_test articula)
-articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc LIBS articula_driver_sim)
+articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc drivers/session_source_test.cc
+  LIBS articula_driver_sim articula_driver_replay)
 articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
   articula_driver_sim)
 articula_test(articulad_test SOURCES daemon/articulad_test.cc LIBS articula_stream_client PkgConfig::ZMQ)

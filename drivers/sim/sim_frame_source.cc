@@ -18,8 +18,16 @@ Status SimFrameSource::Next(CameraFrame* frame) {
   trigger_.sequence = frame->sequence;
   trigger_.time_ns = frame->sensor_time_ns;
   trigger_.pattern_index = frame->pattern_index;
+  trigger_taken_ = false;
   ++next_;
   return Status::Ok();
+}
+
+int SimFrameSource::TakeTriggers(TriggerEvent* out, int max) {
+  if (trigger_taken_ || max < 1) return 0;
+  out[0] = trigger_;
+  trigger_taken_ = true;
+  return 1;
 }
 
 }  // namespace articula::drivers

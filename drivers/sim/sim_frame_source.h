@@ -23,6 +23,9 @@ class SimFrameSource final : public FrameSource {
  public:
   SimFrameSource(sim::RigSimulator* simulator, const SimFrameSourceOptions& options);
   Status Next(CameraFrame* frame) override;
+  // One trigger per frame: the one that showed its pattern.
+  bool has_triggers() const override { return true; }
+  int TakeTriggers(TriggerEvent* out, int max) override;
   // The trigger that showed the last delivered frame's pattern.
   const io::TriggerEvent& last_trigger() const { return trigger_; }
   uint64_t delivered() const { return next_; }
@@ -32,6 +35,7 @@ class SimFrameSource final : public FrameSource {
   SimFrameSourceOptions options_;
   uint64_t next_ = 0;
   io::TriggerEvent trigger_;
+  bool trigger_taken_ = true;
   std::chrono::steady_clock::time_point start_;
 };
 

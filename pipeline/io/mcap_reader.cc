@@ -101,6 +101,10 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
                      what + "; " + std::to_string(result.messages) + " messages recovered";
   };
   while (true) {
+    if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+      result.cancelled = true;
+      break;
+    }
     char head[9];
     in.read(head, 9);
     const size_t h = static_cast<size_t>(in.gcount());

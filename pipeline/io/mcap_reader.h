@@ -8,6 +8,7 @@
 // complete.
 #pragma once
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -32,12 +33,16 @@ struct ReadResult {
   uint64_t file_size = 0;
   std::string profile, library;
   std::string warning;         // empty when nothing was lost
+  bool cancelled = false;      // ReadOptions::cancel ended the read
 };
 
 struct ReadOptions {
   // Skip chunks (their schemas, channels and messages) without reading them:
   // a fast pass over metadata, attachments and data-section records.
   bool skip_chunks = false;
+  // Checked before each record: when it becomes true the read ends there
+  // (Ok, result.cancelled set), e.g. a replay source being stopped.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // Fails (nothing readable) on a missing file, a file that is not MCAP, or one

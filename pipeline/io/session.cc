@@ -267,8 +267,10 @@ Expected<SessionInfo> Read(const std::string& path, SessionVisitor* visitor, con
 
 }  // namespace
 
-Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor) {
-  return Read(path, visitor, mcap::ReadOptions());
+Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor, const std::atomic<bool>* cancel) {
+  mcap::ReadOptions options;
+  options.cancel = cancel;
+  return Read(path, visitor, options);
 }
 
 Expected<SessionInfo> ReadSessionHeader(const std::string& path) {

@@ -22,6 +22,7 @@
 #include "pipeline/core/calibration.h"
 #include "pipeline/core/camera_frame.h"
 #include "pipeline/core/status.h"
+#include "pipeline/core/trigger_event.h"
 #include "pipeline/io/mcap_reader.h"
 #include "pipeline/io/mcap_writer.h"
 
@@ -41,11 +42,7 @@ struct RigDescription {
   codec::CodecOptions codec;  // projector_size equals the calibration's
 };
 
-struct TriggerEvent {
-  uint64_t sequence = 0;
-  int64_t time_ns = 0;
-  int pattern_index = 0;
-};
+using TriggerEvent = ::articula::TriggerEvent;
 
 struct AudioBlock {
   int sample_rate_hz = 0;
@@ -110,7 +107,9 @@ struct SessionInfo {
 // MCAP or cut before its header, on a known channel with the wrong schema, or
 // on a message that does not decode; a truncated file reads up to the cut,
 // with info.file.warning saying what was lost.
-Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor);
+// `cancel` (optional) ends the read early when it becomes true.
+Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor,
+                                  const std::atomic<bool>* cancel = nullptr);
 // Only the rig description and channel list, skipping every chunk (fast).
 Expected<SessionInfo> ReadSessionHeader(const std::string& path);
 
