@@ -1,17 +1,21 @@
-# articulad, the live capture-and-process daemon (issue 4). Built in steps:
-# the dataflow's parts first (lock-free rings, the frame pool), then the
-# stages, the sockets and the service around them.
-add_library(articula_daemon_core STATIC ingest.cc sync_stage.cc decode_stage.cc dataflow.cc)
+# articulad, the live capture-and-process daemon (issue 4): the dataflow's
+# parts (lock-free rings, pools, stages), the sockets, and the process.
+add_library(articula_daemon_core STATIC ingest.cc sync_stage.cc decode_stage.cc dataflow.cc mesh_stage.cc recorder.cc)
 target_include_directories(articula_daemon_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_daemon_core PUBLIC articula_core articula_drivers articula_sync articula_codec articula_triangulate
-  Threads::Threads)
+  articula_mesh articula_io Threads::Threads)
 
 # The ZeroMQ side (PkgConfig::ZMQ, found in the top CMakeLists).
-add_library(articula_daemon_net STATIC publisher.cc)
+add_library(articula_daemon_net STATIC publisher.cc control_server.cc)
 target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_io articula_proto PRIVATE PkgConfig::ZMQ)
 
 add_library(articula_daemon_config STATIC config.cc)
 target_link_libraries(articula_daemon_config PUBLIC articula_core OpenCV::core)
 
+# The daemon assembled (sources, sockets, recorder), used by main and tests.
+add_library(articula_daemon STATIC daemon.cc)
+target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_driver_sim
+  articula_driver_replay)
+
 add_executable(articulad main.cc)
-target_link_libraries(articulad PRIVATE articula_daemon_net articula_daemon_config articula_driver_sim)
+target_link_libraries(articulad PRIVATE articula_daemon)

@@ -88,11 +88,22 @@ const std::map<std::string, Field>& Fields() {
       {"sim_seconds", Number(&Config::sim_seconds)},
       {"sim_seed", Number(&Config::sim_seed)},
       {"codec", Text(&Config::codec)},
+      {"replay_path", Text(&Config::replay_path)},
+      {"replay_rate", Number(&Config::replay_rate)},
+      {"replay_loop", Flag(&Config::replay_loop)},
+      {"pattern_sync", Text(&Config::pattern_sync)},
+      {"trigger_offset_ms", Number(&Config::trigger_offset_ms)},
+      {"sync_tolerance_ms", Number(&Config::sync_tolerance_ms)},
       {"publish_endpoint", Text(&Config::publish_endpoint)},
       {"publish_hwm", Number(&Config::publish_hwm)},
       {"publish_texture", Flag(&Config::publish_texture)},
+      {"publish_mesh", Flag(&Config::publish_mesh)},
+      {"mesh_step", Number(&Config::mesh_step)},
+      {"control_endpoint", Text(&Config::control_endpoint)},
+      {"record_path", Text(&Config::record_path)},
       {"lossless", Flag(&Config::lossless)},
       {"status_interval_s", Number(&Config::status_interval_s)},
+      {"log_interval_s", Number(&Config::log_interval_s)},
   };
   return fields;
 }
@@ -100,10 +111,27 @@ const std::map<std::string, Field>& Fields() {
 // Flag name to field name.
 const std::map<std::string, std::string>& FlagNames() {
   static const std::map<std::string, std::string> flags = {
-      {"--rig-id", "rig_id"},      {"--source", "source"},          {"--seconds", "sim_seconds"},
-      {"--seed", "sim_seed"},      {"--codec", "codec"},            {"--publish", "publish_endpoint"},
-      {"--hwm", "publish_hwm"},    {"--texture", "publish_texture"}, {"--lossless", "lossless"},
+      {"--rig-id", "rig_id"},
+      {"--source", "source"},
+      {"--seconds", "sim_seconds"},
+      {"--seed", "sim_seed"},
+      {"--codec", "codec"},
+      {"--replay", "replay_path"},
+      {"--rate", "replay_rate"},
+      {"--loop", "replay_loop"},
+      {"--pattern-sync", "pattern_sync"},
+      {"--trigger-offset-ms", "trigger_offset_ms"},
+      {"--sync-tolerance-ms", "sync_tolerance_ms"},
+      {"--publish", "publish_endpoint"},
+      {"--hwm", "publish_hwm"},
+      {"--texture", "publish_texture"},
+      {"--mesh", "publish_mesh"},
+      {"--mesh-step", "mesh_step"},
+      {"--control", "control_endpoint"},
+      {"--record", "record_path"},
+      {"--lossless", "lossless"},
       {"--status-interval", "status_interval_s"},
+      {"--log-interval", "log_interval_s"},
   };
   return flags;
 }
@@ -155,13 +183,79 @@ Status ApplyFlags(const std::vector<std::string>& flags, Config* config) {
 }
 
 Status Validate(const Config& c) {
-  if (Status s = Expect(c.source == "sim", "source '" + c.source + "'", "sim (the only source so far)"); !s) return s;
+  if (Status s = Expect(c.source == "sim" || c.source == "replay", "source '" + c.source + "'", "sim or replay"); !s)
+    return s;
+  if (c.source == "replay") {
+    if (Status s = Expect(!c.replay_path.empty(), "replay_path", "a session file (.mcap) with source replay"); !s)
+      return s;
+    if (Status s = Expect(std::filesystem::is_regular_file(c.replay_path), "replay_path '" + c.replay_path + "'",
+                          "an existing session file");
+        !s)
+      return s;
+  }
+  if (Status s = Expect(c.replay_rate >= 0 && c.replay_rate <= 1000, "replay_rate",
+                        "0 (as fast as possible) or a speed-up up to 1000");
+      !s)
+    return s;
+  if (Status s = Expect(c.pattern_sync == "auto" || c.pattern_sync == "trigger" || c.pattern_sync == "timestamp" ||
+                            c.pattern_sync == "frame",
+                        "pattern_sync '" + c.pattern_sync + "'", "auto, trigger, timestamp or frame");
+      !s)
+    return s;
+  if (Status s = Expect(c.sync_tolerance_ms > 0 && c.sync_tolerance_ms < 2.5, "sync_tolerance_ms",
+                        "> 0 and under half the 5 ms frame period");
+      !s)
+    return s;
+  if (Status s = Expect(std::abs(c.trigger_offset_ms) < 100, "trigger_offset_ms", "under 100 ms either way"); !s)
+    return s;
+  if (Status s = Expect(c.mesh_step >= 1 && c.mesh_step <= 16, "mesh_step", "1..16"); !s) return s;
+  if (Status s = Expect(!c.control_endpoint.empty(), "control_endpoint", "a ZeroMQ endpoint"); !s) return s;
+  if (Status s = Expect(c.log_interval_s > 0, "log_interval_s", "> 0"); !s) return s;
+  if (Status s = Expect(!c.lossless || c.source == "replay", "lossless", "0 unless the source is replay (a live "
+                        "source cannot wait)");
+      !s)
+    return s;
   if (Status s = Expect(c.sim_seconds >= 0, "sim_seconds", ">= 0 (0: endless)"); !s) return s;
   if (Status s = Expect(c.publish_hwm >= 1, "publish_hwm", ">= 1"); !s) return s;
   if (Status s = Expect(!c.publish_endpoint.empty(), "publish_endpoint", "a ZeroMQ endpoint"); !s) return s;
   if (Status s = Expect(c.status_interval_s > 0, "status_interval_s", "> 0"); !s) return s;
   if (Status s = Expect(!c.rig_id.empty(), "rig_id", "a name"); !s) return s;
   return Status::Ok();
+}
+
+std::string FlagUsage() {
+  std::string out;
+  for (const auto& [flag, field] : FlagNames()) out += "  " + flag + " VALUE  (" + field + ")\n";
+  return out;
+}
+
+std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
+  std::vector<std::string> changed;
+  auto cmp = [&](const std::string& name, bool differs) {
+    if (differs) changed.push_back(name);
+  };
+  cmp("rig_id", a.rig_id != b.rig_id);
+  cmp("source", a.source != b.source);
+  cmp("sim_seconds", a.sim_seconds != b.sim_seconds);
+  cmp("sim_seed", a.sim_seed != b.sim_seed);
+  cmp("codec", a.codec != b.codec);
+  cmp("replay_path", a.replay_path != b.replay_path);
+  cmp("replay_rate", a.replay_rate != b.replay_rate);
+  cmp("replay_loop", a.replay_loop != b.replay_loop);
+  cmp("pattern_sync", a.pattern_sync != b.pattern_sync);
+  cmp("trigger_offset_ms", a.trigger_offset_ms != b.trigger_offset_ms);
+  cmp("sync_tolerance_ms", a.sync_tolerance_ms != b.sync_tolerance_ms);
+  cmp("publish_endpoint", a.publish_endpoint != b.publish_endpoint);
+  cmp("publish_hwm", a.publish_hwm != b.publish_hwm);
+  cmp("publish_texture", a.publish_texture != b.publish_texture);
+  cmp("publish_mesh", a.publish_mesh != b.publish_mesh);
+  cmp("mesh_step", a.mesh_step != b.mesh_step);
+  cmp("control_endpoint", a.control_endpoint != b.control_endpoint);
+  cmp("record_path", a.record_path != b.record_path);
+  cmp("lossless", a.lossless != b.lossless);
+  cmp("status_interval_s", a.status_interval_s != b.status_interval_s);
+  cmp("log_interval_s", a.log_interval_s != b.log_interval_s);
+  return changed;
 }
 
 }  // namespace articula::daemon

@@ -13,27 +13,45 @@
 namespace articula::daemon {
 
 struct Config {
-  std::string rig_id = "virtual-rig";
+  std::string rig_id = "virtual-rig";  // the sim's; a replayed session has its own
   // The frame source. "sim": the virtual rig (pipeline/sim) at its 200 Hz
-  // sensor rate, the head swaying and blinking; recorded sessions and the
-  // V4L2 camera arrive with later steps of issue 4.
+  // sensor rate, the head swaying and blinking. "replay": a recorded
+  // session (replay_path). The V4L2 camera arrives with its issue.
   std::string source = "sim";
   double sim_seconds = 0;        // 0: endless
   int sim_seed = 1;
-  std::string codec = "ps3+2";
+  std::string codec = "ps3+2";   // the sim's; a replayed session has its own
+  std::string replay_path;
+  double replay_rate = 1;        // 1: the recorded rate; 0: as fast as read (with lossless)
+  bool replay_loop = false;
+  // Where each frame's pattern index comes from: "trigger" (the projector's
+  // trigger events), "timestamp" (sequence numbers checked against sensor
+  // times), "frame" (the index the source stamps on the frame), or "auto":
+  // trigger when the source has triggers, else timestamp.
+  std::string pattern_sync = "auto";
+  double trigger_offset_ms = 0;  // frame sensor time minus its trigger's time
+  double sync_tolerance_ms = 1.25;  // a quarter of the 5 ms frame period
   std::string publish_endpoint = "tcp://127.0.0.1:5555";
   int publish_hwm = 8;           // messages queued per subscriber before ZeroMQ drops for it
   bool publish_texture = false;
+  bool publish_mesh = true;
+  int mesh_step = 4;             // mesh on every 4th pixel and row: 160x120 vertices
+  std::string control_endpoint = "tcp://127.0.0.1:5556";
+  std::string record_path;       // non-empty: record from the start to this file
   bool lossless = false;         // every group processed, the source waiting (replay only)
-  double status_interval_s = 5;  // how often a status line goes to the log
+  double status_interval_s = 1;  // the status topic and systemd's STATUS this often
+  double log_interval_s = 10;    // a status line to the log this often
 };
 
 // The file's fields over the defaults. Errors name the file and the field.
 Expected<Config> ReadConfig(const std::string& path);
-// Flags over a config: --source, --seconds, --seed, --codec, --publish,
-// --hwm, --texture, --lossless, --rig-id. Errors name the flag.
+// Flags over a config (FlagUsage() lists them). Errors name the flag.
 Status ApplyFlags(const std::vector<std::string>& flags, Config* config);
 // Checks the values. Errors name the field and what was expected.
 Status Validate(const Config& config);
+// "--flag VALUE  (field)" lines for --help.
+std::string FlagUsage();
+// The fields whose values differ (for SIGHUP: what changed).
+std::vector<std::string> ChangedFields(const Config& a, const Config& b);
 
 }  // namespace articula::daemon

@@ -30,6 +30,8 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
                                                      const DataflowOptions& options) {
   if (options.frame_slots < 1 || options.sync_ring < 1 || options.decode_ring < 1 || options.depth_slots < 1)
     return Status::Error("dataflow: frame_slots, sync_ring, decode_ring and depth_slots must be at least 1");
+  if (options.trigger_ring < 1 || options.record_slots < 1)
+    return Status::Error("dataflow: trigger_ring and record_slots must be at least 1");
   std::unique_ptr<Dataflow> d(new Dataflow());
   d->options_ = options;
   auto c = codec::CreateCodec(codec);
@@ -43,15 +45,20 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
   d->triangulator_ = std::make_unique<Triangulator>(std::move(*t));
   d->sink_ = std::move(sink);
   d->frames_ = std::make_unique<FramePool>(options.frame_slots, calibration.camera_size);
+  d->source_ = source;
+  d->record_tap_ = std::make_unique<RecordTap>(options.record_slots, calibration.camera_size);
+  d->triggers_ = std::make_unique<SpscRing<TriggerEvent>>(static_cast<size_t>(options.trigger_ring));
   d->to_sync_ = std::make_unique<SpscRing<int>>(options.sync_ring);
   d->to_decode_ = std::make_unique<SpscRing<SlotGroup>>(options.decode_ring);
   d->back_to_sync_ = std::make_unique<SpscRing<SlotGroup>>(2 * d->to_decode_->capacity());
   d->depths_ = std::make_unique<DepthPool>(options.depth_slots, [](DepthItem&) {});
   d->to_output_ = std::make_unique<SpscRing<int>>(options.depth_slots);
   d->ingest_ = std::make_unique<Ingest>(source, d->frames_.get(), d->to_sync_.get(),
-                                        IngestOptions{.lossless = options.lossless, .stamp_arrival = true});
+                                        IngestOptions{.lossless = options.lossless, .stamp_arrival = true},
+                                        d->triggers_.get(), d->record_tap_.get());
   d->sync_ = std::make_unique<SyncStage>(d->codec_->PatternCount(), d->frames_.get(), d->to_sync_.get(),
-                                         d->to_decode_.get(), d->back_to_sync_.get(), options.lossless);
+                                         d->to_decode_.get(), d->back_to_sync_.get(), options.lossless,
+                                         d->triggers_.get());
   d->decode_ = std::make_unique<DecodeStage>(d->codec_.get(), d->triangulator_.get(), d->frames_.get(),
                                              d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
                                              d->to_output_.get(), options.lossless);
@@ -130,6 +137,8 @@ DataflowStatus Dataflow::status() const {
   s.frames = i.frames.load();
   s.frames_dropped_no_slot = i.dropped_no_slot.load();
   s.frames_dropped_queue_full = i.dropped_queue_full.load();
+  s.triggers = i.triggers.load();
+  s.triggers_dropped = i.triggers_dropped.load();
   const SyncCounters& y = sync_->counters();
   s.groups = y.groups.load();
   s.groups_broken = y.groups_broken.load();

@@ -35,6 +35,8 @@ struct DataflowOptions {
   int decode_ring = 2;     // complete groups waiting for decode (newest wins beyond)
   int depth_slots = 4;     // depth fields decoded and not yet out
   bool lossless = false;   // replay as fast as possible, every group processed
+  int trigger_ring = 256;  // trigger events waiting for sync
+  int record_slots = 128;  // frames copied for a recording, not yet on disk (640 ms at 200 Hz)
 };
 
 // The time of one 3D frame through the pipeline, host monotonic clock.
@@ -50,6 +52,7 @@ using DepthSink = std::function<void(const DepthItem& item, const OutputTiming& 
 
 struct DataflowStatus {
   uint64_t frames = 0, frames_dropped_no_slot = 0, frames_dropped_queue_full = 0;
+  uint64_t triggers = 0, triggers_dropped = 0;
   uint64_t groups = 0, groups_broken = 0, groups_dropped_behind = 0, sequence_gaps = 0;
   uint64_t decoded = 0, decode_skipped_behind = 0, decode_dropped_no_output = 0, decode_failed = 0;
   uint64_t out = 0;
@@ -69,11 +72,16 @@ class Dataflow {
   void Start();
   // From any thread: capture stops after its current frame; what is in
   // flight still goes out.
-  void Stop() { ingest_->Stop(); }
+  void Stop() {
+    ingest_->Stop();
+    source_->Interrupt();
+  }
   // Until the source ends (or Stop) and everything in flight is out; the
   // source's final status (its end, or its failure).
   Status Wait();
   DataflowStatus status() const;
+  // Where a Recorder takes frames from (the ingest boundary).
+  RecordTap* record_tap() { return record_tap_.get(); }
 
  private:
   Dataflow() = default;
@@ -85,6 +93,9 @@ class Dataflow {
   std::unique_ptr<Triangulator> triangulator_;
   DepthSink sink_;
   std::unique_ptr<FramePool> frames_;
+  drivers::FrameSource* source_ = nullptr;
+  std::unique_ptr<RecordTap> record_tap_;
+  std::unique_ptr<SpscRing<TriggerEvent>> triggers_;
   std::unique_ptr<SpscRing<int>> to_sync_;
   std::unique_ptr<SpscRing<SlotGroup>> to_decode_, back_to_sync_;
   std::unique_ptr<DepthPool> depths_;

@@ -5,8 +5,27 @@
 
 namespace articula::daemon {
 
-Ingest::Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, const IngestOptions& options)
-    : source_(source), pool_(pool), out_(out), options_(options) {}
+Ingest::Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, const IngestOptions& options,
+               SpscRing<TriggerEvent>* triggers, RecordTap* record)
+    : source_(source), pool_(pool), out_(out), triggers_(triggers), record_(record), options_(options) {}
+
+void Ingest::TakeTriggers() {
+  TriggerEvent t[16];
+  for (int n = source_->TakeTriggers(t, 16); n > 0; n = source_->TakeTriggers(t, 16)) {
+    counters_.triggers.fetch_add(static_cast<uint64_t>(n), std::memory_order_relaxed);
+    for (int i = 0; i < n; ++i) {
+      if (record_) record_->OfferTrigger(t[i]);
+      if (!triggers_) continue;
+      bool passed = triggers_->TryPush(t[i]);
+      while (options_.lossless && !passed && !stop_.load(std::memory_order_relaxed)) {
+        std::this_thread::yield();
+        passed = triggers_->TryPush(t[i]);
+      }
+      if (!passed) counters_.triggers_dropped.fetch_add(1, std::memory_order_relaxed);
+    }
+    if (n < 16) break;
+  }
+}
 
 Status Ingest::Run() {
   int& held = held_;
@@ -18,11 +37,17 @@ Status Ingest::Run() {
       held = pool_->TryAcquire();
     }
     CameraFrame* target = held >= 0 ? &pool_->frame(held) : &scratch_;
-    if (Status s = source_->Next(target); !s) return s;
+    if (Status s = source_->Next(target); !s) {
+      // Stop() interrupts a source blocked in Next: that is no failure.
+      return stop_.load(std::memory_order_relaxed) ? Status::Ok() : s;
+    }
     if (options_.stamp_arrival)
       target->host_time_ns =
           std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
     counters_.frames.fetch_add(1, std::memory_order_relaxed);
+    // Triggers first: sync may need a frame's trigger to place it.
+    TakeTriggers();
+    if (record_) record_->OfferFrame(*target, options_.lossless, stop_);
     if (held < 0) {
       counters_.dropped_no_slot.fetch_add(1, std::memory_order_relaxed);
       continue;

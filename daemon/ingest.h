@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "daemon/frame_pool.h"
+#include "daemon/record_tap.h"
 #include "daemon/spsc_ring.h"
 #include "drivers/frame_source.h"
 
@@ -20,6 +21,8 @@ struct IngestCounters {
   std::atomic<uint64_t> passed{0};              // handed to sync
   std::atomic<uint64_t> dropped_no_slot{0};     // the pool was empty
   std::atomic<uint64_t> dropped_queue_full{0};  // sync's ring was full
+  std::atomic<uint64_t> triggers{0};            // trigger events from the source
+  std::atomic<uint64_t> triggers_dropped{0};    // sync's trigger ring was full
 };
 
 struct IngestOptions {
@@ -35,8 +38,11 @@ struct IngestOptions {
 class Ingest {
  public:
   // The stage takes slots from `pool` (it is the pool's acquiring thread)
-  // and pushes them to `out` (it is the ring's producer).
-  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, const IngestOptions& options = {});
+  // and pushes them to `out` (it is the ring's producer), and the source's
+  // trigger events to `triggers` (optional). With a `record` tap, every
+  // frame and trigger read is offered to it first.
+  Ingest(drivers::FrameSource* source, FramePool* pool, SpscRing<int>* out, const IngestOptions& options = {},
+         SpscRing<TriggerEvent>* triggers = nullptr, RecordTap* record = nullptr);
 
   // The capture loop, on the calling thread: until the source ends or fails
   // (its status is returned) or Stop() is called (Ok).
@@ -50,9 +56,12 @@ class Ingest {
   int held_slot() const { return held_; }
 
  private:
+  void TakeTriggers();
   drivers::FrameSource* source_;
   FramePool* pool_;
   SpscRing<int>* out_;
+  SpscRing<TriggerEvent>* triggers_;
+  RecordTap* record_;
   CameraFrame scratch_;  // where frames that find no slot are read, then dropped
   IngestOptions options_;
   // A slot this thread holds but has not handed on (only the releasing

@@ -1,30 +1,28 @@
-// articulad: the capture-and-process daemon. This step runs the dataflow on
-// the virtual rig and publishes depth fields; see daemon/config.h.
+// articulad: the capture-and-process daemon (daemon/daemon.h), as a
+// process: config and flags, signals, and the main loop.
 //
-//   articulad [--config FILE] [--check-config] [flags]
+//   articulad [--config FILE] [--check-config] [flags]   (--help lists them)
 //
 // Logs to stderr, one line per event, "articulad: " first (journald adds
-// the time). SIGTERM or SIGINT: capture stops, what is in flight goes out,
-// exit 0. Exit 2: a bad config or flag, or a socket that cannot be bound.
+// the time). SIGTERM or SIGINT: capture stops, what is in flight goes out, a
+// recording is closed, exit 0. SIGHUP: the config file is read again and
+// its reloadable fields applied (Daemon::Reload). Exit 2: a bad config or
+// flag, a source that cannot be opened or a socket that cannot be bound.
+// Exit 1: the source failed, or publishing failed.
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "daemon/config.h"
-#include "daemon/dataflow.h"
-#include "daemon/publisher.h"
-#include "drivers/sim/sim_frame_source.h"
-#include "pipeline/sim/performance.h"
-#include "pipeline/sim/rig_simulator.h"
+#include "daemon/daemon.h"
 
 namespace {
 
-std::atomic<int> g_signal{0};
-void OnSignal(int s) { g_signal = s; }
+std::atomic<int> g_stop{0}, g_reload{0};
+void OnStop(int s) { g_stop = s; }
+void OnReload(int) { g_reload = 1; }
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "articulad: %s\n", message.c_str());
@@ -45,100 +43,60 @@ int main(int argc, char** argv) {
     } else if (a == "--check-config") {
       check_only = true;
     } else if (a == "--help" || a == "-h") {
-      std::printf("usage: articulad [--config FILE] [--check-config] [--source sim] [--seconds S] [--seed N]\n"
-                  "                 [--codec NAME] [--publish ENDPOINT] [--hwm N] [--texture 0|1] [--lossless 0|1]\n"
-                  "                 [--rig-id NAME] [--status-interval S]\n");
+      std::printf("usage: articulad [--config FILE] [--check-config] [flags]\n"
+                  "flags override the config file's fields (deploy/articulad.yaml documents them):\n%s",
+                  daemon::FlagUsage().c_str());
       return 0;
     } else {
       flags.push_back(a);
     }
   }
-  daemon::Config config;
-  if (!config_path.empty()) {
-    auto c = daemon::ReadConfig(config_path);
-    if (!c) return Fail(c.message());
-    config = *c;
-  }
-  if (Status s = daemon::ApplyFlags(flags, &config); !s) return Fail(s.message());
-  if (Status s = daemon::Validate(config); !s) return Fail("config: " + s.message());
+  const auto load = [&]() -> Expected<daemon::Config> {
+    daemon::Config config;
+    if (!config_path.empty()) {
+      auto c = daemon::ReadConfig(config_path);
+      if (!c) return c.status();
+      config = *c;
+    }
+    if (Status s = daemon::ApplyFlags(flags, &config); !s) return s;
+    if (Status s = daemon::Validate(config); !s) return Status::Error("config: " + s.message());
+    return config;
+  };
+  auto config = load();
+  if (!config) return Fail(config.message());
 
-  // The virtual rig: the head sways and blinks (no speech yet).
-  const sim::Performance performance(std::nullopt, sim::HeadMotionOptions(), static_cast<uint64_t>(config.sim_seed));
-  sim::RigSimulatorOptions rig_options;
-  rig_options.codec.name = config.codec;
-  rig_options.seed = static_cast<uint64_t>(config.sim_seed);
-  auto rig = sim::RigSimulator::Create(rig_options, &performance);
-  if (!rig) return Fail("config: " + rig.message());
+  // Creating the daemon checks everything a run needs short of running:
+  // the source opens, the sockets bind.
+  auto created = daemon::Daemon::Create(*config);
+  if (!created) return Fail(created.message());
+  daemon::Daemon& d = **created;
   if (check_only) {
     std::printf("articulad: config is valid\n");
     return 0;
   }
-  const uint64_t frames = config.sim_seconds > 0
-                              ? static_cast<uint64_t>(config.sim_seconds * rig_options.frame_rate_hz)
-                              : UINT64_MAX;
-  drivers::SimFrameSource source(rig->get(), {frames, !config.lossless});
-
-  daemon::PublisherOptions publish;
-  publish.endpoint = config.publish_endpoint;
-  publish.send_hwm = config.publish_hwm;
-  publish.texture = config.publish_texture;
-  publish.rig_id = config.rig_id;
-  auto publisher = daemon::Publisher::Create(publish, (*rig)->calibration());
-  if (!publisher) return Fail(publisher.message());
-
-  daemon::DataflowOptions flow_options;
-  flow_options.lossless = config.lossless;
-  const int n = (*rig)->pattern_count();
-  std::atomic<uint64_t> publish_errors{0};
-  auto flow = daemon::Dataflow::Create(
-      (*rig)->calibration(), (*rig)->codec(), &source,
-      [&](const daemon::DepthItem& item, const daemon::OutputTiming&) {
-        if (Status s = (*publisher)->PublishDepth(item, item.first_sequence / static_cast<uint64_t>(n)); !s) {
-          if (publish_errors.fetch_add(1) == 0) std::fprintf(stderr, "articulad: %s\n", s.message().c_str());
-        }
-      },
-      flow_options);
-  if (!flow) return Fail(flow.message());
-
-  std::signal(SIGTERM, OnSignal);
-  std::signal(SIGINT, OnSignal);
-  std::fprintf(stderr, "articulad: publishing depth on %s; source %s (%s, %d patterns)\n",
-               (*publisher)->endpoint().c_str(), config.source.c_str(), config.codec.c_str(), n);
-  (*flow)->Start();
-  std::atomic<bool> done{false};
-  Status end = Status::Ok();
-  std::thread waiter([&] {
-    end = (*flow)->Wait();
-    done = true;
-  });
-  auto next_status = std::chrono::steady_clock::now();
-  bool stopping = false;
-  while (!done.load()) {
-    if (g_signal.load() != 0 && !stopping) {
-      std::fprintf(stderr, "articulad: signal %d: stopping\n", g_signal.load());
-      (*flow)->Stop();
-      stopping = true;
+  std::signal(SIGTERM, OnStop);
+  std::signal(SIGINT, OnStop);
+  std::signal(SIGHUP, OnReload);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::fprintf(stderr, "articulad: publishing on %s, control on %s; source %s\n", d.publish_endpoint().c_str(),
+               d.control_endpoint().c_str(), config->source == "sim" ? "sim" : config->replay_path.c_str());
+  d.Start();
+  while (!d.finished() && g_stop.load() == 0) {
+    d.Tick(20);
+    if (g_reload.exchange(0) != 0) {
+      auto fresh = load();
+      if (!fresh) {
+        std::fprintf(stderr, "articulad: reload refused, keeping the running config: %s\n", fresh.message().c_str());
+      } else {
+        d.Reload(*fresh);
+      }
     }
-    if (std::chrono::steady_clock::now() >= next_status) {
-      const daemon::DataflowStatus s = (*flow)->status();
-      std::fprintf(stderr,
-                   "articulad: status: %llu frames, %llu 3D frames out; dropped %llu frames (no slot), %llu (queue), "
-                   "%llu groups broken, %llu behind; latency p50 %.1f ms p99 %.1f ms\n",
-                   static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.out),
-                   static_cast<unsigned long long>(s.frames_dropped_no_slot),
-                   static_cast<unsigned long long>(s.frames_dropped_queue_full),
-                   static_cast<unsigned long long>(s.groups_broken),
-                   static_cast<unsigned long long>(s.groups_dropped_behind + s.decode_skipped_behind), s.latency_p50_ms,
-                   s.latency_p99_ms);
-      next_status += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-          std::chrono::duration<double>(config.status_interval_s));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  waiter.join();
-  const daemon::DataflowStatus s = (*flow)->status();
-  std::fprintf(stderr, "articulad: stopped: %llu frames, %llu 3D frames published%s%s\n",
-               static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>((*publisher)->published()),
-               stopping ? "" : "; the source ended: ", stopping ? "" : end.message().c_str());
-  return publish_errors.load() == 0 ? 0 : 1;
+  if (g_stop.load() != 0) std::fprintf(stderr, "articulad: signal %d: stopping\n", g_stop.load());
+  const Status end = d.Shutdown();
+  const daemon::DataflowStatus s = d.flow_status();
+  std::fprintf(stderr, "articulad: stopped: %llu frames, %llu 3D frames out%s%s\n",
+               static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.out),
+               g_stop.load() != 0 ? "" : "; the source ended: ", g_stop.load() != 0 ? "" : end.message().c_str());
+  return d.publish_errors() == 0 ? 0 : 1;
 }

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstring>
 
 #include <zmq.h>
 
@@ -12,6 +13,13 @@ namespace articula::daemon {
 namespace {
 
 constexpr char kDepthTopic[] = "depth";
+constexpr char kMeshTopic[] = "mesh";
+constexpr char kStatusTopic[] = "status";
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 std::string ZmqError() { return zmq_strerror(zmq_errno()); }
 
@@ -22,6 +30,8 @@ Expected<std::unique_ptr<Publisher>> Publisher::Create(const PublisherOptions& o
   if (!(options.z_unit_mm > 0)) return Status::Error("publisher: z_unit_mm must be positive");
   std::unique_ptr<Publisher> p(new Publisher());
   p->options_ = options;
+  p->texture_ = options.texture;
+  p->mesh_ = options.mesh;
   const cv::Matx33d& k = calibration.camera_matrix;
   p->encoding_ = {calibration.camera_size.width, calibration.camera_size.height, options.z_unit_mm,
                   k(0, 0), k(1, 1), k(0, 2), k(1, 2)};
@@ -54,19 +64,19 @@ Status Publisher::Send(const void* data, size_t size, bool more) {
 }
 
 Status Publisher::PublishDepth(const DepthItem& item, uint64_t frame_index) {
+  if (!streaming_.load()) return Status::Ok();
   if (Status s = encoder_.EncodeDepth(item.depth, encoding_, &depth_payload_); !s) return s;
-  const bool texture = options_.texture && !item.depth.texture.empty();
+  const bool texture = texture_.load() && !item.depth.texture.empty();
   if (texture)
     if (Status s = encoder_.EncodeTexture(item.depth.texture, &texture_payload_); !s) return s;
   proto::DepthFieldHeader h;
   h.set_schema_version(1);
   h.set_rig_id(options_.rig_id);
-  h.set_publish_sequence(sequence_);
+  h.set_publish_sequence(depth_sequence_.load());
   h.set_frame_index(frame_index);
   h.set_first_sequence(item.first_sequence);
   h.set_last_frame_arrival_ns(item.last_host_time_ns);
-  h.set_published_ns(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+  h.set_published_ns(NowNs());
   h.set_width(static_cast<uint32_t>(encoding_.width));
   h.set_height(static_cast<uint32_t>(encoding_.height));
   h.set_z_unit_mm(encoding_.z_unit_mm);
@@ -77,12 +87,55 @@ Status Publisher::PublishDepth(const DepthItem& item, uint64_t frame_index) {
   h.set_depth_bytes(depth_payload_.size());
   h.set_texture_bytes(texture ? texture_payload_.size() : 0);
   h.SerializeToString(&header_bytes_);
+  std::lock_guard<std::mutex> lock(mu_);
   if (Status s = Send(kDepthTopic, sizeof kDepthTopic - 1, true); !s) return s;
   if (Status s = Send(header_bytes_.data(), header_bytes_.size(), true); !s) return s;
   if (Status s = Send(depth_payload_.data(), depth_payload_.size(), texture); !s) return s;
   if (texture)
     if (Status s = Send(texture_payload_.data(), texture_payload_.size(), false); !s) return s;
-  ++sequence_;
+  ++depth_sequence_;
+  return Status::Ok();
+}
+
+Status Publisher::PublishMesh(const Mesh& mesh, const DepthItem& item, uint64_t frame_index, int step) {
+  if (!streaming_.load() || !mesh_.load()) return Status::Ok();
+  faces_.resize(3 * static_cast<size_t>(mesh.FaceCount()));
+  std::memcpy(faces_.data(), mesh.faces.data(), faces_.size() * sizeof(uint32_t));  // indices are >= 0
+  const size_t vertex_bytes = mesh.vertices_mm.size() * sizeof(Eigen::Vector3f);
+  const size_t grey_bytes = options_.mesh_grey ? mesh.grey.size() : 0;
+  proto::MeshHeader h;
+  h.set_schema_version(1);
+  h.set_rig_id(options_.rig_id);
+  h.set_publish_sequence(mesh_sequence_.load());
+  h.set_frame_index(frame_index);
+  h.set_first_sequence(item.first_sequence);
+  h.set_last_frame_arrival_ns(item.last_host_time_ns);
+  h.set_published_ns(NowNs());
+  h.set_step(static_cast<uint32_t>(step));
+  h.set_vertex_count(static_cast<uint32_t>(mesh.VertexCount()));
+  h.set_face_count(static_cast<uint32_t>(mesh.FaceCount()));
+  h.set_vertex_bytes(vertex_bytes);
+  h.set_grey_bytes(grey_bytes);
+  h.set_face_bytes(faces_.size() * sizeof(uint32_t));
+  h.SerializeToString(&mesh_header_bytes_);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (Status s = Send(kMeshTopic, sizeof kMeshTopic - 1, true); !s) return s;
+  if (Status s = Send(mesh_header_bytes_.data(), mesh_header_bytes_.size(), true); !s) return s;
+  if (Status s = Send(mesh.vertices_mm.data(), vertex_bytes, true); !s) return s;
+  if (grey_bytes > 0)
+    if (Status s = Send(mesh.grey.data(), grey_bytes, true); !s) return s;
+  if (Status s = Send(faces_.data(), faces_.size() * sizeof(uint32_t), false); !s) return s;
+  ++mesh_sequence_;
+  return Status::Ok();
+}
+
+Status Publisher::PublishStatus(proto::DaemonStatus* status) {
+  std::lock_guard<std::mutex> lock(mu_);
+  status->set_publish_sequence(status_sequence_.load());
+  status->SerializeToString(&status_bytes_);
+  if (Status s = Send(kStatusTopic, sizeof kStatusTopic - 1, true); !s) return s;
+  if (Status s = Send(status_bytes_.data(), status_bytes_.size(), false); !s) return s;
+  ++status_sequence_;
   return Status::Ok();
 }
 

@@ -1,21 +1,32 @@
-// articulad's PUB socket (ZeroMQ): depth fields on topic "depth", each a
-// multipart message [topic, DepthFieldHeader (proto/articula/stream.proto),
-// depth payload, texture payload if enabled] in the wire form of
-// pipeline/io/depth_encoding.h. Sends never block: a PUB socket drops a
-// message for a subscriber whose queue (send_hwm messages) is full, so a
-// slow or dead subscriber never slows the pipeline, and it sees the gap in
-// publish_sequence.
+// articulad's PUB socket (ZeroMQ), three topics of multipart messages
+// (proto/articula/stream.proto, docs/FORMATS.md):
+//   depth   [topic, DepthFieldHeader, depth payload, texture payload if
+//           enabled], the wire form of pipeline/io/depth_encoding.h;
+//   mesh    [topic, MeshHeader, vertices, grey if enabled, faces];
+//   status  [topic, DaemonStatus].
+// Sends never block: a PUB socket drops a message for a subscriber whose
+// queue (send_hwm messages) is full, so a slow or dead subscriber never
+// slows the pipeline, and it sees the gap in publish_sequence (per topic).
+// Depth and mesh come from the output thread, status from the main thread:
+// the socket is behind a mutex that only those two take.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include "daemon/decode_stage.h"
 #include "pipeline/core/calibration.h"
+#include "pipeline/core/mesh.h"
 #include "pipeline/core/status.h"
 #include "pipeline/io/depth_encoding.h"
+
+namespace articula::proto {
+class DaemonStatus;
+}
 
 namespace articula::daemon {
 
@@ -23,6 +34,8 @@ struct PublisherOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";  // any ZeroMQ endpoint; port "*" picks a free one
   int send_hwm = 8;            // messages queued per subscriber before ZeroMQ drops for it
   bool texture = false;        // send the grey texture with each depth field
+  bool mesh = true;            // publish the mesh topic
+  bool mesh_grey = true;       // with a grey value per vertex
   std::string rig_id;
   double z_unit_mm = 0.02;
 };
@@ -37,23 +50,38 @@ class Publisher {
 
   // The endpoint bound (with a "*" port resolved).
   const std::string& endpoint() const { return endpoint_; }
-  // Encodes and sends one depth field (3D frame `frame_index`).
+  // Encodes and sends one depth field (3D frame `frame_index`). Nothing is
+  // sent (Ok) while streaming is off.
   Status PublishDepth(const DepthItem& item, uint64_t frame_index);
-  uint64_t published() const { return sequence_; }
+  // Its mesh, built on every `step`-th pixel.
+  Status PublishMesh(const Mesh& mesh, const DepthItem& item, uint64_t frame_index, int step);
+  // Sets the status's publish_sequence and sends it (whether streaming or not).
+  Status PublishStatus(proto::DaemonStatus* status);
+
+  void set_streaming(bool on) { streaming_.store(on); }
+  void set_texture(bool on) { texture_.store(on); }
+  void set_mesh(bool on) { mesh_.store(on); }
+  bool mesh_enabled() const { return mesh_.load(); }
+  bool streaming() const { return streaming_.load(); }
+  uint64_t published() const { return depth_sequence_.load(); }
+  uint64_t meshes_published() const { return mesh_sequence_.load(); }
 
  private:
   Publisher() = default;
-  Status Send(const void* data, size_t size, bool more);
+  Status Send(const void* data, size_t size, bool more);  // with mu_ held
 
   PublisherOptions options_;
   io::DepthEncoding encoding_;
   io::DepthEncoder encoder_;
   std::vector<uint8_t> depth_payload_, texture_payload_;
-  std::string header_bytes_;
+  std::string header_bytes_, mesh_header_bytes_, status_bytes_;
+  std::vector<uint32_t> faces_;  // the mesh's faces as uint32 (Eigen stores int)
+  std::mutex mu_;                // the socket
   void* context_ = nullptr;
   void* socket_ = nullptr;
   std::string endpoint_;
-  uint64_t sequence_ = 0;
+  std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0};
+  std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true};
 };
 
 }  // namespace articula::daemon

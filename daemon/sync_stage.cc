@@ -15,13 +15,14 @@ int CheckedPatternCount(int n) {
 }  // namespace
 
 SyncStage::SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out,
-                     SpscRing<SlotGroup>* done, bool lossless)
+                     SpscRing<SlotGroup>* done, bool lossless, SpscRing<TriggerEvent>* triggers)
     : pattern_count_(CheckedPatternCount(pattern_count)),
       pool_(pool),
       in_(in),
       out_(out),
       done_(done),
       lossless_(lossless),
+      triggers_(triggers),
       tracker_(pattern_count) {}
 
 void SyncStage::Free(const int* slots, int count) {
@@ -30,6 +31,8 @@ void SyncStage::Free(const int* slots, int count) {
 
 bool SyncStage::Step() {
   bool worked = false;
+  TriggerEvent trigger;
+  while (triggers_ && triggers_->TryPop(&trigger)) worked = true;
   SlotGroup finished;
   while (done_->TryPop(&finished)) {
     Free(finished.slots.data(), finished.count);

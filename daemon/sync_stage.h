@@ -13,6 +13,7 @@
 
 #include "daemon/frame_pool.h"
 #include "daemon/spsc_ring.h"
+#include "pipeline/core/trigger_event.h"
 #include "pipeline/sync/group_tracker.h"
 
 namespace articula::daemon {
@@ -44,7 +45,7 @@ class SyncStage {
   // Lossless: rather than drop a complete group decode has no room for, it
   // leaves frames waiting in `in` until there is room.
   SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done,
-            bool lossless = false);
+            bool lossless = false, SpscRing<TriggerEvent>* triggers = nullptr);
 
   // One pass over what is waiting; false when there was nothing to do (the
   // stage's thread then idles briefly).
@@ -65,6 +66,7 @@ class SyncStage {
   SpscRing<SlotGroup>* out_;
   SpscRing<SlotGroup>* done_;
   bool lossless_;
+  SpscRing<TriggerEvent>* triggers_;
   sync::GroupTracker tracker_;
   SlotGroup partial_;
   SyncCounters counters_;

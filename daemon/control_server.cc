@@ -1,0 +1,91 @@
+#include "daemon/control_server.h"
+
+#include <cerrno>
+#include <vector>
+
+#include <zmq.h>
+
+namespace articula::daemon {
+
+namespace {
+std::string ZmqError() { return zmq_strerror(zmq_errno()); }
+}  // namespace
+
+Expected<std::unique_ptr<ControlServer>> ControlServer::Create(const std::string& endpoint) {
+  std::unique_ptr<ControlServer> c(new ControlServer());
+  c->context_ = zmq_ctx_new();
+  if (!c->context_) return Status::Error("control: zmq_ctx_new: " + ZmqError());
+  c->socket_ = zmq_socket(c->context_, ZMQ_REP);
+  if (!c->socket_) return Status::Error("control: zmq_socket: " + ZmqError());
+  const int linger = 0;
+  const int64_t max_size = 64 * 1024;
+  zmq_setsockopt(c->socket_, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_setsockopt(c->socket_, ZMQ_MAXMSGSIZE, &max_size, sizeof max_size);
+  if (zmq_bind(c->socket_, endpoint.c_str()) != 0)
+    return Status::Error("control: cannot bind " + endpoint + ": " + ZmqError());
+  char bound[256] = {0};
+  size_t size = sizeof bound;
+  zmq_getsockopt(c->socket_, ZMQ_LAST_ENDPOINT, bound, &size);
+  c->endpoint_ = bound;
+  return c;
+}
+
+ControlServer::~ControlServer() {
+  if (socket_) zmq_close(socket_);
+  if (context_) zmq_ctx_term(context_);
+}
+
+int ControlServer::Serve(int timeout_ms, const Handler& handler) {
+  zmq_pollitem_t item{socket_, 0, ZMQ_POLLIN, 0};
+  if (zmq_poll(&item, 1, timeout_ms) <= 0) return 0;
+  int answered = 0;
+  while (AnswerOne(handler)) ++answered;
+  return answered;
+}
+
+bool ControlServer::AnswerOne(const Handler& handler) {
+  // The whole request, every part of it.
+  std::vector<std::string> parts;
+  for (;;) {
+    zmq_msg_t msg;
+    zmq_msg_init(&msg);
+    if (zmq_msg_recv(&msg, socket_, ZMQ_DONTWAIT) < 0) {
+      zmq_msg_close(&msg);
+      if (parts.empty()) return false;
+      break;  // cannot happen: parts of a message arrive together
+    }
+    parts.emplace_back(static_cast<const char*>(zmq_msg_data(&msg)), zmq_msg_size(&msg));
+    const bool more = zmq_msg_more(&msg) != 0;
+    zmq_msg_close(&msg);
+    if (!more) break;
+  }
+  proto::ControlRequest request;
+  proto::ControlReply reply;
+  if (parts.size() != 1) {
+    reply.set_error("control: expected a request of one part (an articula.proto.ControlRequest), got " +
+                    std::to_string(parts.size()) + " parts");
+  } else if (!request.ParseFromString(parts[0])) {
+    reply.set_error("control: the request (" + std::to_string(parts[0].size()) +
+                    " bytes) is not an articula.proto.ControlRequest");
+  } else if (request.request_case() == proto::ControlRequest::REQUEST_NOT_SET) {
+    reply.set_error(
+        "control: the request sets none of status, streaming, record_start, record_stop, schemas (unknown to this "
+        "daemon, or empty)");
+  }
+  if (!reply.error().empty()) {
+    ++malformed_;
+    reply.set_ok(false);
+    proto::ControlRequest status_only;
+    status_only.mutable_status();
+    proto::ControlReply with_status;
+    handler(status_only, &with_status);  // the reply still carries the status
+    *reply.mutable_status() = with_status.status();
+  } else {
+    handler(request, &reply);
+  }
+  const std::string bytes = reply.SerializeAsString();
+  zmq_send(socket_, bytes.data(), bytes.size(), 0);
+  return true;
+}
+
+}  // namespace articula::daemon

@@ -1,0 +1,45 @@
+// articulad's control socket: a ZeroMQ REP socket (default
+// tcp://127.0.0.1:5556) taking one ControlRequest (proto/articula/
+// control.proto) per message and sending one ControlReply. What does not
+// parse as a request (several parts, bad bytes, no request set) gets a
+// reply with ok = false and an error saying what was expected; the handler
+// sees only well-formed requests. Requests over 64 KiB are refused by
+// ZeroMQ itself (the peer is disconnected). Used from one thread only (the
+// daemon's main thread), between its other duties.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "articula/control.pb.h"
+#include "pipeline/core/status.h"
+
+namespace articula::daemon {
+
+class ControlServer {
+ public:
+  using Handler = std::function<void(const proto::ControlRequest& request, proto::ControlReply* reply)>;
+
+  // Binds; the error names the endpoint and ZeroMQ's reason.
+  static Expected<std::unique_ptr<ControlServer>> Create(const std::string& endpoint);
+  ~ControlServer();
+  ControlServer(const ControlServer&) = delete;
+  ControlServer& operator=(const ControlServer&) = delete;
+
+  const std::string& endpoint() const { return endpoint_; }
+  // Waits up to timeout_ms for a request and answers it (and any others
+  // already waiting). Returns the number answered.
+  int Serve(int timeout_ms, const Handler& handler);
+  uint64_t malformed() const { return malformed_; }
+
+ private:
+  ControlServer() = default;
+  bool AnswerOne(const Handler& handler);  // false when nothing was waiting
+  void* context_ = nullptr;
+  void* socket_ = nullptr;
+  std::string endpoint_;
+  uint64_t malformed_ = 0;
+};
+
+}  // namespace articula::daemon

@@ -1,0 +1,279 @@
+#include "daemon/daemon.h"
+
+#include <cstdio>
+
+#include "drivers/replay/session_source.h"
+#include "drivers/sim/sim_frame_source.h"
+#include "pipeline/io/proto_schema.h"
+#include "pipeline/sim/performance.h"
+#include "pipeline/sim/rig_simulator.h"
+
+namespace articula::daemon {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Clock::duration Seconds(double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); }
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
+  if (Status s = Validate(config); !s) return Status::Error("config: " + s.message());
+  std::unique_ptr<Daemon> d(new Daemon());
+  d->config_ = config;
+  if (config.source == "sim") {
+    // The virtual rig: the head sways and blinks (no speech).
+    d->performance_ = std::make_unique<sim::Performance>(std::nullopt, sim::HeadMotionOptions(),
+                                                         static_cast<uint64_t>(config.sim_seed));
+    sim::RigSimulatorOptions rig_options;
+    rig_options.codec.name = config.codec;
+    rig_options.seed = static_cast<uint64_t>(config.sim_seed);
+    auto rig = sim::RigSimulator::Create(rig_options, d->performance_.get());
+    if (!rig) return Status::Error("config: " + rig.message());
+    d->simulator_ = std::move(*rig);
+    const uint64_t frames = config.sim_seconds > 0
+                                ? static_cast<uint64_t>(config.sim_seconds * rig_options.frame_rate_hz)
+                                : UINT64_MAX;
+    d->source_ = std::make_unique<drivers::SimFrameSource>(d->simulator_.get(),
+                                                           drivers::SimFrameSourceOptions{frames, !config.lossless});
+    d->rig_.rig_id = config.rig_id;
+    d->rig_.calibration = d->simulator_->calibration();
+    d->rig_.codec = d->simulator_->codec();
+    d->source_name_ = "sim";
+  } else {
+    drivers::SessionSourceOptions o;
+    o.rate = config.lossless ? 0 : config.replay_rate;
+    o.loop = config.replay_loop;
+    auto s = drivers::SessionSource::Open(config.replay_path, o);
+    if (!s) return Status::Error("replay_path: " + s.message());
+    d->rig_ = (*s)->rig();
+    d->source_ = std::move(*s);
+    d->source_name_ = config.replay_path;
+  }
+
+  PublisherOptions publish;
+  publish.endpoint = config.publish_endpoint;
+  publish.send_hwm = config.publish_hwm;
+  publish.texture = config.publish_texture;
+  publish.mesh = config.publish_mesh;
+  publish.rig_id = d->rig_.rig_id;
+  auto publisher = Publisher::Create(publish, d->rig_.calibration);
+  if (!publisher) return publisher.status();
+  d->publisher_ = std::move(*publisher);
+  auto control = ControlServer::Create(config.control_endpoint);
+  if (!control) return control.status();
+  d->control_ = std::move(*control);
+
+  MeshStageOptions mesh_options;
+  mesh_options.step = config.mesh_step;
+  std::string error;
+  if (!mesh_options.IsValid(&error)) return Status::Error("config: " + error);
+  d->mesh_ = std::make_unique<MeshStage>(mesh_options);
+
+  DataflowOptions flow_options;
+  flow_options.lossless = config.lossless;
+  Daemon* self = d.get();
+  auto flow = Dataflow::Create(
+      d->rig_.calibration, d->rig_.codec, d->source_.get(),
+      [self](const DepthItem& item, const OutputTiming&) {
+        const uint64_t index = item.first_sequence / static_cast<uint64_t>(self->pattern_count_);
+        Status s = self->publisher_->PublishDepth(item, index);
+        if (s && self->publisher_->mesh_enabled() && self->publisher_->streaming())
+          s = self->publisher_->PublishMesh(self->mesh_->Build(item.depth), item, index, self->mesh_->step());
+        if (!s && self->publish_errors_.fetch_add(1) == 0) self->Log(s.message());
+      },
+      flow_options);
+  if (!flow) return flow.status();
+  d->flow_ = std::move(*flow);
+  d->pattern_count_ = codec::CreateCodec(d->rig_.codec).value()->PatternCount();
+  d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_);
+  if (!config.record_path.empty())
+    if (Status s = d->recorder_->Start(config.record_path); !s) return Status::Error("record_path: " + s.message());
+  return d;
+}
+
+Daemon::~Daemon() {
+  if (waiter_.joinable()) (void)Shutdown();
+}
+
+void Daemon::Start() {
+  started_ = rate_time_ = Clock::now();
+  next_status_ = started_ + Seconds(config_.status_interval_s);
+  next_log_ = started_ + Seconds(config_.log_interval_s);
+  flow_->Start();
+  waiter_ = std::thread([this] {
+    end_ = flow_->Wait();
+    finished_ = true;
+  });
+}
+
+void Daemon::Log(const std::string& line) { std::fprintf(stderr, "articulad: %s\n", line.c_str()); }
+
+void Daemon::Tick(int timeout_ms) {
+  control_->Serve(timeout_ms, [this](const proto::ControlRequest& q, proto::ControlReply* r) { Handle(q, r); });
+  const auto now = Clock::now();
+  if (now >= next_status_) {
+    const DataflowStatus s = flow_->status();
+    const double dt = std::chrono::duration<double>(now - rate_time_).count();
+    if (dt > 0) {
+      camera_fps_ = static_cast<double>(s.frames - rate_frames_) / dt;
+      output_fps_ = static_cast<double>(s.out - rate_out_) / dt;
+    }
+    rate_time_ = now;
+    rate_frames_ = s.frames;
+    rate_out_ = s.out;
+    proto::DaemonStatus status = Report();
+    if (Status e = publisher_->PublishStatus(&status); !e && publish_errors_.fetch_add(1) == 0)
+      Log(e.message());
+    next_status_ = now + Seconds(config_.status_interval_s);
+  }
+  if (now >= next_log_) {
+    Log("status: " + StatusLine());
+    next_log_ = now + Seconds(config_.log_interval_s);
+  }
+}
+
+Status Daemon::Shutdown() {
+  if (!waiter_.joinable()) return end_;
+  flow_->Stop();
+  waiter_.join();
+  if (recorder_->status().active) {
+    auto r = recorder_->Stop();
+    if (r) {
+      Log("recording closed: " + r->path + ", " + std::to_string(r->frames) + " frames, " +
+          std::to_string(r->triggers) + " triggers, " + std::to_string(r->dropped) + " dropped");
+    } else {
+      Log(r.message());
+    }
+  }
+  return end_;
+}
+
+void Daemon::Reload(const Config& fresh) {
+  for (const std::string& field : ChangedFields(config_, fresh)) {
+    if (field == "status_interval_s") {
+      config_.status_interval_s = fresh.status_interval_s;
+    } else if (field == "log_interval_s") {
+      config_.log_interval_s = fresh.log_interval_s;
+    } else if (field == "publish_texture") {
+      config_.publish_texture = fresh.publish_texture;
+      publisher_->set_texture(fresh.publish_texture);
+    } else if (field == "publish_mesh") {
+      config_.publish_mesh = fresh.publish_mesh;
+      publisher_->set_mesh(fresh.publish_mesh);
+    } else {
+      Log("reload: " + field + " changed; it takes effect at the next restart");
+      continue;
+    }
+    Log("reload: " + field + " updated");
+  }
+}
+
+std::string Daemon::StatusLine() {
+  const DataflowStatus s = flow_->status();
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "%.1f frames/s in, %.1f 3D frames/s out; %llu frames, %llu 3D frames; dropped %llu frames (behind), "
+                "%llu groups broken, %llu groups behind; latency p50 %.1f ms p99 %.1f ms%s",
+                camera_fps_, output_fps_, static_cast<unsigned long long>(s.frames),
+                static_cast<unsigned long long>(s.out),
+                static_cast<unsigned long long>(s.frames_dropped_no_slot + s.frames_dropped_queue_full),
+                static_cast<unsigned long long>(s.groups_broken),
+                static_cast<unsigned long long>(s.groups_dropped_behind + s.decode_skipped_behind +
+                                                s.decode_dropped_no_output),
+                s.latency_p50_ms, s.latency_p99_ms, recorder_->status().active ? "; recording" : "");
+  return line;
+}
+
+proto::DaemonStatus Daemon::Report() {
+  const DataflowStatus s = flow_->status();
+  proto::DaemonStatus p;
+  p.set_schema_version(1);
+  p.set_rig_id(rig_.rig_id);
+  p.set_time_ns(NowNs());
+  p.set_uptime_s(std::chrono::duration<double>(Clock::now() - started_).count());
+  p.set_source(source_name_);
+  p.set_streaming(publisher_->streaming());
+  p.set_frames(s.frames);
+  p.set_frames_dropped_no_slot(s.frames_dropped_no_slot);
+  p.set_frames_dropped_queue_full(s.frames_dropped_queue_full);
+  p.set_triggers(s.triggers);
+  p.set_triggers_dropped(s.triggers_dropped);
+  p.set_groups(s.groups);
+  p.set_groups_broken(s.groups_broken);
+  p.set_groups_dropped_behind(s.groups_dropped_behind);
+  p.set_sequence_gaps(s.sequence_gaps);
+  p.set_decoded(s.decoded);
+  p.set_decode_skipped_behind(s.decode_skipped_behind);
+  p.set_decode_dropped_no_output(s.decode_dropped_no_output);
+  p.set_decode_failed(s.decode_failed);
+  p.set_frames_out(s.out);
+  p.set_depth_published(publisher_->published());
+  p.set_mesh_published(publisher_->meshes_published());
+  p.set_camera_fps(camera_fps_);
+  p.set_output_fps(output_fps_);
+  p.set_sync_queue(static_cast<uint32_t>(s.sync_queue));
+  p.set_decode_queue(static_cast<uint32_t>(s.decode_queue));
+  p.set_output_queue(static_cast<uint32_t>(s.output_queue));
+  p.set_latency_p50_ms(s.latency_p50_ms);
+  p.set_latency_p99_ms(s.latency_p99_ms);
+  p.set_latency_max_ms(s.latency_max_ms);
+  const RecordingStatus r = recorder_->status();
+  p.set_recording(r.active);
+  p.set_recording_path(r.path);
+  p.set_recorded_frames(r.frames);
+  p.set_recording_dropped(r.dropped);
+  p.set_recording_error(r.error);
+  return p;
+}
+
+void Daemon::Handle(const proto::ControlRequest& request, proto::ControlReply* reply) {
+  reply->set_ok(true);
+  switch (request.request_case()) {
+    case proto::ControlRequest::kStatus:
+      break;
+    case proto::ControlRequest::kStreaming:
+      publisher_->set_streaming(request.streaming().enabled());
+      Log(std::string("control: streaming ") + (request.streaming().enabled() ? "on" : "off"));
+      break;
+    case proto::ControlRequest::kRecordStart:
+      if (Status s = recorder_->Start(request.record_start().path()); !s) {
+        reply->set_ok(false);
+        reply->set_error(s.message());
+        Log("control: " + s.message());
+      } else {
+        Log("control: recording to " + request.record_start().path());
+      }
+      break;
+    case proto::ControlRequest::kRecordStop: {
+      auto r = recorder_->Stop();
+      if (!r) {
+        reply->set_ok(false);
+        reply->set_error(r.message());
+        break;
+      }
+      proto::RecordingSummary* sum = reply->mutable_recording();
+      sum->set_path(r->path);
+      sum->set_frames(r->frames);
+      sum->set_triggers(r->triggers);
+      sum->set_dropped(r->dropped);
+      Log("control: recording closed: " + r->path + ", " + std::to_string(r->frames) + " frames");
+      break;
+    }
+    case proto::ControlRequest::kSchemas:
+      reply->set_schemas(io::FileDescriptorSetOf(proto::ControlRequest::descriptor()));
+      break;
+    case proto::ControlRequest::REQUEST_NOT_SET:
+      reply->set_ok(false);
+      reply->set_error("control: no request set");
+      break;
+  }
+  *reply->mutable_status() = Report();
+}
+
+}  // namespace articula::daemon

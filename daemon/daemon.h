@@ -1,0 +1,91 @@
+// articulad assembled: the frame source the config names (the virtual rig
+// or a replayed session), the dataflow over it, the mesh stage and the PUB
+// socket on its output thread, the recorder at the ingest boundary, the
+// control socket and the status. The process (main.cc) owns signals and
+// systemd; this class owns everything else, so tests can run it in-process.
+//
+// Threads: the dataflow's three, the recorder's, the replay reader's; the
+// caller's thread runs Tick (control requests, status, log lines).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "articula/control.pb.h"
+#include "daemon/config.h"
+#include "daemon/control_server.h"
+#include "daemon/dataflow.h"
+#include "daemon/mesh_stage.h"
+#include "daemon/publisher.h"
+#include "daemon/recorder.h"
+#include "drivers/frame_source.h"
+#include "pipeline/io/session.h"
+
+namespace articula::sim {
+class Performance;
+class RigSimulator;
+}  // namespace articula::sim
+
+namespace articula::daemon {
+
+class Daemon {
+ public:
+  // Opens the source, binds both sockets, starts a recording if the config
+  // names one. Errors name the field, file or endpoint at fault.
+  static Expected<std::unique_ptr<Daemon>> Create(const Config& config);
+  ~Daemon();
+
+  void Start();
+  // Serves control requests for up to timeout_ms, then publishes the status
+  // and writes a log line when they are due.
+  void Tick(int timeout_ms);
+  // The source ended and everything in flight is out.
+  bool finished() const { return finished_.load(); }
+  // Stops capture, lets what is in flight out, closes a recording. The
+  // source's final status (Ok when stopped, its end otherwise).
+  Status Shutdown();
+  // SIGHUP: the reloadable fields (status_interval_s, log_interval_s,
+  // publish_texture, publish_mesh) take the new values; for any other field
+  // that changed, a log line says a restart is needed.
+  void Reload(const Config& fresh);
+
+  proto::DaemonStatus Report();
+  // For systemd: "N fps in, M 3D fps out, drops ..." (STATUS=).
+  std::string StatusLine();
+  const DataflowStatus flow_status() const { return flow_->status(); }
+  const std::string& publish_endpoint() const { return publisher_->endpoint(); }
+  const std::string& control_endpoint() const { return control_->endpoint(); }
+  uint64_t publish_errors() const { return publish_errors_.load(); }
+
+ private:
+  Daemon() = default;
+  void Handle(const proto::ControlRequest& request, proto::ControlReply* reply);
+  void Log(const std::string& line);
+
+  Config config_;
+  std::string source_name_;
+  io::RigDescription rig_;
+  std::unique_ptr<sim::Performance> performance_;
+  std::unique_ptr<sim::RigSimulator> simulator_;
+  std::unique_ptr<drivers::FrameSource> source_;
+  std::unique_ptr<Publisher> publisher_;
+  std::unique_ptr<ControlServer> control_;
+  std::unique_ptr<MeshStage> mesh_;
+  std::unique_ptr<Dataflow> flow_;
+  std::unique_ptr<Recorder> recorder_;
+  int pattern_count_ = 5;
+  std::atomic<uint64_t> publish_errors_{0};
+  std::atomic<bool> finished_{false};
+  std::thread waiter_;
+  Status end_ = Status::Ok();
+  std::chrono::steady_clock::time_point started_, next_status_, next_log_;
+  // Rates over the last status interval.
+  std::chrono::steady_clock::time_point rate_time_;
+  uint64_t rate_frames_ = 0, rate_out_ = 0;
+  double camera_fps_ = 0, output_fps_ = 0;
+};
+
+}  // namespace articula::daemon

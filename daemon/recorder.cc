@@ -1,0 +1,109 @@
+#include "daemon/recorder.h"
+
+#include <chrono>
+
+namespace articula::daemon {
+
+Recorder::Recorder(RecordTap* tap, io::RigDescription rig) : tap_(tap), rig_(std::move(rig)) {
+  thread_ = std::thread([this] { Run(); });
+}
+
+Recorder::~Recorder() {
+  if (status().active) (void)Stop();
+  quit_ = true;
+  thread_.join();
+}
+
+Status Recorder::Start(const std::string& path) {
+  if (path.empty()) return Status::Error("record: a file path is needed");
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (status_.active) return Status::Error("record: already recording to " + status_.path);
+  }
+  auto w = io::SessionWriter::Create(path, rig_);
+  if (!w) return Status::Error("record: cannot write " + path + ": " + w.message());
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    writer_ = std::move(*w);
+    status_ = RecordingStatus();
+    status_.active = true;
+    status_.path = path;
+    base_dropped_ = tap_->dropped();
+  }
+  tap_->SetActive(true);
+  return Status::Ok();
+}
+
+Expected<RecordingStatus> Recorder::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!status_.active)
+      return Status::Error(status_.error.empty() ? "record: not recording"
+                                                 : "record: not recording (the last recording ended: " +
+                                                       status_.error + ")");
+  }
+  tap_->SetActive(false);
+  // Everything the capture thread took is in the ring now; wait for the
+  // recorder thread to write it.
+  const uint64_t taken = tap_->pushed();
+  while (handled_.load() < taken) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::lock_guard<std::mutex> lock(mu_);
+  status_.active = false;
+  status_.dropped = tap_->dropped() - base_dropped_;
+  if (writer_) {
+    Status closed = writer_->Close();
+    writer_.reset();
+    if (!closed) {
+      status_.error = "record: closing " + status_.path + ": " + closed.message();
+      return Status::Error(status_.error);
+    }
+  }
+  if (!status_.error.empty()) return Status::Error(status_.error);
+  return status_;
+}
+
+RecordingStatus Recorder::status() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  RecordingStatus s = status_;
+  if (s.active) s.dropped = tap_->dropped() - base_dropped_;
+  return s;
+}
+
+void Recorder::Fail(const std::string& error) {
+  status_.error = error;
+  status_.active = false;
+  status_.dropped = tap_->dropped() - base_dropped_;
+  tap_->SetActive(false);
+  if (writer_) (void)writer_->Close();  // what was written stays readable
+  writer_.reset();
+}
+
+void Recorder::Run() {
+  RecordItem item;
+  while (!quit_.load()) {
+    if (!tap_->TryPop(&item)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      continue;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (writer_) {
+        if (item.slot >= 0) {
+          if (Status s = writer_->WriteFrame(tap_->frame(item.slot)); !s) {
+            Fail("record: writing " + status_.path + ": " + s.message());
+          } else {
+            ++status_.frames;
+          }
+        } else if (Status s = writer_->WriteTrigger(item.trigger); !s) {
+          Fail("record: writing " + status_.path + ": " + s.message());
+        } else {
+          ++status_.triggers;
+        }
+      }
+    }
+    if (item.slot >= 0) tap_->Release(item.slot);
+    handled_.fetch_add(1);
+  }
+}
+
+}  // namespace articula::daemon
