@@ -13,5 +13,12 @@ target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_i
 add_library(articula_daemon_config STATIC config.cc)
 target_link_libraries(articula_daemon_config PUBLIC articula_core OpenCV::core)
 
+# Running under systemd: readiness, status and watchdog over sd_notify
+# (PkgConfig::SYSTEMD, found in the top CMakeLists), and the liveness test
+# that decides when the watchdog is pinged.
+add_library(articula_daemon_service STATIC service_notify.cc liveness.cc)
+target_include_directories(articula_daemon_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(articula_daemon_service PUBLIC articula_core PRIVATE PkgConfig::SYSTEMD)
+
 add_executable(articulad main.cc)
 target_link_libraries(articulad PRIVATE articula_daemon_net articula_daemon_config articula_driver_sim)

@@ -36,3 +36,15 @@ articula_test(articulad_test SOURCES daemon/articulad_test.cc LIBS articula_stre
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_test articulad articula)
+articula_test(service_test SOURCES daemon/service_notify_test.cc daemon/liveness_test.cc LIBS articula_daemon_service)
+
+# The deploy files (deploy/): shell checks run by ctest, not GoogleTest; exit
+# 77 is a skip (the tool they need is missing). docs/SERVICE.md, "Tests".
+set(_deploy ${PROJECT_SOURCE_DIR}/deploy)
+set(_checks ${CMAKE_CURRENT_SOURCE_DIR}/deploy)
+add_test(NAME deploy.unit_verify COMMAND ${_checks}/check_unit.sh verify ${_deploy}/articulad.service)
+add_test(NAME deploy.unit_security COMMAND ${_checks}/check_unit.sh security ${_deploy}/articulad.service)
+add_test(NAME deploy.udev_rules COMMAND ${_checks}/check_udev_rules.sh ${_deploy}/99-articula.rules)
+add_test(NAME deploy.install_service COMMAND ${_checks}/install_service_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy.unit_verify deploy.unit_security deploy.udev_rules deploy.install_service
+  PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
