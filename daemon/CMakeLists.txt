@@ -17,5 +17,12 @@ add_library(articula_daemon STATIC daemon.cc)
 target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_driver_sim
   articula_driver_replay)
 
+# Running under systemd: readiness, status and watchdog over sd_notify
+# (PkgConfig::SYSTEMD, found in the top CMakeLists), and the liveness test
+# that decides when the watchdog is pinged.
+add_library(articula_daemon_service STATIC service_notify.cc liveness.cc)
+target_include_directories(articula_daemon_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(articula_daemon_service PUBLIC articula_core PRIVATE PkgConfig::SYSTEMD)
+
 add_executable(articulad main.cc)
-target_link_libraries(articulad PRIVATE articula_daemon)
+target_link_libraries(articulad PRIVATE articula_daemon articula_daemon_service)

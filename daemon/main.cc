@@ -9,7 +9,14 @@
 // its reloadable fields applied (Daemon::Reload). Exit 2: a bad config or
 // flag, a source that cannot be opened or a socket that cannot be bound.
 // Exit 1: the source failed, or publishing failed.
+//
+// Under systemd (Type=notify, deploy/articulad.service): READY=1 once the
+// sockets are bound and the source is open and running, STATUS= with the
+// rates and drops every status interval, WATCHDOG=1 only while the
+// pipeline is alive (LivenessWatch: camera frames and 3D frames advancing),
+// RELOADING=1 around SIGHUP, STOPPING=1 on the way out.
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -17,6 +24,8 @@
 
 #include "daemon/config.h"
 #include "daemon/daemon.h"
+#include "daemon/liveness.h"
+#include "daemon/service_notify.h"
 
 namespace {
 
@@ -80,19 +89,52 @@ int main(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);
   std::fprintf(stderr, "articulad: publishing on %s, control on %s; source %s\n", d.publish_endpoint().c_str(),
                d.control_endpoint().c_str(), config->source == "sim" ? "sim" : config->replay_path.c_str());
+  daemon::ServiceNotifier systemd;
+  const auto notify = [](const Status& s) {
+    static bool reported = false;
+    if (!s && !reported) {
+      reported = true;
+      std::fprintf(stderr, "articulad: systemd notification failed: %s\n", s.message().c_str());
+    }
+  };
   d.Start();
+  notify(systemd.Ready(d.StatusLine()));
+  using Clock = std::chrono::steady_clock;
+  daemon::LivenessWatch liveness;
+  const auto ping_every = systemd.watchdog_interval() / 4;
+  auto next_ping = Clock::now(), next_systemd_status = Clock::now() + std::chrono::seconds(1);
+  bool healthy = true;
   while (!d.finished() && g_stop.load() == 0) {
     d.Tick(20);
+    const auto now = Clock::now();
+    const daemon::DataflowStatus flow = d.flow_status();
+    liveness.Update({flow.frames, flow.out, !d.finished()}, now);
+    const bool alive = liveness.Healthy(now);
+    if (alive != healthy) {
+      std::fprintf(stderr, "articulad: pipeline %s\n", alive ? "alive again" : ("stalled: " + liveness.reason()).c_str());
+      healthy = alive;
+    }
+    if (alive && ping_every.count() > 0 && now >= next_ping) {
+      notify(systemd.Watchdog());
+      next_ping = now + ping_every;
+    }
+    if (systemd.enabled() && now >= next_systemd_status) {
+      notify(systemd.Status(d.StatusLine()));
+      next_systemd_status = now + std::chrono::seconds(1);
+    }
     if (g_reload.exchange(0) != 0) {
+      notify(systemd.Reloading());
       auto fresh = load();
       if (!fresh) {
         std::fprintf(stderr, "articulad: reload refused, keeping the running config: %s\n", fresh.message().c_str());
       } else {
         d.Reload(*fresh);
       }
+      notify(systemd.Ready(d.StatusLine()));
     }
   }
   if (g_stop.load() != 0) std::fprintf(stderr, "articulad: signal %d: stopping\n", g_stop.load());
+  notify(systemd.Stopping());
   const Status end = d.Shutdown();
   const daemon::DataflowStatus s = d.flow_status();
   std::fprintf(stderr, "articulad: stopped: %llu frames, %llu 3D frames out%s%s\n",
