@@ -100,6 +100,7 @@ const std::map<std::string, Field>& Fields() {
       {"publish_mesh", Flag(&Config::publish_mesh)},
       {"mesh_step", Number(&Config::mesh_step)},
       {"control_endpoint", Text(&Config::control_endpoint)},
+      {"wait_subscribers", Number(&Config::wait_subscribers)},
       {"record_path", Text(&Config::record_path)},
       {"lossless", Flag(&Config::lossless)},
       {"status_interval_s", Number(&Config::status_interval_s)},
@@ -128,6 +129,7 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--mesh", "publish_mesh"},
       {"--mesh-step", "mesh_step"},
       {"--control", "control_endpoint"},
+      {"--wait-subscribers", "wait_subscribers"},
       {"--record", "record_path"},
       {"--lossless", "lossless"},
       {"--status-interval", "status_interval_s"},
@@ -210,6 +212,7 @@ Status Validate(const Config& c) {
     return s;
   if (Status s = Expect(c.mesh_step >= 1 && c.mesh_step <= 16, "mesh_step", "1..16"); !s) return s;
   if (Status s = Expect(!c.control_endpoint.empty(), "control_endpoint", "a ZeroMQ endpoint"); !s) return s;
+  if (Status s = Expect(c.wait_subscribers >= 0, "wait_subscribers", ">= 0"); !s) return s;
   if (Status s = Expect(c.log_interval_s > 0, "log_interval_s", "> 0"); !s) return s;
   if (Status s = Expect(!c.lossless || c.source == "replay", "lossless", "0 unless the source is replay (a live "
                         "source cannot wait)");
@@ -251,6 +254,7 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("publish_mesh", a.publish_mesh != b.publish_mesh);
   cmp("mesh_step", a.mesh_step != b.mesh_step);
   cmp("control_endpoint", a.control_endpoint != b.control_endpoint);
+  cmp("wait_subscribers", a.wait_subscribers != b.wait_subscribers);
   cmp("record_path", a.record_path != b.record_path);
   cmp("lossless", a.lossless != b.lossless);
   cmp("status_interval_s", a.status_interval_s != b.status_interval_s);

@@ -37,6 +37,10 @@ struct Config {
   bool publish_mesh = true;
   int mesh_step = 4;             // mesh on every 4th pixel and row: 160x120 vertices
   std::string control_endpoint = "tcp://127.0.0.1:5556";
+  // Start the source only once this many subscriptions to the depth or
+  // mesh topic have arrived (0: at once). With lossless replay, every 3D
+  // frame then reaches them (a PUB socket sends nothing to no one).
+  int wait_subscribers = 0;
   std::string record_path;       // non-empty: record from the start to this file
   bool lossless = false;         // every group processed, the source waiting (replay only)
   double status_interval_s = 1;  // the status topic and systemd's STATUS this often

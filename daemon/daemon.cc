@@ -77,6 +77,19 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
 
   DataflowOptions flow_options;
   flow_options.lossless = config.lossless;
+  using Mode = sync::PatternAssignerOptions::Mode;
+  if (config.pattern_sync == "auto") {
+    flow_options.patterns.mode = d->source_->has_triggers() ? Mode::kTrigger : Mode::kTimestamp;
+  } else {
+    auto mode = sync::ParsePatternSource(config.pattern_sync);
+    if (!mode) return Status::Error("config: pattern_sync: " + mode.message());
+    flow_options.patterns.mode = *mode;
+  }
+  if (flow_options.patterns.mode == Mode::kTrigger && !d->source_->has_triggers())
+    return Status::Error("config: pattern_sync is trigger but the source (" + d->source_name_ + ") has no triggers");
+  flow_options.patterns.trigger_offset_ns = static_cast<int64_t>(config.trigger_offset_ms * 1e6);
+  flow_options.patterns.tolerance_ns = static_cast<int64_t>(config.sync_tolerance_ms * 1e6);
+  d->pattern_sync_ = sync::PatternSourceName(flow_options.patterns.mode);
   Daemon* self = d.get();
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
@@ -105,6 +118,17 @@ void Daemon::Start() {
   started_ = rate_time_ = Clock::now();
   next_status_ = started_ + Seconds(config_.status_interval_s);
   next_log_ = started_ + Seconds(config_.log_interval_s);
+  if (config_.wait_subscribers > 0) {
+    waiting_ = true;
+    Log("waiting for " + std::to_string(config_.wait_subscribers) + " subscriber(s) before starting the source");
+    return;
+  }
+  StartFlow();
+}
+
+void Daemon::StartFlow() {
+  waiting_ = false;
+  flow_started_ = true;
   flow_->Start();
   waiter_ = std::thread([this] {
     end_ = flow_->Wait();
@@ -116,6 +140,11 @@ void Daemon::Log(const std::string& line) { std::fprintf(stderr, "articulad: %s\
 
 void Daemon::Tick(int timeout_ms) {
   control_->Serve(timeout_ms, [this](const proto::ControlRequest& q, proto::ControlReply* r) { Handle(q, r); });
+  const int subscribers = publisher_->PollSubscriptions();
+  if (waiting_ && subscribers >= config_.wait_subscribers) {
+    Log(std::to_string(subscribers) + " subscriber(s) in: starting the source");
+    StartFlow();
+  }
   const auto now = Clock::now();
   if (now >= next_status_) {
     const DataflowStatus s = flow_->status();
@@ -139,7 +168,10 @@ void Daemon::Tick(int timeout_ms) {
 }
 
 Status Daemon::Shutdown() {
-  if (!waiter_.joinable()) return end_;
+  if (!waiter_.joinable()) {
+    if (recorder_->status().active) (void)recorder_->Stop();
+    return end_;
+  }
   flow_->Stop();
   waiter_.join();
   if (recorder_->status().active) {
@@ -199,6 +231,7 @@ proto::DaemonStatus Daemon::Report() {
   p.set_uptime_s(std::chrono::duration<double>(Clock::now() - started_).count());
   p.set_source(source_name_);
   p.set_streaming(publisher_->streaming());
+  p.set_pattern_sync(pattern_sync_);
   p.set_frames(s.frames);
   p.set_frames_dropped_no_slot(s.frames_dropped_no_slot);
   p.set_frames_dropped_queue_full(s.frames_dropped_queue_full);
@@ -208,6 +241,10 @@ proto::DaemonStatus Daemon::Report() {
   p.set_groups_broken(s.groups_broken);
   p.set_groups_dropped_behind(s.groups_dropped_behind);
   p.set_sequence_gaps(s.sequence_gaps);
+  p.set_frames_without_pattern(s.frames_without_pattern);
+  p.set_trigger_glitches(s.trigger_glitches);
+  p.set_duplicate_triggers(s.duplicate_triggers);
+  p.set_timestamp_jumps(s.timestamp_jumps);
   p.set_decoded(s.decoded);
   p.set_decode_skipped_behind(s.decode_skipped_behind);
   p.set_decode_dropped_no_output(s.decode_dropped_no_output);

@@ -38,7 +38,10 @@ class Daemon {
   static Expected<std::unique_ptr<Daemon>> Create(const Config& config);
   ~Daemon();
 
+  // Starts the source and the dataflow, or, with wait_subscribers, has
+  // Tick start them once that many subscriptions arrived.
   void Start();
+  bool running() const { return flow_started_; }
   // Serves control requests for up to timeout_ms, then publishes the status
   // and writes a log line when they are due.
   void Tick(int timeout_ms);
@@ -64,9 +67,11 @@ class Daemon {
   Daemon() = default;
   void Handle(const proto::ControlRequest& request, proto::ControlReply* reply);
   void Log(const std::string& line);
+  void StartFlow();
+  bool flow_started_ = false, waiting_ = false;
 
   Config config_;
-  std::string source_name_;
+  std::string source_name_, pattern_sync_;
   io::RigDescription rig_;
   std::unique_ptr<sim::Performance> performance_;
   std::unique_ptr<sim::RigSimulator> simulator_;

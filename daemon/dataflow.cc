@@ -56,9 +56,14 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
   d->ingest_ = std::make_unique<Ingest>(source, d->frames_.get(), d->to_sync_.get(),
                                         IngestOptions{.lossless = options.lossless, .stamp_arrival = true},
                                         d->triggers_.get(), d->record_tap_.get());
-  d->sync_ = std::make_unique<SyncStage>(d->codec_->PatternCount(), d->frames_.get(), d->to_sync_.get(),
-                                         d->to_decode_.get(), d->back_to_sync_.get(), options.lossless,
-                                         d->triggers_.get());
+  sync::PatternAssignerOptions patterns = options.patterns;
+  patterns.pattern_count = d->codec_->PatternCount();
+  std::string error;
+  if (!patterns.IsValid(&error)) return Status::Error("dataflow: pattern sync: " + error);
+  if (options.max_wait_frames < 0) return Status::Error("dataflow: max_wait_frames must be >= 0");
+  d->sync_ = std::make_unique<SyncStage>(patterns, d->frames_.get(), d->to_sync_.get(), d->to_decode_.get(),
+                                         d->back_to_sync_.get(), options.lossless, d->triggers_.get(),
+                                         options.max_wait_frames);
   d->decode_ = std::make_unique<DecodeStage>(d->codec_.get(), d->triangulator_.get(), d->frames_.get(),
                                              d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
                                              d->to_output_.get(), options.lossless);
@@ -90,7 +95,10 @@ void Dataflow::Process() {
     if (worked) continue;
     // Done once capture has ended and nothing it sent is left: frames for
     // sync, and groups for decode.
-    if (captured_.load() && to_sync_->size() == 0 && to_decode_->size() == 0) break;
+    if (captured_.load() && to_sync_->size() == 0) {
+      if (sync_->Flush()) continue;  // a frame that waited for its trigger
+      if (to_decode_->size() == 0) break;
+    }
     std::this_thread::sleep_for(kIdle);
   }
   sync_->Finish();
@@ -144,6 +152,10 @@ DataflowStatus Dataflow::status() const {
   s.groups_broken = y.groups_broken.load();
   s.groups_dropped_behind = y.groups_dropped_behind.load();
   s.sequence_gaps = y.sequence_gaps.load();
+  s.frames_without_pattern = y.frames_without_pattern.load();
+  s.trigger_glitches = y.trigger_glitches.load();
+  s.duplicate_triggers = y.duplicate_triggers.load();
+  s.timestamp_jumps = y.timestamp_jumps.load();
   const DecodeCounters& d = decode_->counters();
   s.decoded = d.groups.load();
   s.decode_skipped_behind = d.skipped_behind.load();

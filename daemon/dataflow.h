@@ -36,6 +36,9 @@ struct DataflowOptions {
   int depth_slots = 4;     // depth fields decoded and not yet out
   bool lossless = false;   // replay as fast as possible, every group processed
   int trigger_ring = 256;  // trigger events waiting for sync
+  // Where pattern indices come from; pattern_count is set from the codec.
+  sync::PatternAssignerOptions patterns;
+  int max_wait_frames = 2;  // a frame waits for its trigger until this many newer frames are queued
   int record_slots = 128;  // frames copied for a recording, not yet on disk (640 ms at 200 Hz)
 };
 
@@ -54,6 +57,7 @@ struct DataflowStatus {
   uint64_t frames = 0, frames_dropped_no_slot = 0, frames_dropped_queue_full = 0;
   uint64_t triggers = 0, triggers_dropped = 0;
   uint64_t groups = 0, groups_broken = 0, groups_dropped_behind = 0, sequence_gaps = 0;
+  uint64_t frames_without_pattern = 0, trigger_glitches = 0, duplicate_triggers = 0, timestamp_jumps = 0;
   uint64_t decoded = 0, decode_skipped_behind = 0, decode_dropped_no_output = 0, decode_failed = 0;
   uint64_t out = 0;
   size_t sync_queue = 0, decode_queue = 0, output_queue = 0;

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     d.Tick(20);
     const auto now = Clock::now();
     const daemon::DataflowStatus flow = d.flow_status();
-    liveness.Update({flow.frames, flow.out, !d.finished()}, now);
+    liveness.Update({flow.frames, flow.out, d.running() && !d.finished()}, now);
     const bool alive = liveness.Healthy(now);
     if (alive != healthy) {
       std::fprintf(stderr, "articulad: pipeline %s\n", alive ? "alive again" : ("stalled: " + liveness.reason()).c_str());

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <algorithm>
 #include <cstring>
 
 #include <zmq.h>
@@ -37,9 +38,10 @@ Expected<std::unique_ptr<Publisher>> Publisher::Create(const PublisherOptions& o
                   k(0, 0), k(1, 1), k(0, 2), k(1, 2)};
   p->context_ = zmq_ctx_new();
   if (!p->context_) return Status::Error("publisher: zmq_ctx_new: " + ZmqError());
-  p->socket_ = zmq_socket(p->context_, ZMQ_PUB);
+  p->socket_ = zmq_socket(p->context_, ZMQ_XPUB);
   if (!p->socket_) return Status::Error("publisher: zmq_socket: " + ZmqError());
-  const int hwm = options.send_hwm, linger = 0;
+  const int hwm = options.send_hwm, linger = 0, verbose = 1;
+  zmq_setsockopt(p->socket_, ZMQ_XPUB_VERBOSE, &verbose, sizeof verbose);  // every subscriber's, not only the first
   zmq_setsockopt(p->socket_, ZMQ_SNDHWM, &hwm, sizeof hwm);
   zmq_setsockopt(p->socket_, ZMQ_LINGER, &linger, sizeof linger);
   if (zmq_bind(p->socket_, options.endpoint.c_str()) != 0)
@@ -127,6 +129,22 @@ Status Publisher::PublishMesh(const Mesh& mesh, const DepthItem& item, uint64_t 
   if (Status s = Send(faces_.data(), faces_.size() * sizeof(uint32_t), false); !s) return s;
   ++mesh_sequence_;
   return Status::Ok();
+}
+
+int Publisher::PollSubscriptions() {
+  std::lock_guard<std::mutex> lock(mu_);
+  char buf[64];
+  for (;;) {
+    const int n = zmq_recv(socket_, buf, sizeof buf, ZMQ_DONTWAIT);
+    if (n < 0) break;
+    // [1, topic...] subscribes, [0, topic...] unsubscribes; an empty topic
+    // subscribes to everything.
+    const std::string topic(buf + 1, static_cast<size_t>(std::min(n, static_cast<int>(sizeof buf))) - 1);
+    const bool data = topic.empty() || std::string(kDepthTopic).rfind(topic, 0) == 0 ||
+                      std::string(kMeshTopic).rfind(topic, 0) == 0;
+    if (n >= 1 && buf[0] == 1 && data) ++subscriptions_;
+  }
+  return subscriptions_;
 }
 
 Status Publisher::PublishStatus(proto::DaemonStatus* status) {

@@ -8,7 +8,9 @@
 // queue (send_hwm messages) is full, so a slow or dead subscriber never
 // slows the pipeline, and it sees the gap in publish_sequence (per topic).
 // Depth and mesh come from the output thread, status from the main thread:
-// the socket is behind a mutex that only those two take.
+// the socket is behind a mutex that only those two take. The socket is an
+// XPUB, so the daemon also sees each subscription arrive (a replay can wait
+// for its subscribers before it starts).
 #pragma once
 
 #include <atomic>
@@ -63,6 +65,9 @@ class Publisher {
   void set_mesh(bool on) { mesh_.store(on); }
   bool mesh_enabled() const { return mesh_.load(); }
   bool streaming() const { return streaming_.load(); }
+  // Reads the subscriptions that arrived (never blocks); returns how many
+  // subscriptions to the depth or mesh topic have arrived so far.
+  int PollSubscriptions();
   uint64_t published() const { return depth_sequence_.load(); }
   uint64_t meshes_published() const { return mesh_sequence_.load(); }
 
@@ -82,6 +87,7 @@ class Publisher {
   std::string endpoint_;
   std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0};
   std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true};
+  int subscriptions_ = 0;
 };
 
 }  // namespace articula::daemon

@@ -12,18 +12,62 @@ int CheckedPatternCount(int n) {
                                 std::to_string(n));
   return n;
 }
+
+sync::PatternAssignerOptions FrameTags(int pattern_count) {
+  sync::PatternAssignerOptions o;
+  o.mode = sync::PatternAssignerOptions::Mode::kFrameTag;
+  o.pattern_count = pattern_count;
+  return o;
+}
+
 }  // namespace
 
 SyncStage::SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out,
-                     SpscRing<SlotGroup>* done, bool lossless, SpscRing<TriggerEvent>* triggers)
-    : pattern_count_(CheckedPatternCount(pattern_count)),
+                     SpscRing<SlotGroup>* done, bool lossless)
+    : SyncStage(FrameTags(pattern_count), pool, in, out, done, lossless, nullptr) {}
+
+SyncStage::SyncStage(const sync::PatternAssignerOptions& patterns, FramePool* pool, SpscRing<int>* in,
+                     SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done, bool lossless,
+                     SpscRing<TriggerEvent>* triggers, int max_wait_frames)
+    : pattern_count_(CheckedPatternCount(patterns.pattern_count)),
       pool_(pool),
       in_(in),
       out_(out),
       done_(done),
       lossless_(lossless),
       triggers_(triggers),
-      tracker_(pattern_count) {}
+      max_wait_frames_(max_wait_frames),
+      assigner_(patterns),
+      tracker_(patterns.pattern_count) {}
+
+void SyncStage::DrainTriggers() {
+  TriggerEvent t;
+  while (triggers_ && triggers_->TryPop(&t)) assigner_.AddTrigger(t);
+}
+
+void SyncStage::Place(int slot, int pattern) {
+  const CameraFrame& frame = pool_->frame(slot);
+  const sync::GroupTracker::Result r = tracker_.Push(frame.sequence, pattern);
+  if (r.discarded > 0) {
+    Free(partial_.slots.data(), partial_.count);
+    partial_.count = 0;
+  }
+  if (r.step == sync::GroupTracker::Step::kDropped) {
+    pool_->Release(slot);
+    return;
+  }
+  if (partial_.count == 0) partial_.first_sequence = frame.sequence;
+  partial_.slots[static_cast<size_t>(partial_.count++)] = slot;
+  if (r.step != sync::GroupTracker::Step::kCompleted) return;
+  partial_.last_host_time_ns = frame.host_time_ns;
+  if (out_->TryPush(partial_)) {
+    counters_.groups.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    Free(partial_.slots.data(), partial_.count);
+    counters_.groups_dropped_behind.fetch_add(1, std::memory_order_relaxed);
+  }
+  partial_.count = 0;
+}
 
 void SyncStage::Free(const int* slots, int count) {
   for (int i = 0; i < count; ++i) pool_->Release(slots[i]);
@@ -31,8 +75,6 @@ void SyncStage::Free(const int* slots, int count) {
 
 bool SyncStage::Step() {
   bool worked = false;
-  TriggerEvent trigger;
-  while (triggers_ && triggers_->TryPop(&trigger)) worked = true;
   SlotGroup finished;
   while (done_->TryPop(&finished)) {
     Free(finished.slots.data(), finished.count);
@@ -44,35 +86,50 @@ bool SyncStage::Step() {
   // group it may complete (this stage alone fills that ring, so its size
   // only shrinks meanwhile).
   const auto room = [&] { return !lossless_ || out_->size() < out_->capacity(); };
-  for (int budget = 4 * pattern_count_; budget > 0 && room() && in_->TryPop(&slot); --budget) {
-    worked = true;
+  for (int budget = 4 * pattern_count_; budget > 0 && room(); --budget) {
+    if (waiting_ >= 0) {
+      slot = waiting_;
+    } else if (!in_->TryPop(&slot)) {
+      break;
+    }
+    // Frames behind this one first, then the triggers: every trigger that
+    // came before those frames is in (ingest pushes triggers first).
+    const bool may_wait = in_->size() < static_cast<size_t>(max_wait_frames_);
+    DrainTriggers();
     const CameraFrame& frame = pool_->frame(slot);
-    const sync::GroupTracker::Result r = tracker_.Push(frame.sequence, frame.pattern_index);
-    if (r.discarded > 0) {
-      Free(partial_.slots.data(), partial_.count);
-      partial_.count = 0;
+    int pattern = -1;
+    if (assigner_.Assign(frame.sequence, frame.sensor_time_ns, frame.pattern_index, may_wait, &pattern) ==
+        sync::PatternAssigner::Decision::kWait) {
+      if (waiting_ < 0) worked = true;  // took it from the ring
+      waiting_ = slot;
+      break;
     }
-    if (r.step == sync::GroupTracker::Step::kDropped) {
-      pool_->Release(slot);
-      continue;
-    }
-    if (partial_.count == 0) partial_.first_sequence = frame.sequence;
-    partial_.slots[static_cast<size_t>(partial_.count++)] = slot;
-    if (r.step != sync::GroupTracker::Step::kCompleted) continue;
-    partial_.last_host_time_ns = frame.host_time_ns;
-    if (out_->TryPush(partial_)) {
-      counters_.groups.fetch_add(1, std::memory_order_relaxed);
-    } else {
-      Free(partial_.slots.data(), partial_.count);
-      counters_.groups_dropped_behind.fetch_add(1, std::memory_order_relaxed);
-    }
-    partial_.count = 0;
+    waiting_ = -1;
+    worked = true;
+    Place(slot, pattern);
   }
   if (worked) Publish();
   return worked;
 }
 
+bool SyncStage::Flush() {
+  DrainTriggers();
+  if (waiting_ < 0) return false;
+  const CameraFrame& frame = pool_->frame(waiting_);
+  int pattern = -1;
+  (void)assigner_.Assign(frame.sequence, frame.sensor_time_ns, frame.pattern_index, false, &pattern);
+  const int slot = waiting_;
+  waiting_ = -1;
+  Place(slot, pattern);
+  Publish();
+  return true;
+}
+
 void SyncStage::Finish() {
+  if (waiting_ >= 0) {
+    pool_->Release(waiting_);
+    waiting_ = -1;
+  }
   tracker_.Finish();
   Free(partial_.slots.data(), partial_.count);
   partial_.count = 0;
@@ -87,6 +144,11 @@ void SyncStage::Publish() {
   counters_.groups_broken.store(s.groups_dropped, std::memory_order_relaxed);
   counters_.frames_dropped.store(s.frames_dropped, std::memory_order_relaxed);
   counters_.sequence_gaps.store(s.sequence_gaps, std::memory_order_relaxed);
+  const sync::PatternAssignerCounters& a = assigner_.counters();
+  counters_.frames_without_pattern.store(a.unknown, std::memory_order_relaxed);
+  counters_.trigger_glitches.store(a.trigger_glitches, std::memory_order_relaxed);
+  counters_.duplicate_triggers.store(a.duplicate_triggers, std::memory_order_relaxed);
+  counters_.timestamp_jumps.store(a.timestamp_jumps, std::memory_order_relaxed);
 }
 
 }  // namespace articula::daemon

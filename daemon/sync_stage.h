@@ -1,6 +1,12 @@
 // The pattern-sync stage: frames arrive from ingest as pool slots, in sensor
-// order; GroupTracker (pipeline/sync) decides which form complete pattern
-// groups; complete groups go on to decode as the slots of their frames.
+// order, and the source's trigger events on their own ring;
+// PatternAssigner (pipeline/sync) decides each frame's pattern index (from
+// the triggers, the timestamps or the frame's tag), GroupTracker which
+// frames form complete pattern groups; complete groups go on to decode as
+// the slots of their frames. A frame whose trigger may still be on its way
+// waits (the stage holds it) until max_wait_frames newer frames are queued
+// behind it; triggers come before the frame that follows them, so a trigger
+// one frame late is always seen.
 // Nothing else is ever passed on: a broken group is discarded whole, its
 // slots freed, and counted. This stage is the frame pool's one releasing
 // thread: it frees the slots of what it drops and of the groups decode
@@ -15,6 +21,7 @@
 #include "daemon/spsc_ring.h"
 #include "pipeline/core/trigger_event.h"
 #include "pipeline/sync/group_tracker.h"
+#include "pipeline/sync/pattern_assigner.h"
 
 namespace articula::daemon {
 
@@ -36,6 +43,11 @@ struct SyncCounters {
   std::atomic<uint64_t> frames_dropped{0};       // frames in no complete group
   std::atomic<uint64_t> sequence_gaps{0};        // frames missing by sequence number
   std::atomic<uint64_t> groups_dropped_behind{0};  // complete, but decode's ring was full
+  // From the pattern assigner.
+  std::atomic<uint64_t> frames_without_pattern{0};  // no single trustworthy pattern index
+  std::atomic<uint64_t> trigger_glitches{0};
+  std::atomic<uint64_t> duplicate_triggers{0};
+  std::atomic<uint64_t> timestamp_jumps{0};
 };
 
 class SyncStage {
@@ -45,11 +57,20 @@ class SyncStage {
   // Lossless: rather than drop a complete group decode has no room for, it
   // leaves frames waiting in `in` until there is room.
   SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done,
-            bool lossless = false, SpscRing<TriggerEvent>* triggers = nullptr);
+            bool lossless = false);
+  // The general form: where pattern indices come from (patterns.pattern_count
+  // in 1..kMaxPatterns; options valid) and the trigger ring (kTrigger).
+  SyncStage(const sync::PatternAssignerOptions& patterns, FramePool* pool, SpscRing<int>* in,
+            SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done, bool lossless, SpscRing<TriggerEvent>* triggers,
+            int max_wait_frames = 2);
 
   // One pass over what is waiting; false when there was nothing to do (the
   // stage's thread then idles briefly).
   bool Step();
+  // Capture ended and nothing more will come: a frame waiting for its
+  // trigger is decided now. True when there was one (its group may now go
+  // to decode).
+  bool Flush();
   // The stream ended: frames of a partial group are freed, and so are the
   // groups decode has handed back.
   void Finish();
@@ -58,6 +79,8 @@ class SyncStage {
 
  private:
   void Free(const int* slots, int count);
+  void Place(int slot, int pattern);  // the decided frame into its group
+  void DrainTriggers();
   void Publish();  // the tracker's counts into the atomics
 
   int pattern_count_;
@@ -67,7 +90,10 @@ class SyncStage {
   SpscRing<SlotGroup>* done_;
   bool lossless_;
   SpscRing<TriggerEvent>* triggers_;
+  int max_wait_frames_;
+  sync::PatternAssigner assigner_;
   sync::GroupTracker tracker_;
+  int waiting_ = -1;  // the slot of a frame waiting for its trigger
   SlotGroup partial_;
   SyncCounters counters_;
 };

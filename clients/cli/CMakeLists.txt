@@ -4,5 +4,5 @@ target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulat
   articula_driver_sim)
 
 add_executable(articula main.cc reconstruct_command.cc demo_command.cc inspect_command.cc simulate_command.cc
-  subscribe_command.cc)
+  subscribe_command.cc ctl_command.cc)
 target_link_libraries(articula PRIVATE articula_cli_lib articula_stream_client PkgConfig::ZMQ)

@@ -9,5 +9,6 @@ int DemoCommand(int argc, char** argv);
 int InspectCommand(int argc, char** argv);  // argv[0] is "inspect"
 int SimulateCommand(int argc, char** argv);  // argv[0] is "simulate"
 int SubscribeCommand(int argc, char** argv);  // argv[0] is "subscribe"
+int CtlCommand(int argc, char** argv);        // argv[0] is "ctl"
 
 }  // namespace articula::cli

@@ -16,7 +16,10 @@ void Usage(FILE* to) {
                "  simulate     (--text \"...\" | --sentences FILE) [--seconds S] [--seed N] [--codec NAME]\n"
                "               [--ground-truth DIR] -o SESSION.mcap   a session of the virtual rig\n"
                "  inspect      SESSION.mcap [--json]   channels, counts, duration, frame rate, gaps, rig\n"
-               "  subscribe    ENDPOINT [--count N] [-o DIR] [--format pcd,ply,png]   articulad's depth topic\n"
+               "  subscribe    ENDPOINT [--topic depth|mesh|status] [--count N] [-o DIR] [--format pcd,ply,png]\n"
+               "               articulad's topics to files (status: printed), reporting gaps\n"
+               "  ctl          ENDPOINT status | stream on|off | record start FILE | record stop | schemas [--json]\n"
+               "               a request to articulad's control socket\n"
                "  demo         [--shared DIR] -o DIR   render, reconstruct and picture the built-in scene\n"
                "               (and the SLStudio skull when DIR/data/slstudio exists)\n\n"
                "run 'articula COMMAND --help' for a command's options\n");
@@ -36,6 +39,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(cmd, "simulate") == 0) return articula::cli::SimulateCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "inspect") == 0) return articula::cli::InspectCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "subscribe") == 0) return articula::cli::SubscribeCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "ctl") == 0) return articula::cli::CtlCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "--help") == 0 || std::strcmp(cmd, "-h") == 0 || std::strcmp(cmd, "help") == 0) {
       Usage(stdout);
       return 0;

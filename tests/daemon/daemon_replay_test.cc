@@ -1,0 +1,358 @@
+// articulad (the Daemon class, in-process, with its real sockets on ipc
+// endpoints) replaying recorded sessions of the virtual rig, losslessly,
+// to a real subscriber:
+//  - a session with injected faults (a start in mid-cycle, a dropped camera
+//    frame, a duplicated trigger, a conflicting trigger, a late trigger, a
+//    trigger with the wrong pattern, a timestamp jump): exactly the 3D
+//    frames the faults break are missing, counted by cause, and every 3D
+//    frame that arrives equals the offline reconstruction of the clean
+//    session at its index (so no group mixed two projector cycles), for each
+//    way of taking pattern indices (triggers, timestamps, frame tags);
+//  - recording while replaying as fast as the pipeline goes: the recording
+//    holds every frame and trigger of the source, byte for byte;
+//  - the control socket: malformed requests get errors, a recording to a
+//    path that cannot be written is refused naming it, and the daemon goes
+//    on publishing.
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <zmq.h>
+
+#include "clients/stream/control_client.h"
+#include "clients/stream/depth_stream.h"
+#include "daemon/daemon.h"
+#include "drivers/sim/sim_frame_source.h"
+#include "pipeline/codec/codec_factory.h"
+#include "pipeline/io/session.h"
+#include "pipeline/sim/performance.h"
+#include "pipeline/sim/rig_simulator.h"
+#include "pipeline/triangulate/triangulator.h"
+#include "tests/support/test_data.h"
+
+namespace articula::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kGroups = 30;
+constexpr int kPatterns = 5;  // ps3+2
+
+// The clean session: 30 3D frames of the virtual rig, its frames, triggers
+// and the offline reconstruction of each group.
+struct Clean {
+  io::RigDescription rig;
+  std::vector<CameraFrame> frames;
+  std::vector<TriggerEvent> triggers;
+  std::vector<DepthField> reference;  // by 3D frame index
+};
+
+const Clean& CleanSession() {
+  static const Clean* clean = [] {
+    auto* c = new Clean();
+    static const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 3);
+    sim::RigSimulatorOptions o;
+    o.seed = 3;
+    auto rig = sim::RigSimulator::Create(o, &still);
+    EXPECT_TRUE(rig) << rig.message();
+    drivers::SimFrameSource source(rig->get(), {kGroups * kPatterns, false});
+    c->rig.rig_id = "replay-faults";
+    c->rig.calibration = (*rig)->calibration();
+    c->rig.codec = (*rig)->codec();
+    CameraFrame f;
+    while (source.Next(&f)) {
+      CameraFrame copy = f;
+      copy.image = f.image.clone();
+      c->frames.push_back(copy);
+      TriggerEvent t[2];
+      EXPECT_EQ(source.TakeTriggers(t, 2), 1);
+      c->triggers.push_back(t[0]);
+    }
+    auto codec = codec::CreateCodec(c->rig.codec);
+    auto tri = Triangulator::Create(c->rig.calibration);
+    for (int g = 0; g < kGroups; ++g) {
+      std::vector<cv::Mat> images;
+      for (int k = 0; k < kPatterns; ++k) images.push_back(c->frames[static_cast<size_t>(g * kPatterns + k)].image);
+      codec::DecodedGroup decoded;
+      DepthField depth;
+      EXPECT_TRUE((*codec)->Decode(images, &decoded));
+      EXPECT_TRUE(tri->Triangulate(&decoded, &depth));
+      c->reference.push_back(depth);
+    }
+    return c;
+  }();
+  return *clean;
+}
+
+// The faults, each in its own 3D frame (frame sequence numbers):
+constexpr uint64_t kMidCycleStart = 3;  // frames 0-2 never recorded: 3D frame 0 broken
+constexpr uint64_t kDroppedFrame = 52;  // 3D frame 10: the camera lost a frame (its trigger stays)
+constexpr uint64_t kDuplicateTrigger = 60;   // 3D frame 12: delivered twice; nothing lost
+constexpr uint64_t kConflictingTrigger = 77;  // 3D frame 15: a second trigger, another pattern, same time
+constexpr uint64_t kLateTrigger = 88;        // 3D frame 17: trigger 2 ms late (tolerance 1.25 ms)
+constexpr uint64_t kTimestampJump = 101;     // 3D frame 20: the sensor clock jumps 2 ms for one frame
+constexpr uint64_t kGlitchedTrigger = 112;   // 3D frame 22: the trigger reports the wrong pattern
+
+std::string WriteFaultySession(const fs::path& dir) {
+  const Clean& c = CleanSession();
+  const std::string path = (dir / "faulty.mcap").string();
+  auto w = io::SessionWriter::Create(path, c.rig);
+  EXPECT_TRUE(w) << w.message();
+  for (uint64_t i = kMidCycleStart; i < c.frames.size(); ++i) {
+    CameraFrame f = c.frames[i];
+    TriggerEvent t = c.triggers[i];
+    if (i == kLateTrigger) t.time_ns += 2'000'000;
+    if (i == kGlitchedTrigger) t.pattern_index = (t.pattern_index + 1) % kPatterns;
+    if (i == kTimestampJump) f.sensor_time_ns += 2'000'000;
+    EXPECT_TRUE((*w)->WriteTrigger(t));
+    if (i == kDuplicateTrigger) {
+      EXPECT_TRUE((*w)->WriteTrigger(t));
+    }
+    if (i == kConflictingTrigger) {
+      TriggerEvent other = t;
+      other.pattern_index = (t.pattern_index + 2) % kPatterns;
+      EXPECT_TRUE((*w)->WriteTrigger(other));
+    }
+    if (i != kDroppedFrame) {
+      EXPECT_TRUE((*w)->WriteFrame(f));
+    }
+  }
+  EXPECT_TRUE((*w)->Close());
+  return path;
+}
+
+// Runs the daemon on the caller's config until its source ends, with one
+// subscriber collecting every depth field; `during` runs on the test thread
+// while the daemon runs (control requests).
+struct DaemonRun {
+  std::map<uint64_t, DepthField> fields;  // by 3D frame index
+  std::vector<uint64_t> order;
+  uint64_t publish_gaps = 0;
+  proto::DaemonStatus status;
+};
+
+DaemonRun RunDaemon(Config config, const std::function<void(Daemon&)>& during = {}) {
+  DaemonRun run;
+  config.wait_subscribers = 1;
+  config.publish_hwm = 100000;  // lossless to this subscriber: nothing dropped on the way
+  auto d = Daemon::Create(config);
+  EXPECT_TRUE(d) << d.message();
+  if (!d) return run;
+  void* ctx = zmq_ctx_new();
+  void* sub = zmq_socket(ctx, ZMQ_SUB);
+  zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "depth", 5);
+  zmq_connect(sub, config.publish_endpoint.c_str());
+  (*d)->Start();
+  std::atomic<bool> stop{false};
+  std::thread main_loop([&] {
+    while (!stop.load() && !(*d)->finished()) (*d)->Tick(5);
+  });
+  if (during) during(**d);
+  uint64_t last = 0;
+  bool any = false;
+  for (;;) {
+    const auto parts = stream::ReceiveMessage(sub, (*d)->finished() ? 500 : 20000);
+    if (parts.empty()) break;
+    proto::DepthFieldHeader h;
+    DepthField depth;
+    const Status s = stream::DecodeDepthMessage(parts, &h, &depth);
+    EXPECT_TRUE(s) << s.message();
+    if (any && h.publish_sequence() != last + 1) ++run.publish_gaps;
+    any = true;
+    last = h.publish_sequence();
+    run.order.push_back(h.frame_index());
+    run.fields[h.frame_index()] = depth;
+  }
+  stop = true;
+  main_loop.join();
+  run.status = (*d)->Report();
+  EXPECT_TRUE((*d)->Shutdown().message().find("end of") != std::string::npos);
+  const int linger = 0;
+  zmq_setsockopt(sub, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_close(sub);
+  zmq_ctx_term(ctx);
+  return run;
+}
+
+Config ReplayConfig(const fs::path& dir, const std::string& session) {
+  Config c;
+  c.source = "replay";
+  c.replay_path = session;
+  c.lossless = true;
+  c.publish_mesh = false;
+  c.publish_endpoint = "ipc://" + (dir / "pub").string();
+  c.control_endpoint = "ipc://" + (dir / "ctl").string();
+  c.status_interval_s = 0.2;
+  c.log_interval_s = 60;
+  return c;
+}
+
+// Every field that arrived is the clean reconstruction of its index: same
+// valid pixels, depth within half the wire's 0.02 mm unit (plus float
+// rounding of the points).
+void ExpectAllMatchClean(const DaemonRun& run) {
+  const Clean& c = CleanSession();
+  for (const auto& [index, depth] : run.fields) {
+    ASSERT_LT(index, c.reference.size());
+    const DepthField& ref = c.reference[index];
+    int mismatched = 0, valid = 0;
+    double worst = 0;
+    for (int y = 0; y < ref.height(); ++y)
+      for (int x = 0; x < ref.width(); ++x) {
+        const bool a = ref.valid(y, x) != 0, b = depth.valid(y, x) != 0;
+        if (a != b) ++mismatched;
+        if (!a || !b) continue;
+        ++valid;
+        worst = std::max(worst, static_cast<double>(std::abs(ref.points_mm(y, x)[2] - depth.points_mm(y, x)[2])));
+      }
+    EXPECT_EQ(mismatched, 0) << "3D frame " << index;
+    EXPECT_GT(valid, 50000) << "3D frame " << index;
+    EXPECT_LE(worst, 0.0101) << "3D frame " << index;
+  }
+  for (size_t k = 1; k < run.order.size(); ++k) EXPECT_LT(run.order[k - 1], run.order[k]) << "out of order";
+  EXPECT_EQ(run.publish_gaps, 0u);
+}
+
+std::set<uint64_t> Indices(const DaemonRun& run) {
+  std::set<uint64_t> s;
+  for (const auto& [index, depth] : run.fields) s.insert(index);
+  return s;
+}
+
+std::set<uint64_t> AllBut(std::set<uint64_t> lost) {
+  std::set<uint64_t> s;
+  for (uint64_t i = 0; i < kGroups; ++i)
+    if (!lost.count(i)) s.insert(i);
+  return s;
+}
+
+TEST(DaemonReplay, TriggerSyncDiscardsExactlyTheGroupsFaultsBreak) {
+  const fs::path dir = testing::TempDir("daemon_faults_trigger");
+  const DaemonRun run = RunDaemon(ReplayConfig(dir, WriteFaultySession(dir)));
+  EXPECT_EQ(Indices(run), AllBut({0, 10, 15, 17, 20, 22}));
+  ExpectAllMatchClean(run);
+  const proto::DaemonStatus& s = run.status;
+  EXPECT_EQ(s.pattern_sync(), "trigger");
+  EXPECT_EQ(s.frames(), kGroups * kPatterns - 3 - 1);
+  EXPECT_EQ(s.triggers(), kGroups * kPatterns - 3 + 2);  // one duplicate, one conflicting
+  EXPECT_EQ(s.duplicate_triggers(), 1u);
+  EXPECT_GE(s.trigger_glitches(), 1u);
+  EXPECT_EQ(s.sequence_gaps(), 1u);
+  // Frames without a pattern: frame 77 (ambiguous), 88 (no trigger in
+  // time), 101 (its time moved off its trigger), 112 (glitched trigger).
+  EXPECT_EQ(s.frames_without_pattern(), 4u);
+  EXPECT_EQ(s.groups(), 24u);
+  EXPECT_EQ(s.frames_dropped_no_slot() + s.frames_dropped_queue_full() + s.decode_skipped_behind(), 0u);
+}
+
+TEST(DaemonReplay, TimestampSyncIgnoresTriggersAndCatchesTheJump) {
+  const fs::path dir = testing::TempDir("daemon_faults_timestamp");
+  Config c = ReplayConfig(dir, WriteFaultySession(dir));
+  c.pattern_sync = "timestamp";
+  const DaemonRun run = RunDaemon(c);
+  // Trigger faults do not matter here; the start, the lost frame and the
+  // clock jump (which also puts the next frame off the grid) do.
+  EXPECT_EQ(Indices(run), AllBut({0, 10, 20}));
+  ExpectAllMatchClean(run);
+  EXPECT_EQ(run.status.pattern_sync(), "timestamp");
+  EXPECT_EQ(run.status.timestamp_jumps(), 2u);
+}
+
+TEST(DaemonReplay, FrameTagsTrustTheSource) {
+  const fs::path dir = testing::TempDir("daemon_faults_frame");
+  Config c = ReplayConfig(dir, WriteFaultySession(dir));
+  c.pattern_sync = "frame";
+  const DaemonRun run = RunDaemon(c);
+  EXPECT_EQ(Indices(run), AllBut({0, 10}));
+  ExpectAllMatchClean(run);
+}
+
+TEST(DaemonReplay, RecordingAtFullReplaySpeedKeepsEveryFrameAndTrigger) {
+  const fs::path dir = testing::TempDir("daemon_record");
+  const std::string source = WriteFaultySession(dir);
+  Config c = ReplayConfig(dir, source);
+  c.record_path = (dir / "recorded.mcap").string();
+  const DaemonRun run = RunDaemon(c);
+  EXPECT_EQ(run.fields.size(), 24u);
+  struct Collect final : io::SessionVisitor {
+    std::vector<CameraFrame> frames;
+    std::vector<TriggerEvent> triggers;
+    void OnFrame(const CameraFrame& f) override {
+      CameraFrame copy = f;
+      copy.image = f.image.clone();
+      frames.push_back(copy);
+    }
+    void OnTrigger(const TriggerEvent& t) override { triggers.push_back(t); }
+  } in, out;
+  ASSERT_TRUE(io::ReadSession(source, &in));
+  auto info = io::ReadSession(c.record_path, &out);
+  ASSERT_TRUE(info) << info.message();
+  EXPECT_TRUE(info->file.complete);
+  EXPECT_EQ(info->rig.rig_id, "replay-faults");
+  ASSERT_EQ(out.frames.size(), in.frames.size());
+  for (size_t i = 0; i < in.frames.size(); ++i) {
+    EXPECT_EQ(out.frames[i].sequence, in.frames[i].sequence);
+    EXPECT_EQ(out.frames[i].sensor_time_ns, in.frames[i].sensor_time_ns);
+    EXPECT_EQ(cv::norm(out.frames[i].image, in.frames[i].image, cv::NORM_INF), 0) << "frame " << i;
+  }
+  ASSERT_EQ(out.triggers.size(), in.triggers.size());
+  for (size_t i = 0; i < in.triggers.size(); ++i) {
+    EXPECT_EQ(out.triggers[i].sequence, in.triggers[i].sequence);
+    EXPECT_EQ(out.triggers[i].pattern_index, in.triggers[i].pattern_index);
+  }
+  EXPECT_EQ(run.status.recorded_frames(), in.frames.size());
+  EXPECT_EQ(run.status.recording_dropped(), 0u);
+}
+
+TEST(DaemonReplay, ControlErrorsNameTheProblemAndTheDaemonGoesOn) {
+  const fs::path dir = testing::TempDir("daemon_control");
+  Config c = ReplayConfig(dir, WriteFaultySession(dir));
+  c.lossless = false;
+  c.replay_rate = 1;  // 0.74 s of frames at 200 Hz: time to talk to it
+  const DaemonRun run = RunDaemon(c, [&](Daemon&) {
+    stream::ControlClient ctl(c.control_endpoint, 5000);
+    auto garbage = ctl.RequestBytes(std::string("\xff\xff\xff\x01garbage", 11));
+    ASSERT_TRUE(garbage) << garbage.message();
+    EXPECT_FALSE(garbage->ok());
+    EXPECT_NE(garbage->error().find("not an articula.proto.ControlRequest"), std::string::npos) << garbage->error();
+    auto empty = ctl.RequestBytes("");
+    ASSERT_TRUE(empty);
+    EXPECT_FALSE(empty->ok());
+    EXPECT_NE(empty->error().find("sets none of"), std::string::npos) << empty->error();
+
+    proto::ControlRequest bad_path;
+    bad_path.mutable_record_start()->set_path("/proc/articula/cannot.mcap");
+    auto refused = ctl.Request(bad_path);
+    ASSERT_TRUE(refused);
+    EXPECT_FALSE(refused->ok());
+    EXPECT_NE(refused->error().find("/proc/articula/cannot.mcap"), std::string::npos) << refused->error();
+    EXPECT_FALSE(refused->status().recording());
+    EXPECT_FALSE(fs::exists("/proc/articula/cannot.mcap"));
+
+    proto::ControlRequest status;
+    status.mutable_status();
+    auto before = ctl.Request(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    auto after = ctl.Request(status);
+    ASSERT_TRUE(before && after);
+    EXPECT_TRUE(after->ok());
+    EXPECT_GT(after->status().frames(), before->status().frames());  // still capturing
+
+    proto::ControlRequest schemas;
+    schemas.mutable_schemas();
+    auto s = ctl.Request(schemas);
+    ASSERT_TRUE(s);
+    EXPECT_TRUE(s->ok());
+    EXPECT_NE(s->schemas().find("articula/control.proto"), std::string::npos);
+    EXPECT_NE(s->schemas().find("articula/stream.proto"), std::string::npos);
+  });
+  // Nothing was lost to the requests.
+  EXPECT_EQ(Indices(run), AllBut({0, 10, 15, 17, 20, 22}));
+  ExpectAllMatchClean(run);
+}
+
+}  // namespace
+}  // namespace articula::daemon
