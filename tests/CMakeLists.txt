@@ -36,3 +36,19 @@ articula_test(articulad_test SOURCES daemon/articulad_test.cc LIBS articula_stre
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_test articulad articula)
+
+# The Python client (clients/python) against the real daemon and `articula
+# subscribe`. ctest builds nothing, so a fixture first brings the package in
+# the build tree up to date (target articula_python: protoc and copies, no
+# compile); the binaries come from the build, as for articulad_test.
+add_test(NAME python_client_build
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target articula_python)
+set_tests_properties(python_client_build PROPERTIES FIXTURES_SETUP articula_python_built TIMEOUT 120)
+add_test(NAME python_client_test
+  COMMAND ${ARTICULA_PYTHON} ${PROJECT_SOURCE_DIR}/tests/python/test_depth_client.py
+          --articulad $<TARGET_FILE:articulad> --articula $<TARGET_FILE:articula>)
+set_tests_properties(python_client_test PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/clients/python"
+  FIXTURES_REQUIRED articula_python_built
+  SKIP_RETURN_CODE 77  # python3 without python3-zmq, -numpy, -zstandard or -protobuf
+  TIMEOUT 120)
