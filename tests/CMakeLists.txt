@@ -51,3 +51,19 @@ add_test(NAME deploy.udev_rules COMMAND ${_checks}/check_udev_rules.sh ${_deploy
 add_test(NAME deploy.install_service COMMAND ${_checks}/install_service_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy.unit_verify deploy.unit_security deploy.udev_rules deploy.install_service
   PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+
+# The Python client (clients/python) against the real daemon and `articula
+# subscribe`. ctest builds nothing, so a fixture first brings the package in
+# the build tree up to date (target articula_python: protoc and copies, no
+# compile); the binaries come from the build, as for articulad_test.
+add_test(NAME python_client_build
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target articula_python)
+set_tests_properties(python_client_build PROPERTIES FIXTURES_SETUP articula_python_built TIMEOUT 120)
+add_test(NAME python_client_test
+  COMMAND ${ARTICULA_PYTHON} ${PROJECT_SOURCE_DIR}/tests/python/test_depth_client.py
+          --articulad $<TARGET_FILE:articulad> --articula $<TARGET_FILE:articula>)
+set_tests_properties(python_client_test PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/clients/python"
+  FIXTURES_REQUIRED articula_python_built
+  SKIP_RETURN_CODE 77  # python3 without python3-zmq, -numpy, -zstandard or -protobuf
+  TIMEOUT 120)
