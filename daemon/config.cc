@@ -94,6 +94,7 @@ const std::map<std::string, Field>& Fields() {
       {"pattern_sync", Text(&Config::pattern_sync)},
       {"trigger_offset_ms", Number(&Config::trigger_offset_ms)},
       {"sync_tolerance_ms", Number(&Config::sync_tolerance_ms)},
+      {"trigger_wait_frames", Number(&Config::trigger_wait_frames)},
       {"publish_endpoint", Text(&Config::publish_endpoint)},
       {"publish_hwm", Number(&Config::publish_hwm)},
       {"publish_texture", Flag(&Config::publish_texture)},
@@ -123,6 +124,7 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--pattern-sync", "pattern_sync"},
       {"--trigger-offset-ms", "trigger_offset_ms"},
       {"--sync-tolerance-ms", "sync_tolerance_ms"},
+      {"--trigger-wait-frames", "trigger_wait_frames"},
       {"--publish", "publish_endpoint"},
       {"--hwm", "publish_hwm"},
       {"--texture", "publish_texture"},
@@ -210,6 +212,9 @@ Status Validate(const Config& c) {
     return s;
   if (Status s = Expect(std::abs(c.trigger_offset_ms) < 100, "trigger_offset_ms", "under 100 ms either way"); !s)
     return s;
+  if (Status s = Expect(c.trigger_wait_frames >= 0 && c.trigger_wait_frames <= 16, "trigger_wait_frames", "0..16");
+      !s)
+    return s;
   if (Status s = Expect(c.mesh_step >= 1 && c.mesh_step <= 16, "mesh_step", "1..16"); !s) return s;
   if (Status s = Expect(!c.control_endpoint.empty(), "control_endpoint", "a ZeroMQ endpoint"); !s) return s;
   if (Status s = Expect(c.wait_subscribers >= 0, "wait_subscribers", ">= 0"); !s) return s;
@@ -248,6 +253,7 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("pattern_sync", a.pattern_sync != b.pattern_sync);
   cmp("trigger_offset_ms", a.trigger_offset_ms != b.trigger_offset_ms);
   cmp("sync_tolerance_ms", a.sync_tolerance_ms != b.sync_tolerance_ms);
+  cmp("trigger_wait_frames", a.trigger_wait_frames != b.trigger_wait_frames);
   cmp("publish_endpoint", a.publish_endpoint != b.publish_endpoint);
   cmp("publish_hwm", a.publish_hwm != b.publish_hwm);
   cmp("publish_texture", a.publish_texture != b.publish_texture);

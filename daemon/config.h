@@ -31,6 +31,11 @@ struct Config {
   std::string pattern_sync = "auto";
   double trigger_offset_ms = 0;  // frame sensor time minus its trigger's time
   double sync_tolerance_ms = 1.25;  // a quarter of the 5 ms frame period
+  // Trigger sync: a frame waits for its trigger (and for any conflicting
+  // one) until a later trigger arrives or this many newer frames are
+  // queued. That costs about one frame period (5 ms) of latency; 0 decides
+  // on arrival, for trigger devices that always report before the frame.
+  int trigger_wait_frames = 2;
   std::string publish_endpoint = "tcp://127.0.0.1:5555";
   int publish_hwm = 8;           // messages queued per subscriber before ZeroMQ drops for it
   bool publish_texture = false;

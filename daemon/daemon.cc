@@ -74,6 +74,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
   std::string error;
   if (!mesh_options.IsValid(&error)) return Status::Error("config: " + error);
   d->mesh_ = std::make_unique<MeshStage>(mesh_options);
+  d->mesh_->WarmUp(d->rig_.calibration.camera_size);
 
   DataflowOptions flow_options;
   flow_options.lossless = config.lossless;
@@ -89,6 +90,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
     return Status::Error("config: pattern_sync is trigger but the source (" + d->source_name_ + ") has no triggers");
   flow_options.patterns.trigger_offset_ns = static_cast<int64_t>(config.trigger_offset_ms * 1e6);
   flow_options.patterns.tolerance_ns = static_cast<int64_t>(config.sync_tolerance_ms * 1e6);
+  flow_options.max_wait_frames = config.trigger_wait_frames;
   d->pattern_sync_ = sync::PatternSourceName(flow_options.patterns.mode);
   Daemon* self = d.get();
   auto flow = Dataflow::Create(
@@ -190,8 +192,10 @@ void Daemon::Reload(const Config& fresh) {
   for (const std::string& field : ChangedFields(config_, fresh)) {
     if (field == "status_interval_s") {
       config_.status_interval_s = fresh.status_interval_s;
+      next_status_ = Clock::now() + Seconds(config_.status_interval_s);
     } else if (field == "log_interval_s") {
       config_.log_interval_s = fresh.log_interval_s;
+      next_log_ = Clock::now() + Seconds(config_.log_interval_s);
     } else if (field == "publish_texture") {
       config_.publish_texture = fresh.publish_texture;
       publisher_->set_texture(fresh.publish_texture);

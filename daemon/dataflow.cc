@@ -67,6 +67,7 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
   d->decode_ = std::make_unique<DecodeStage>(d->codec_.get(), d->triangulator_.get(), d->frames_.get(),
                                              d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
                                              d->to_output_.get(), options.lossless);
+  d->decode_->WarmUp(d->codec_->PatternCount());
   d->latencies_ms_.reserve(kLatencyWindow);
   return d;
 }

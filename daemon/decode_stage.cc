@@ -22,6 +22,19 @@ DecodeStage::DecodeStage(const codec::Codec* codec, const Triangulator* triangul
   images_.reserve(kMaxPatterns);
 }
 
+void DecodeStage::WarmUp(int pattern_count) {
+  images_.clear();
+  for (int i = 0; i < pattern_count && i < frames_->capacity(); ++i) {
+    CameraFrame& f = frames_->frame(i);
+    f.image.setTo(128);
+    images_.push_back(f.image);
+  }
+  for (int slot = 0; slot < depth_pool_->capacity(); ++slot) {
+    if (codec_->Decode(images_, &decoded_)) (void)triangulator_->Triangulate(&decoded_, &depth_pool_->item(slot).depth);
+  }
+  images_.clear();
+}
+
 void DecodeStage::HandBack(const SlotGroup& g) {
   done_->TryPush(g);  // never full (see the constructor)
 }

@@ -53,6 +53,11 @@ class DecodeStage {
   // Decodes the newest waiting group (lossless: the oldest), if any; false
   // when there was none (or, lossless, no free depth slot yet).
   bool Step();
+  // Before the threads start: decodes a blank group into every depth slot,
+  // so that the codec's, the triangulator's and the slots' buffers are
+  // allocated (and paged in) before the first real group, which would
+  // otherwise take several times longer and fall behind.
+  void WarmUp(int pattern_count);
   const DecodeCounters& counters() const { return counters_; }
   // The last codec or triangulator error (for the log), empty if none.
   const std::string& last_error() const { return last_error_; }

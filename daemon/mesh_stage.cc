@@ -10,6 +10,16 @@ bool MeshStageOptions::IsValid(std::string* error) const {
   return mesh.IsValid(error);
 }
 
+void MeshStage::WarmUp(cv::Size size) {
+  DepthField plane;
+  plane.points_mm.create(size);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) plane.points_mm(y, x) = cv::Vec3f(static_cast<float>(x), static_cast<float>(y), 500.f);
+  plane.valid = cv::Mat1b(size, 255);
+  plane.texture = cv::Mat1b(size, 0);
+  Build(plane);
+}
+
 const Mesh& MeshStage::Build(const DepthField& depth) {
   const int s = options_.step;
   if (s == 1) {

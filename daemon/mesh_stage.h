@@ -24,6 +24,9 @@ class MeshStage {
  public:
   explicit MeshStage(const MeshStageOptions& options) : options_(options) {}
   const Mesh& Build(const DepthField& depth);
+  // Builds the largest mesh a field of `size` gives (every pixel valid), so
+  // that its buffers never grow while the daemon runs.
+  void WarmUp(cv::Size size);
   int step() const { return options_.step; }
 
  private:

@@ -64,6 +64,8 @@ int SubscribeCommand(int argc, char** argv) {
   const std::string topic = args->Get("--topic", "depth");
   if (topic != "depth" && topic != "mesh" && topic != "status")
     return Fail("--topic '" + topic + "': expected depth, mesh or status");
+  const std::string one = topic == "depth" ? "depth field" : topic == "mesh" ? "mesh" : "status message";
+  const std::string many = topic == "depth" ? "depth fields" : topic == "mesh" ? "meshes" : "status messages";
   auto count = args->GetInt("--count", 0);
   if (!count || *count < 0) return Fail("--count: expected a number >= 0 (0: until the timeout)");
   auto timeout = args->GetDouble("--timeout", 10);
@@ -92,7 +94,7 @@ int SubscribeCommand(int argc, char** argv) {
     const std::vector<std::string> parts = stream::ReceiveMessage(s.socket, timeout_ms);
     if (parts.empty()) {
       if (received == 0)
-        return Fail("no " + topic + " message from " + endpoint + " within " + args->Get("--timeout", "10") + " s");
+        return Fail("no " + one + " from " + endpoint + " within " + args->Get("--timeout", "10") + " s");
       break;  // the publisher went quiet
     }
     if (!parts.empty() && parts[0] != topic) continue;  // a longer topic with this prefix
@@ -151,9 +153,9 @@ int SubscribeCommand(int argc, char** argv) {
       return Fail(w.message());
     }
   }
-  std::printf("articula subscribe: %" PRIu64 " %s messages from %s; %" PRIu64 " gaps (%" PRIu64 " missing), %" PRIu64
+  std::printf("articula subscribe: %" PRIu64 " %s from %s; %" PRIu64 " gaps (%" PRIu64 " missing), %" PRIu64
               " unreadable\n",
-              received, topic.c_str(), endpoint.c_str(), gaps, missing, bad);
+              received, many.c_str(), endpoint.c_str(), gaps, missing, bad);
   return 0;
 }
 

@@ -2,12 +2,6 @@
 // publishes depth fields a subscriber receives in order; SIGTERM stops it
 // cleanly (exit 0); a bad config or flag gives one error naming the field
 // and exit 2; --check-config checks without running.
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -22,75 +16,17 @@
 
 #include "articula/stream.pb.h"
 #include "clients/stream/depth_stream.h"
-
-extern char** environ;
+#include "tests/daemon/daemon_process.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("articulad_test_" + std::to_string(::getpid()));
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-// Starts `program` with `args`; stderr to `log`, stdout to /dev/null or to
-// the log too.
-pid_t Spawn(const std::string& program, const std::vector<std::string>& args, const fs::path& log,
-            bool stdout_to_log = false) {
-  std::vector<std::string> all = {program};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (stdout_to_log)
-    posix_spawn_file_actions_adddup2(&actions, 2, 1);
-  else
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  return rc == 0 ? pid : -1;
-}
-
-pid_t Start(const std::vector<std::string>& args, const fs::path& log) { return Spawn(ARTICULA_DAEMON, args, log); }
-
-// The exit code, or -1 if it has not exited within timeout_s.
-int WaitExit(pid_t pid, double timeout_s) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < until) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return -1;
-}
-
-std::string Read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Runs `program` to its end (30 s at most); its exit code.
-int RunToEnd(const std::string& program, const std::vector<std::string>& args, const fs::path& log,
-             bool stdout_to_log = false) {
-  const pid_t pid = Spawn(program, args, log, stdout_to_log);
-  if (pid < 0) return -2;
-  const int code = WaitExit(pid, 30);
-  if (code == -1) kill(pid, SIGKILL);
-  return code;
-}
-
-int RunDaemon(const std::vector<std::string>& args, const fs::path& log) { return RunToEnd(ARTICULA_DAEMON, args, log); }
+using TempDir = articula::testing::ScratchDir;
+using articula::testing::Start;
+using articula::testing::WaitExit;
+using articula::testing::Read;
+using articula::testing::RunDaemon;
+using articula::testing::RunCli;
 
 TEST(Articulad, PublishesDepthAndStopsCleanlyOnSigterm) {
   TempDir dir;
@@ -131,7 +67,7 @@ TEST(Articulad, PublishesDepthAndStopsCleanlyOnSigterm) {
   EXPECT_EQ(received, 10) << log;
   EXPECT_TRUE(ordered);
   EXPECT_EQ(code, 0) << log;
-  EXPECT_NE(log.find("articulad: publishing depth on " + endpoint), std::string::npos) << log;
+  EXPECT_NE(log.find("articulad: publishing on " + endpoint), std::string::npos) << log;
   EXPECT_NE(log.find("signal 15: stopping"), std::string::npos) << log;
   EXPECT_NE(log.find("articulad: stopped:"), std::string::npos) << log;
 }
@@ -163,8 +99,6 @@ TEST(Articulad, BadConfigsAndFlagsGiveOneErrorAndExitTwo) {
 // `articula subscribe` against the running daemon: five depth fields become
 // files named by 3D frame index, in order, with no gap in the publish
 // sequence; with no publisher, one error and exit 2.
-// The CLI, stdout and stderr to `log`; its exit code.
-int RunCli(const std::vector<std::string>& args, const fs::path& log) { return RunToEnd(ARTICULA_CLI, args, log, true); }
 
 TEST(Articulad, SubscribeWritesTheStreamedDepthFields) {
   TempDir dir;

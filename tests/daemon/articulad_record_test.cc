@@ -1,0 +1,355 @@
+// articulad as a process on a recorded session of the virtual rig (made by
+// `articula simulate`), with real subscribers and the real CLI:
+//  - lossless replay through the daemon gives the depth fields `articula
+//    reconstruct` gives on the same session;
+//  - `articula ctl record start/stop`, SIGTERM during a recording (a
+//    complete file), kill -9 during one (a file that reads back to its last
+//    chunk, every frame in it intact), an unwritable path at start;
+//  - a subscriber that never reads does not slow the pipeline or the one
+//    that reads;
+//  - SIGHUP applies the reloadable fields and names the others;
+//  - under systemd's notify protocol: READY, STATUS, watchdog pings only
+//    while the pipeline is alive, STOPPING.
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+#include <zmq.h>
+
+#include "clients/stream/depth_stream.h"
+#include "pipeline/io/pcd.h"
+#include "pipeline/io/session.h"
+#include "tests/daemon/daemon_process.h"
+#include "tests/support/test_data.h"
+
+namespace articula {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::Read;
+using testing::RunCli;
+using testing::Start;
+using TempDir = testing::ScratchDir;
+using testing::WaitExit;
+
+// One second of the talking head (200 camera frames, 40 3D frames), made once.
+const std::string& Session() {
+  static const std::string path = [] {
+    const fs::path dir = testing::TempDir("articulad_session");
+    const fs::path session = dir / "hello.mcap";
+    if (!fs::exists(session)) {
+      const int code = RunCli({"simulate", "--text", "hello there", "--seconds", "1", "-o", session.string()},
+                              dir / "simulate.txt");
+      EXPECT_EQ(code, 0) << Read(dir / "simulate.txt");
+    }
+    return session.string();
+  }();
+  return path;
+}
+
+struct Frames final : io::SessionVisitor {
+  std::map<uint64_t, cv::Mat1b> images;  // by sequence
+  std::vector<uint64_t> order;
+  void OnFrame(const CameraFrame& f) override {
+    images[f.sequence] = f.image.clone();
+    order.push_back(f.sequence);
+  }
+};
+
+std::string Ipc(const TempDir& dir, const std::string& name) { return "ipc://" + (dir.path / name).string(); }
+
+TEST(ArticuladReplay, LosslessReplayEqualsArticulaReconstruct) {
+  TempDir dir("_equal");
+  const fs::path offline = dir.path / "offline", daemon = dir.path / "daemon";
+  fs::create_directories(daemon);
+  ASSERT_EQ(RunCli({"reconstruct", Session(), "-o", offline.string(), "--format", "pcd"}, dir.path / "recon.txt"), 0)
+      << Read(dir.path / "recon.txt");
+  const std::string pub = Ipc(dir, "pub");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--lossless", "1", "--wait-subscribers", "1",
+                           "--hwm", "1000", "--mesh", "0", "--publish", pub},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(RunCli({"subscribe", pub, "--count", "40", "-o", daemon.string(), "--format", "pcd"}, dir.path / "sub.txt"),
+            0)
+      << Read(dir.path / "sub.txt");
+  EXPECT_EQ(WaitExit(pid, 20), 0) << Read(dir.path / "daemon.txt");  // the source ends: exit 0
+  EXPECT_NE(Read(dir.path / "sub.txt").find("40 depth fields from " + pub + "; 0 gaps"), std::string::npos);
+  int compared = 0;
+  for (const auto& e : fs::directory_iterator(offline)) {
+    if (e.path().extension() != ".pcd") continue;
+    auto a = io::ReadPcd(e.path().string());
+    auto b = io::ReadPcd((daemon / e.path().filename()).string());
+    ASSERT_TRUE(a) << a.message();
+    ASSERT_TRUE(b) << e.path().filename() << ": " << b.message();
+    int differ = 0;
+    double worst = 0;
+    for (int y = 0; y < a->points_mm.rows; ++y)
+      for (int x = 0; x < a->points_mm.cols; ++x) {
+        const cv::Vec3f p = a->points_mm(y, x), q = b->points_mm(y, x);
+        if (std::isnan(p[2]) != std::isnan(q[2])) ++differ;
+        if (!std::isnan(p[2]) && !std::isnan(q[2]))
+          worst = std::max(worst, static_cast<double>(std::abs(p[2] - q[2])));
+      }
+    EXPECT_EQ(differ, 0) << e.path().filename();
+    // Half the wire's 0.02 mm depth unit, plus float rounding.
+    EXPECT_LE(worst, 0.0101) << e.path().filename();
+    ++compared;
+  }
+  EXPECT_EQ(compared, 40);
+}
+
+// The recording holds consecutive frames that are the source's, byte for
+// byte (looping replays sequence s as source frame s mod 200).
+void ExpectFramesOfTheSource(const Frames& recorded, size_t at_least) {
+  static const Frames* source = [] {
+    auto* f = new Frames();
+    EXPECT_TRUE(io::ReadSession(Session(), f));
+    return f;
+  }();
+  ASSERT_GE(recorded.order.size(), at_least);
+  for (size_t i = 1; i < recorded.order.size(); ++i) ASSERT_EQ(recorded.order[i], recorded.order[i - 1] + 1);
+  for (const auto& [sequence, image] : recorded.images) {
+    const cv::Mat1b& original = source->images.at(sequence % source->images.size());
+    ASSERT_EQ(cv::norm(image, original, cv::NORM_INF), 0) << "frame " << sequence;
+  }
+}
+
+TEST(ArticuladReplay, RecordsOnRequestAndClosesTheFileOnSigterm) {
+  TempDir dir("_record");
+  const std::string ctl = Ipc(dir, "ctl");
+  const fs::path file = dir.path / "take1.mcap";
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", Ipc(dir, "pub"),
+                           "--control", ctl},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(RunCli({"ctl", ctl, "record", "start", file.string()}, dir.path / "ctl1.txt"), 0)
+      << Read(dir.path / "ctl1.txt");
+  EXPECT_NE(Read(dir.path / "ctl1.txt").find("record  " + file.string()), std::string::npos) << Read(dir.path / "ctl1.txt");
+  // A second start while recording is refused (exit 1), naming the file.
+  EXPECT_EQ(RunCli({"ctl", ctl, "record", "start", (dir.path / "other.mcap").string()}, dir.path / "ctl2.txt"), 1);
+  EXPECT_NE(Read(dir.path / "ctl2.txt").find("already recording to " + file.string()), std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // across a loop of the 1 s session
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  EXPECT_NE(Read(dir.path / "daemon.txt").find("recording closed: " + file.string()), std::string::npos);
+  Frames recorded;
+  auto info = io::ReadSession(file.string(), &recorded);
+  ASSERT_TRUE(info) << info.message();
+  EXPECT_TRUE(info->file.complete) << info->file.warning;
+  EXPECT_TRUE(info->has_rig);
+  // 1.5 s at 200 Hz, less what the requests took.
+  ExpectFramesOfTheSource(recorded, 200);
+}
+
+TEST(ArticuladReplay, RecordStopReportsWhatWasRecorded) {
+  TempDir dir("_stop");
+  const std::string ctl = Ipc(dir, "ctl");
+  const fs::path file = dir.path / "take.mcap";
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", Ipc(dir, "pub"),
+                           "--control", ctl},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(RunCli({"ctl", ctl, "record", "start", file.string()}, dir.path / "ctl1.txt"), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_EQ(RunCli({"ctl", ctl, "record", "stop", "--json"}, dir.path / "ctl2.txt"), 0) << Read(dir.path / "ctl2.txt");
+  const std::string reply = Read(dir.path / "ctl2.txt");
+  EXPECT_NE(reply.find("\"recording\": {"), std::string::npos) << reply;
+  EXPECT_EQ(RunCli({"ctl", ctl, "record", "stop"}, dir.path / "ctl3.txt"), 1);
+  EXPECT_NE(Read(dir.path / "ctl3.txt").find("not recording"), std::string::npos);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0);
+  Frames recorded;
+  auto info = io::ReadSession(file.string(), &recorded);
+  ASSERT_TRUE(info) << info.message();
+  EXPECT_TRUE(info->file.complete);
+  // The reply's count is the file's.
+  EXPECT_NE(reply.find("\"frames\": \"" + std::to_string(recorded.order.size()) + "\""), std::string::npos) << reply;
+  ExpectFramesOfTheSource(recorded, 50);
+}
+
+TEST(ArticuladReplay, KillNineLeavesARecordingThatReadsBackToItsLastChunk) {
+  TempDir dir("_kill");
+  const fs::path file = dir.path / "crash.mcap";
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", Ipc(dir, "pub"),
+                           "--record", file.string()},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  EXPECT_EQ(WaitExit(pid, 5), 128 + SIGKILL);
+  Frames recorded;
+  auto info = io::ReadSession(file.string(), &recorded);
+  ASSERT_TRUE(info) << info.message();
+  EXPECT_FALSE(info->file.complete);
+  EXPECT_FALSE(info->file.warning.empty());
+  // Chunks of 1 MiB (3 frames) are flushed as they fill: all but the last
+  // few frames of 1.5 s are there.
+  ExpectFramesOfTheSource(recorded, 150);
+}
+
+TEST(ArticuladReplay, AnUnwritableRecordingPathIsRefusedAtStart) {
+  TempDir dir("_unwritable");
+  const fs::path log = dir.path / "daemon.txt";
+  EXPECT_EQ(testing::RunDaemon({"--source", "replay", "--replay", Session(), "--publish", Ipc(dir, "pub"), "--record",
+                                "/proc/articula/take.mcap"},
+                               log),
+            2);
+  EXPECT_NE(Read(log).find("record_path: record: cannot write /proc/articula/take.mcap"), std::string::npos)
+      << Read(log);
+  EXPECT_EQ(testing::RunDaemon({"--source", "replay", "--replay", (dir.path / "none.mcap").string()}, log), 2);
+  EXPECT_NE(Read(log).find("none.mcap"), std::string::npos) << Read(log);
+}
+
+TEST(ArticuladReplay, ASubscriberThatStopsReadingSlowsNothing) {
+  TempDir dir("_slow");
+  const std::string pub = Ipc(dir, "pub"), ctl = Ipc(dir, "ctl");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", pub, "--hwm", "4",
+                           "--texture", "1", "--control", ctl},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  // Subscribes to everything, then never reads.
+  void* ctx = zmq_ctx_new();
+  void* stuck = zmq_socket(ctx, ZMQ_SUB);
+  const int small = 2;
+  zmq_setsockopt(stuck, ZMQ_RCVHWM, &small, sizeof small);
+  zmq_setsockopt(stuck, ZMQ_SUBSCRIBE, "", 0);
+  zmq_connect(stuck, pub.c_str());
+  // The one that reads gets 60 consecutive fields (1.5 s) with no gap.
+  const int code = RunCli({"subscribe", pub, "--count", "60"}, dir.path / "sub.txt");
+  EXPECT_EQ(code, 0) << Read(dir.path / "sub.txt");
+  EXPECT_NE(Read(dir.path / "sub.txt").find("60 depth fields from " + pub + "; 0 gaps"), std::string::npos)
+      << Read(dir.path / "sub.txt");
+  ASSERT_EQ(RunCli({"ctl", ctl, "status", "--json"}, dir.path / "status.json"), 0);
+  const std::string status = Read(dir.path / "status.json");
+  for (const char* none : {"\"framesDroppedNoSlot\": \"0\"", "\"framesDroppedQueueFull\": \"0\"",
+                           "\"decodeSkippedBehind\": \"0\""})
+    EXPECT_NE(status.find(none), std::string::npos) << none << " in " << status << Read(dir.path / "daemon.txt");
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  const int linger = 0;
+  zmq_setsockopt(stuck, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_close(stuck);
+  zmq_ctx_term(ctx);
+}
+
+TEST(ArticuladReplay, SighupAppliesTheReloadableFieldsAndNamesTheRest) {
+  TempDir dir("_hup");
+  const fs::path config = dir.path / "articulad.yaml";
+  const auto write = [&](const std::string& log_interval, const std::string& codec) {
+    std::ofstream(config) << "%YAML:1.0\nsource: \"sim\"\ncodec: \"" << codec << "\"\nlog_interval_s: "
+                          << log_interval << "\n";
+  };
+  write("30", "ps3+2");
+  const pid_t pid = Start({"--config", config.string(), "--publish", Ipc(dir, "pub")}, dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  write("0.2", "gray");
+  ASSERT_EQ(kill(pid, SIGHUP), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  std::ofstream(config) << "%YAML:1.0\nlog_interval_s: -1\n";  // invalid: refused, the running config kept
+  ASSERT_EQ(kill(pid, SIGHUP), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  EXPECT_EQ(WaitExit(pid, 15), 0);
+  const std::string log = Read(dir.path / "daemon.txt");
+  EXPECT_NE(log.find("reload: log_interval_s updated"), std::string::npos) << log;
+  EXPECT_NE(log.find("reload: codec changed; it takes effect at the next restart"), std::string::npos) << log;
+  EXPECT_NE(log.find("reload refused, keeping the running config: config: log_interval_s"), std::string::npos) << log;
+  // Status lines every 0.2 s after the reload: several in that second.
+  size_t lines = 0;
+  for (size_t at = log.find("articulad: status:"); at != std::string::npos; at = log.find("articulad: status:", at + 1))
+    ++lines;
+  EXPECT_GE(lines, 3u) << log;
+}
+
+// A datagram socket standing in for systemd's notify socket.
+struct NotifySocket {
+  int fd = -1;
+  std::string path;
+  explicit NotifySocket(const fs::path& p) : path(p.string()) {
+    fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    EXPECT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    timeval tv{0, 100000};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  }
+  ~NotifySocket() { close(fd); }
+  // Datagrams received until `seconds` pass, each with its arrival (s from now).
+  std::vector<std::pair<double, std::string>> Collect(double seconds) {
+    std::vector<std::pair<double, std::string>> out;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
+      char buf[4096];
+      const ssize_t n = recv(fd, buf, sizeof buf, 0);
+      if (n > 0)
+        out.emplace_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                         std::string(buf, static_cast<size_t>(n)));
+    }
+    return out;
+  }
+};
+
+int Count(const std::vector<std::pair<double, std::string>>& messages, const std::string& what, double after = -1) {
+  int n = 0;
+  for (const auto& [t, m] : messages)
+    if (t > after && m.find(what) != std::string::npos) ++n;
+  return n;
+}
+
+pid_t StartUnderSystemd(const std::vector<std::string>& args, const fs::path& log, const std::string& socket,
+                        int watchdog_usec) {
+  setenv("NOTIFY_SOCKET", socket.c_str(), 1);
+  setenv("WATCHDOG_USEC", std::to_string(watchdog_usec).c_str(), 1);
+  unsetenv("WATCHDOG_PID");  // the daemon's own pid is not known before the spawn; unset means "ours"
+  const pid_t pid = Start(args, log);
+  unsetenv("NOTIFY_SOCKET");
+  unsetenv("WATCHDOG_USEC");
+  return pid;
+}
+
+TEST(ArticuladService, NotifiesReadyStatusWatchdogAndStopping) {
+  TempDir dir("_notify");
+  NotifySocket notify(dir.path / "notify.sock");
+  const pid_t pid = StartUnderSystemd({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish",
+                                       Ipc(dir, "pub")},
+                                      dir.path / "daemon.txt", notify.path, 800000);
+  ASSERT_GT(pid, 0);
+  const auto first = notify.Collect(2.0);
+  kill(pid, SIGTERM);
+  const auto last = notify.Collect(1.0);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  ASSERT_FALSE(first.empty());
+  EXPECT_EQ(first[0].second.rfind("READY=1\nSTATUS=", 0), 0u) << first[0].second;
+  // Pings every watchdog interval / 4 = 200 ms while frames flow: about 9
+  // in 1.8 s after start-up.
+  EXPECT_GE(Count(first, "WATCHDOG=1"), 6);
+  EXPECT_GE(Count(first, "STATUS="), 2);
+  EXPECT_EQ(Count(last, "STOPPING=1"), 1);
+}
+
+TEST(ArticuladService, AStalledSourceStopsTheWatchdogPings) {
+  TempDir dir("_stall");
+  NotifySocket notify(dir.path / "notify.sock");
+  // A thousand times slower than recorded: a frame every 5 s, so after the
+  // first ones the camera looks stalled (LivenessWatch: no frame for 1 s).
+  const pid_t pid = StartUnderSystemd({"--source", "replay", "--replay", Session(), "--rate", "0.001", "--publish",
+                                       Ipc(dir, "pub")},
+                                      dir.path / "daemon.txt", notify.path, 400000);
+  ASSERT_GT(pid, 0);
+  const auto messages = notify.Collect(2.5);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  EXPECT_GE(Count(messages, "READY=1"), 1);
+  EXPECT_GE(Count(messages, "WATCHDOG=1"), 1);           // alive at first
+  EXPECT_EQ(Count(messages, "WATCHDOG=1", 1.3), 0);      // then silent: systemd would restart it
+  EXPECT_NE(Read(dir.path / "daemon.txt").find("pipeline stalled: no camera frame for"), std::string::npos)
+      << Read(dir.path / "daemon.txt");
+}
+
+}  // namespace
+}  // namespace articula
