@@ -16,6 +16,7 @@ build: deps
 
 demo: build
 	./$(BUILD)/clients/cli/articula demo --shared $(SHARED) -o $(DEMO_OUT)
+	./deploy/demo-daemon.sh $(BUILD) $(DEMO_OUT) $(DEMO_OUT)/session.mcap
 
 # The interop test reads our MCAP files with the official TypeScript reader,
 # a test-side tool installed from npm (versions pinned by package-lock.json).
@@ -29,6 +30,7 @@ bench: build
 	./$(BUILD)/bench/articula_bench_reconstruct --benchmark_min_time=1
 	./$(BUILD)/bench/articula_bench_session --benchmark_min_time=2
 	./$(BUILD)/bench/articula_bench_sim --benchmark_min_time=1
+	./$(BUILD)/bench/articula_bench_daemon --seconds 60 --lossless-seconds 20
 
 clean:
 	rm -rf $(BUILD) $(DEMO_OUT)

@@ -12,3 +12,9 @@ target_include_directories(articula_bench_session PRIVATE ${PROJECT_SOURCE_DIR})
 add_executable(articula_bench_sim bench_sim.cc)
 target_link_libraries(articula_bench_sim PRIVATE articula_sim articula_codec benchmark::benchmark)
 target_include_directories(articula_bench_sim PRIVATE ${PROJECT_SOURCE_DIR})
+
+# articulad as a process under load (a harness printing JSON, not Google Benchmark).
+add_executable(articula_bench_daemon bench_daemon.cc)
+target_link_libraries(articula_bench_daemon PRIVATE articula_stream_client articula_proto PkgConfig::ZMQ)
+target_include_directories(articula_bench_daemon PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(articula_bench_daemon articulad articula)

@@ -1,17 +1,52 @@
 %YAML:1.0
-# articulad's default configuration (daemon/config.h). Every field is
-# optional; flags override them (articulad --help). Unknown fields are
-# refused by name.
-rig_id: "virtual-rig"
-# The frame source: "sim" is the virtual rig at 200 Hz (the head swaying and
-# blinking). Recorded sessions and the V4L2 camera come with later steps.
+# articulad's configuration (daemon/config.h), installed as
+# /etc/articula/articulad.yaml. Every field is optional with the default
+# shown; flags override the file (articulad --help lists them); unknown
+# fields are refused by name; `articulad --config FILE --check-config`
+# checks a file (and that the source opens and the sockets bind) without
+# running. SIGHUP re-reads it: status_interval_s, log_interval_s,
+# publish_texture and publish_mesh take effect at once, the others at the
+# next restart.
+
+# --- The frame source ---------------------------------------------------
+# "sim": the virtual rig at 200 Hz (the head swaying and blinking);
+# "replay": a recorded session (replay_path). The V4L2 camera and USB
+# trigger arrive with their issue.
 source: "sim"
+rig_id: "virtual-rig"   # the sim's; a replayed session carries its own
 sim_seconds: 0          # 0: run until SIGTERM
 sim_seed: 1
-codec: "ps3+2"          # ps3+2, ps2x3, ps3, gray
-# ZeroMQ PUB socket: topic "depth" (docs/FORMATS.md, "Depth field on the wire").
+codec: "ps3+2"          # the sim's: ps3+2, ps2x3, ps3, gray; a session carries its own
+replay_path: ""         # a session (.mcap) from `articula simulate` or a recording
+replay_rate: 1          # 1: the recorded 200 Hz; 2: twice as fast
+replay_loop: 0          # 1: loop, continuing sequence numbers and the clock
+lossless: 0             # replay only: as fast as possible, every group processed
+
+# --- Pattern sync -------------------------------------------------------
+# Where each frame's pattern index comes from: "trigger" (the projector's
+# trigger events), "timestamp" (sequence numbers checked against sensor
+# times), "frame" (the index the source stamps on frames), or "auto":
+# trigger when the source has triggers, else timestamp.
+pattern_sync: "auto"
+trigger_offset_ms: 0    # a frame's sensor time minus its trigger's time
+sync_tolerance_ms: 1.25 # how far a frame may be from its trigger or its slot (under 2.5)
+trigger_wait_frames: 2  # a frame waits for a late or conflicting trigger (costs ~5 ms of latency; 0: no wait)
+
+# --- Streaming ----------------------------------------------------------
+# ZeroMQ PUB socket, topics "depth", "mesh" and "status" (docs/FORMATS.md,
+# "articulad on the wire"). Slow subscribers are dropped per subscriber
+# after publish_hwm messages and never slow the pipeline.
 publish_endpoint: "tcp://127.0.0.1:5555"
-publish_hwm: 8          # messages queued per subscriber before ZeroMQ drops for it
+publish_hwm: 8
 publish_texture: 0      # 1: the grey texture with each depth field (about 7 MB/s more)
-lossless: 0             # 1: every group processed, the source waiting (replay, tests)
-status_interval_s: 5    # a status line to the log this often
+publish_mesh: 1
+mesh_step: 4            # the mesh on every 4th pixel and row (160x120 vertices); 1: full
+wait_subscribers: 0     # start the source once this many depth/mesh subscribers are in
+# ZeroMQ REP socket: status, streaming on/off, recording, schemas
+# (proto/articula/control.proto; `articula ctl`).
+control_endpoint: "tcp://127.0.0.1:5556"
+
+# --- Recording and logs -------------------------------------------------
+record_path: ""         # non-empty: record every camera frame and trigger from the start
+status_interval_s: 1    # the status topic and systemd's STATUS= this often
+log_interval_s: 10      # a status line to the log (journal) this often

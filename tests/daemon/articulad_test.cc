@@ -92,6 +92,15 @@ TEST(Articulad, BadConfigsAndFlagsGiveOneErrorAndExitTwo) {
   EXPECT_NE(Read(log).find("publish_hwm"), std::string::npos) << Read(log);
   EXPECT_EQ(RunDaemon({"--frobnicate", "1"}, log), 2);
   EXPECT_NE(Read(log).find("unknown flag --frobnicate"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--pattern-sync", "telepathy"}, log), 2);
+  EXPECT_NE(Read(log).find("pattern_sync 'telepathy': expected auto, trigger, timestamp or frame"), std::string::npos)
+      << Read(log);
+  EXPECT_EQ(RunDaemon({"--source", "replay"}, log), 2);
+  EXPECT_NE(Read(log).find("replay_path: expected a session file"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--lossless", "1"}, log), 2);
+  EXPECT_NE(Read(log).find("lossless: expected 0 unless the source is replay"), std::string::npos) << Read(log);
+  EXPECT_EQ(RunDaemon({"--mesh-step", "0"}, log), 2);
+  EXPECT_NE(Read(log).find("mesh_step: expected 1..16"), std::string::npos) << Read(log);
   EXPECT_EQ(RunDaemon({"--publish", "carrier-pigeon://roof", "--seconds", "1"}, log), 2);
   EXPECT_NE(Read(log).find("cannot bind carrier-pigeon://roof"), std::string::npos) << Read(log);
 }
