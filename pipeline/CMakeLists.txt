@@ -33,7 +33,7 @@ target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_m
 
 
 
-add_library(articula_sync STATIC sync/group_assembler.cc sync/group_tracker.cc)
+add_library(articula_sync STATIC sync/group_assembler.cc sync/group_tracker.cc sync/pattern_assigner.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
 
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc)

@@ -18,7 +18,8 @@ articula_test(core_test SOURCES core/calibration_test.cc LIBS articula_core arti
 articula_test(codec_test SOURCES codec/pattern_util_test.cc codec/codec_test.cc LIBS articula_codec)
 articula_test(triangulate_test SOURCES triangulate/triangulator_test.cc triangulate/roundtrip_test.cc
   LIBS articula_triangulate articula_sim)
-articula_test(sync_test SOURCES sync/group_assembler_test.cc sync/group_tracker_test.cc LIBS articula_sync)
+articula_test(sync_test SOURCES sync/group_assembler_test.cc sync/group_tracker_test.cc sync/pattern_assigner_test.cc
+  LIBS articula_sync)
 articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticulation_test.cc LIBS articula_speech)
 articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
   sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)

@@ -22,6 +22,7 @@
 #include "pipeline/core/calibration.h"
 #include "pipeline/core/camera_frame.h"
 #include "pipeline/core/status.h"
+#include "pipeline/core/trigger_event.h"
 #include "pipeline/io/mcap_reader.h"
 #include "pipeline/io/mcap_writer.h"
 
@@ -41,11 +42,7 @@ struct RigDescription {
   codec::CodecOptions codec;  // projector_size equals the calibration's
 };
 
-struct TriggerEvent {
-  uint64_t sequence = 0;
-  int64_t time_ns = 0;
-  int pattern_index = 0;
-};
+using TriggerEvent = ::articula::TriggerEvent;  // pipeline/core, so that sync need not depend on io
 
 struct AudioBlock {
   int sample_rate_hz = 0;
