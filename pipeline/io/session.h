@@ -42,7 +42,7 @@ struct RigDescription {
   codec::CodecOptions codec;  // projector_size equals the calibration's
 };
 
-using TriggerEvent = ::articula::TriggerEvent;
+using TriggerEvent = ::articula::TriggerEvent;  // pipeline/core, so that sync need not depend on io
 
 struct AudioBlock {
   int sample_rate_hz = 0;

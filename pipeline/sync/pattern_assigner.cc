@@ -28,15 +28,6 @@ int64_t SaturatingAdd(int64_t a, int64_t b) {
 
 }  // namespace
 
-bool PatternAssigner::OnGrid(int64_t from_ns, int64_t to_ns, uint64_t steps, int64_t tolerance_ns) const {
-  // Beyond this many periods the expected delta would not fit; so long a gap
-  // is no evidence of step anyway.
-  const uint64_t max_steps = static_cast<uint64_t>(std::numeric_limits<int64_t>::max() / 2 / options_.frame_period_ns);
-  if (steps > max_steps) return false;
-  const int64_t delta_ns = static_cast<int64_t>(static_cast<uint64_t>(to_ns) - static_cast<uint64_t>(from_ns));
-  return Near(delta_ns, static_cast<int64_t>(steps) * options_.frame_period_ns, tolerance_ns);
-}
-
 bool PatternAssignerOptions::IsValid(std::string* error) const {
   auto fail = [error](std::string message) {
     if (error) *error = "pattern assigner: " + std::move(message);
@@ -69,9 +60,12 @@ Expected<PatternAssignerOptions::Mode> ParsePatternSource(std::string_view name)
 
 const char* PatternSourceName(PatternAssignerOptions::Mode mode) {
   switch (mode) {
-    case Mode::kFrameTag: return "frame";
-    case Mode::kTrigger: return "trigger";
-    case Mode::kTimestamp: return "timestamp";
+    case Mode::kFrameTag:
+      return "frame";
+    case Mode::kTrigger:
+      return "trigger";
+    case Mode::kTimestamp:
+      return "timestamp";
   }
   return "?";
 }
@@ -80,6 +74,15 @@ PatternAssigner::PatternAssigner(const PatternAssignerOptions& options) : option
   // Invalid options are a caller bug; keep the arithmetic defined regardless.
   if (options_.pattern_count < 1) options_.pattern_count = 1;
   if (options_.sequence_phase < 0 || options_.sequence_phase >= options_.pattern_count) options_.sequence_phase = 0;
+}
+
+bool PatternAssigner::OnGrid(int64_t from_ns, int64_t to_ns, uint64_t steps, int64_t tolerance_ns) const {
+  // Beyond this many periods the expected delta would not fit; so long a gap
+  // is no evidence of step anyway.
+  const uint64_t max_steps = static_cast<uint64_t>(std::numeric_limits<int64_t>::max() / 2 / options_.frame_period_ns);
+  if (steps > max_steps) return false;
+  const int64_t delta_ns = static_cast<int64_t>(static_cast<uint64_t>(to_ns) - static_cast<uint64_t>(from_ns));
+  return Near(delta_ns, static_cast<int64_t>(steps) * options_.frame_period_ns, tolerance_ns);
 }
 
 bool PatternAssigner::Follows(const ChainLink& link, const TriggerEvent& trigger) const {
@@ -93,6 +96,21 @@ bool PatternAssigner::Follows(const ChainLink& link, const TriggerEvent& trigger
          OnGrid(link.time_ns, trigger.time_ns, steps, 2 * options_.tolerance_ns);
 }
 
+PatternAssigner::HeldTrigger* PatternAssigner::HeldAccepted() {
+  if (!accepted_.valid || accepted_slot_ < 0) return nullptr;
+  HeldTrigger& held = history_[accepted_slot_];
+  // Unless 64 glitches since have overwritten it.
+  if (held.event.sequence != accepted_.sequence || held.event.time_ns != accepted_.time_ns) return nullptr;
+  return &held;
+}
+
+void PatternAssigner::Accept(const TriggerEvent& trigger, Trust previous_becomes) {
+  if (HeldTrigger* previous = HeldAccepted()) previous->trust = previous_becomes;
+  accepted_ = {true, trigger.sequence, trigger.time_ns, trigger.pattern_index};
+  accepted_slot_ = history_next_;  // where AddTrigger holds it
+  candidate_.valid = false;
+}
+
 void PatternAssigner::AddTrigger(const TriggerEvent& trigger) {
   if (options_.mode != Mode::kTrigger) return;
   for (int i = 0; i < history_size_; ++i) {
@@ -103,23 +121,28 @@ void PatternAssigner::AddTrigger(const TriggerEvent& trigger) {
       return;
     }
   }
-  bool glitch = false;
+  Trust trust = Trust::kPending;
   if (trigger.pattern_index < 0 || trigger.pattern_index >= options_.pattern_count) {
-    glitch = true;  // neither accepted nor a candidate: nothing can follow it
-  } else if (Follows(accepted_, trigger) || (candidate_.valid && Follows(candidate_, trigger))) {
-    accepted_ = {true, trigger.sequence, trigger.time_ns, trigger.pattern_index};
-    candidate_.valid = false;
+    trust = Trust::kGlitch;  // neither accepted nor a candidate: nothing can follow it
+  } else if (Follows(accepted_, trigger)) {
+    Accept(trigger, Trust::kConfirmed);
+  } else if (candidate_.valid && Follows(candidate_, trigger)) {
+    Accept(trigger, Trust::kSuperseded);
   } else {
-    glitch = true;
+    trust = Trust::kGlitch;
     candidate_ = {true, trigger.sequence, trigger.time_ns, trigger.pattern_index};
   }
-  if (glitch) ++counters_.trigger_glitches;
+  if (trust == Trust::kGlitch) {
+    HeldTrigger* previous = HeldAccepted();
+    if (previous && previous->trust == Trust::kPending) previous->trust = Trust::kContested;
+  }
+  if (trust == Trust::kGlitch) ++counters_.trigger_glitches;
   ++counters_.triggers;
 
   HeldTrigger& slot = history_[history_next_];
   slot.event = trigger;
   slot.exposure_ns = SaturatingAdd(trigger.time_ns, options_.trigger_offset_ns);
-  slot.glitch = glitch;
+  slot.trust = trust;
   history_next_ = (history_next_ + 1) % kTriggerHistory;
   if (history_size_ < kTriggerHistory) ++history_size_;
   if (!any_trigger_ || slot.exposure_ns > latest_exposure_ns_) latest_exposure_ns_ = slot.exposure_ns;
@@ -155,11 +178,6 @@ PatternAssigner::Decision PatternAssigner::Assign(uint64_t sequence, int64_t sen
 
 PatternAssigner::Decision PatternAssigner::AssignFromTrigger(int64_t sensor_time_ns, bool may_wait, int* pattern) {
   const int64_t tolerance = options_.tolerance_ns;
-  if (may_wait && !(any_trigger_ && LaterBeyond(latest_exposure_ns_, sensor_time_ns, tolerance))) {
-    ++counters_.waits;
-    *pattern = -1;
-    return Decision::kWait;
-  }
   int matches = 0;
   const HeldTrigger* match = nullptr;
   for (int i = 0; i < history_size_; ++i) {
@@ -167,9 +185,19 @@ PatternAssigner::Decision PatternAssigner::AssignFromTrigger(int64_t sensor_time
     ++matches;
     match = &history_[i];
   }
+  const bool window_open = !(any_trigger_ && LaterBeyond(latest_exposure_ns_, sensor_time_ns, tolerance));
+  const bool unconfirmed = matches == 1 && (match->trust == Trust::kPending || match->trust == Trust::kContested);
+  if (may_wait && (window_open || unconfirmed)) {
+    ++counters_.waits;
+    *pattern = -1;
+    return Decision::kWait;
+  }
   if (matches == 0) return Unknown(&counters_.no_trigger, pattern);
   if (matches > 1) return Unknown(&counters_.ambiguous_trigger, pattern);
-  if (match->glitch) return Unknown(&counters_.glitched_trigger, pattern);
+  if (match->trust == Trust::kGlitch || match->trust == Trust::kSuperseded) {
+    return Unknown(&counters_.glitched_trigger, pattern);
+  }
+  if (match->trust == Trust::kContested) return Unknown(&counters_.unconfirmed_trigger, pattern);
   return Assigned(match->event.pattern_index, pattern);
 }
 
