@@ -10,6 +10,7 @@
 //  - SIGHUP applies the reloadable fields and names the others;
 //  - under systemd's notify protocol: READY, STATUS, watchdog pings only
 //    while the pipeline is alive, STOPPING.
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 
@@ -35,16 +36,26 @@ using testing::Start;
 using TempDir = testing::ScratchDir;
 using testing::WaitExit;
 
-// One second of the talking head (200 camera frames, 40 3D frames), made once.
+// One second of the talking head (200 camera frames, 40 3D frames), made
+// once for all the test processes ctest runs at once: under a lock, keyed by
+// the CLI binary that makes it (a rebuilt CLI makes a fresh one), and
+// written by `articula simulate`, which renames it into place when complete.
 const std::string& Session() {
   static const std::string path = [] {
-    const fs::path dir = testing::TempDir("articulad_session");
+    std::error_code ec;
+    const auto stamp = fs::last_write_time(ARTICULA_CLI, ec).time_since_epoch().count();
+    const fs::path dir = fs::temp_directory_path() / ("articula_articulad_session_" + std::to_string(stamp));
+    fs::create_directories(dir);
     const fs::path session = dir / "hello.mcap";
+    const int lock = open((dir / "lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    flock(lock, LOCK_EX);
     if (!fs::exists(session)) {
       const int code = RunCli({"simulate", "--text", "hello there", "--seconds", "1", "-o", session.string()},
                               dir / "simulate.txt");
       EXPECT_EQ(code, 0) << Read(dir / "simulate.txt");
     }
+    flock(lock, LOCK_UN);
+    close(lock);
     return session.string();
   }();
   return path;
@@ -109,6 +120,7 @@ void ExpectFramesOfTheSource(const Frames& recorded, size_t at_least) {
     EXPECT_TRUE(io::ReadSession(Session(), f));
     return f;
   }();
+  ASSERT_FALSE(source->images.empty()) << Session();
   ASSERT_GE(recorded.order.size(), at_least);
   for (size_t i = 1; i < recorded.order.size(); ++i) ASSERT_EQ(recorded.order[i], recorded.order[i - 1] + 1);
   for (const auto& [sequence, image] : recorded.images) {

@@ -31,7 +31,8 @@ io::RigDescription Rig() {
 // `count` frames from sequence 1000, each image filled with its index, a
 // trigger (counter 7000 + i) written just before each frame.
 std::string WriteSession(const std::string& name, int count) {
-  const std::string path = (testing::TempDir("replay") / name).string();
+  // A directory per session: each test runs in its own process, in parallel.
+  const std::string path = (testing::TempDir("replay_" + name) / name).string();
   auto w = io::SessionWriter::Create(path, Rig());
   EXPECT_TRUE(w) << w.message();
   for (int i = 0; i < count; ++i) {
