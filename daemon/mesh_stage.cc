@@ -23,7 +23,7 @@ void MeshStage::WarmUp(cv::Size size) {
 const Mesh& MeshStage::Build(const DepthField& depth) {
   const int s = options_.step;
   if (s == 1) {
-    mesh::BuildGridMesh(depth, options_.mesh, &mesh_);
+    mesh::BuildGridMesh(depth, options_.mesh, &mesh_, &scratch_);
     return mesh_;
   }
   // Every s-th pixel: a plain strided copy of the three maps meshing reads.
@@ -47,7 +47,7 @@ const Mesh& MeshStage::Build(const DepthField& depth) {
   }
   mesh::GridMeshOptions o = options_.mesh;
   o.max_depth_jump_mm *= s;
-  mesh::BuildGridMesh(decimated_, o, &mesh_);
+  mesh::BuildGridMesh(decimated_, o, &mesh_, &scratch_);
   return mesh_;
 }
 

@@ -33,6 +33,7 @@ class MeshStage {
   MeshStageOptions options_;
   DepthField decimated_;
   Mesh mesh_;
+  mesh::GridMeshScratch scratch_;
 };
 
 }  // namespace articula::daemon

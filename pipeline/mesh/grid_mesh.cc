@@ -31,10 +31,18 @@ inline bool CellOk(const uint8_t* v0, const uint8_t* v1, const cv::Vec3f* p0, co
 }  // namespace
 
 void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh* mesh) {
+  GridMeshScratch scratch;
+  BuildGridMesh(depth, options, mesh, &scratch);
+}
+
+void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh* mesh, GridMeshScratch* scratch) {
   const int w = depth.width(), h = depth.height();
   const float jump = static_cast<float>(options.max_depth_jump_mm);
   // Pass 1: per row, the number of vertices and of faces whose cell starts there.
-  std::vector<int64_t> row_vertices(h + 1, 0), row_faces(h + 1, 0);
+  std::vector<int64_t>& row_vertices = scratch->row_vertices;
+  std::vector<int64_t>& row_faces = scratch->row_faces;
+  row_vertices.assign(static_cast<size_t>(h) + 1, 0);
+  row_faces.assign(static_cast<size_t>(h) + 1, 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y) {
       const uint8_t* v0 = depth.valid.ptr<uint8_t>(y);

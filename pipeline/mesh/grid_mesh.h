@@ -4,6 +4,9 @@
 // surface: the triangles would bridge an occlusion or a mouth opening).
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include "pipeline/core/depth_field.h"
 #include "pipeline/core/mesh.h"
 #include "pipeline/core/status.h"
@@ -23,5 +26,12 @@ struct GridMeshOptions {
 // valid mask); faces are ordered by cell, (top-left, bottom-left, top-right) then (top-right, bottom-left,
 // bottom-right), counter-clockwise as seen from the camera.
 void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh* mesh);
+
+// The per-row counts the build needs, kept by a caller that meshes every
+// frame (the daemon's mesh stage) so that nothing is allocated once grown.
+struct GridMeshScratch {
+  std::vector<int64_t> row_vertices, row_faces;
+};
+void BuildGridMesh(const DepthField& depth, const GridMeshOptions& options, Mesh* mesh, GridMeshScratch* scratch);
 
 }  // namespace articula::mesh

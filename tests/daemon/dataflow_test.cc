@@ -3,6 +3,7 @@
 // drops allowed, whatever comes out is in order and every frame is accounted
 // for (delivered in a group, or counted as dropped by cause).
 #include "daemon/dataflow.h"
+#include "daemon/mesh_stage.h"
 
 #include <thread>
 #include <vector>
@@ -120,11 +121,23 @@ class PrerenderedSource final : public drivers::FrameSource {
     frame->pattern_index = f.pattern_index;
     frame->sequence = next_;
     frame->sensor_time_ns = static_cast<int64_t>(next_) * 5'000'000;
+    trigger_ = {next_, frame->sensor_time_ns, f.pattern_index};
+    have_trigger_ = true;
     ++next_;
     return Status::Ok();
   }
+  // One trigger per frame, as the virtual rig's.
+  bool has_triggers() const override { return true; }
+  int TakeTriggers(TriggerEvent* out, int max) override {
+    if (!have_trigger_ || max < 1) return 0;
+    out[0] = trigger_;
+    have_trigger_ = false;
+    return 1;
+  }
 
  private:
+  TriggerEvent trigger_;
+  bool have_trigger_ = false;
   std::vector<CameraFrame> frames_;
   size_t repeats_, next_ = 0;
 };
@@ -138,8 +151,11 @@ namespace articula::daemon {
 namespace {
 
 // After a warm-up, 3D frames pass capture, sync, decode and output with no
-// heap allocation on any thread.
-TEST(Dataflow, SteadyStateAllocatesNothing) {
+// heap allocation on any thread: with pattern indices from the frames' tags,
+// and from triggers with the record tap taking every frame (drained by a
+// thread standing in for the recorder, whose disk writes are off the
+// pipeline) and the mesh stage in the sink, as in articulad.
+void ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode mode, bool record_and_mesh) {
   const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 2);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
@@ -152,20 +168,53 @@ TEST(Dataflow, SteadyStateAllocatesNothing) {
   uint64_t out = 0, at_warm = 0, at_end = 0;
   DataflowOptions options;
   options.lossless = true;
+  options.patterns.mode = mode;
+  MeshStage mesh(MeshStageOptions{});
+  mesh.WarmUp((*rig)->calibration().camera_size);
   auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
-                               [&](const DepthItem&, const OutputTiming&) {
+                               [&](const DepthItem& item, const OutputTiming&) {
+                                 if (record_and_mesh) (void)mesh.Build(item.depth);
                                  ++out;
                                  if (out == 6) at_warm = g_daemon_test_allocations.load();
                                  if (out == 16) at_end = g_daemon_test_allocations.load();
                                },
                                options);
   ASSERT_TRUE(flow);
+  std::atomic<bool> done{false};
+  uint64_t recorded = 0;
+  std::thread recorder;
+  if (record_and_mesh) {
+    (*flow)->record_tap()->SetActive(true);
+    recorder = std::thread([&] {
+      RecordItem item;
+      while (!done.load() || (*flow)->record_tap()->TryPop(&item)) {
+        if (!(*flow)->record_tap()->TryPop(&item)) continue;
+        if (item.slot >= 0) {
+          (*flow)->record_tap()->Release(item.slot);
+          ++recorded;
+        }
+      }
+    });
+  }
   (*flow)->Start();
   (void)(*flow)->Wait();
+  done = true;
+  if (recorder.joinable()) recorder.join();
   ASSERT_EQ(out, 40u);
+  if (record_and_mesh) {
+    EXPECT_EQ(recorded, 200u);  // lossless: every frame reached the tap
+  }
   EXPECT_EQ(at_end - at_warm, 0u) << "heap allocations while 10 3D frames passed";
   std::printf("allocations while 10 3D frames passed the daemon's stages: %llu\n",
               static_cast<unsigned long long>(at_end - at_warm));
+}
+
+TEST(Dataflow, SteadyStateAllocatesNothing) {
+  ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode::kFrameTag, false);
+}
+
+TEST(Dataflow, SteadyStateAllocatesNothingWithTriggersRecordingAndMeshes) {
+  ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode::kTrigger, true);
 }
 
 }  // namespace
