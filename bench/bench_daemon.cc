@@ -23,6 +23,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -103,6 +104,9 @@ struct Subscriber {
 
 struct Result {
   articula::proto::DaemonStatus status;
+  // From the log at the end: frames read in all, and frames in the closed
+  // recording (the status is taken a moment before the stop).
+  long long frames_at_stop = -1, recorded_at_stop = -1;
   double wall_s = 0, cpu_s = 0, peak_mb = 0;
   int exit_code = -1;
   uint64_t sub_depth = 0, sub_mesh = 0, sub_gaps = 0;
@@ -157,6 +161,16 @@ bool RunDaemon(const std::string& articulad, const std::vector<std::string>& ext
   r->cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
              1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   r->peak_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  std::FILE* f = std::fopen(log.c_str(), "r");
+  char line[1024];
+  while (f && std::fgets(line, sizeof line, f)) {
+    const std::string l = line;
+    if (const size_t at = l.find("articulad: stopped: "); at != std::string::npos)
+      r->frames_at_stop = std::atoll(l.c_str() + at + 20);
+    if (const size_t at = l.find(".mcap, "); at != std::string::npos && l.find("recording closed") != std::string::npos)
+      r->recorded_at_stop = std::atoll(l.c_str() + at + 7);
+  }
+  if (f) std::fclose(f);
   return true;
 }
 
@@ -225,9 +239,10 @@ int main(int argc, char** argv) {
               s.latency_p50_ms(), s.latency_p99_ms(), s.latency_max_ms());
   std::printf("    \"cpu_cores\": %.2f, \"peak_memory_mb\": %.1f, \"exit_code\": %d,\n", rt.cpu_s / rt.wall_s,
               rt.peak_mb, rt.exit_code);
-  std::printf("    \"recorded_frames\": %llu, \"recording_dropped\": %llu, \"recording_mb\": %.1f,\n",
-              static_cast<unsigned long long>(s.recorded_frames()),
-              static_cast<unsigned long long>(s.recording_dropped()), recording_mb);
+  std::printf("    \"camera_frames_at_stop\": %lld, \"recorded_frames_at_stop\": %lld, \"recording_dropped\": %llu, "
+              "\"recording_mb\": %.1f,\n",
+              rt.frames_at_stop, rt.recorded_at_stop, static_cast<unsigned long long>(s.recording_dropped()),
+              recording_mb);
   std::printf("    \"subscriber\": {\"depth\": %llu, \"mesh\": %llu, \"depth_gaps\": %llu, \"mb_per_s\": %.1f}\n",
               static_cast<unsigned long long>(rt.sub_depth), static_cast<unsigned long long>(rt.sub_mesh),
               static_cast<unsigned long long>(rt.sub_gaps), rt.sub_mb_per_s);

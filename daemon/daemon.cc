@@ -148,6 +148,10 @@ void Daemon::Tick(int timeout_ms) {
     StartFlow();
   }
   const auto now = Clock::now();
+  if (const RecordingStatus r = recorder_->status(); r.error != recording_error_) {
+    recording_error_ = r.error;
+    if (!r.error.empty()) Log("recording ended: " + r.error + " (" + std::to_string(r.frames) + " frames kept)");
+  }
   if (now >= next_status_) {
     const DataflowStatus s = flow_->status();
     const double dt = std::chrono::duration<double>(now - rate_time_).count();

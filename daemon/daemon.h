@@ -71,7 +71,7 @@ class Daemon {
   bool flow_started_ = false, waiting_ = false;
 
   Config config_;
-  std::string source_name_, pattern_sync_;
+  std::string source_name_, pattern_sync_, recording_error_;
   io::RigDescription rig_;
   std::unique_ptr<sim::Performance> performance_;
   std::unique_ptr<sim::RigSimulator> simulator_;

@@ -87,6 +87,9 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, OnStop);
   std::signal(SIGHUP, OnReload);
   std::signal(SIGPIPE, SIG_IGN);
+  // A file-size limit (ulimit -f, LimitFSIZE=) must end a recording with an
+  // error (EFBIG), not the daemon.
+  std::signal(SIGXFSZ, SIG_IGN);
   std::fprintf(stderr, "articulad: publishing on %s, control on %s; source %s\n", d.publish_endpoint().c_str(),
                d.control_endpoint().c_str(), config->source == "sim" ? "sim" : config->replay_path.c_str());
   daemon::ServiceNotifier systemd;

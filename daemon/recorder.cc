@@ -1,6 +1,7 @@
 #include "daemon/recorder.h"
 
 #include <chrono>
+#include <filesystem>
 
 namespace articula::daemon {
 
@@ -20,6 +21,9 @@ Status Recorder::Start(const std::string& path) {
     std::lock_guard<std::mutex> lock(mu_);
     if (status_.active) return Status::Error("record: already recording to " + status_.path);
   }
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec))
+    return Status::Error("record: " + path + " exists; a recording never overwrites a file (choose another name)");
   auto w = io::SessionWriter::Create(path, rig_);
   if (!w) return Status::Error("record: cannot write " + path + ": " + w.message());
   {

@@ -37,8 +37,8 @@ class Recorder {
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  // Control thread. Fails, naming the path, when it cannot be created or a
-  // recording is running.
+  // Control thread. Fails, naming the path, when it exists (recordings are
+  // never overwritten), cannot be created, or a recording is running.
   Status Start(const std::string& path);
   // Writes everything taken so far and closes the file. Returns what was
   // recorded; an error when nothing was recording or the close failed.

@@ -11,6 +11,7 @@
 //  - under systemd's notify protocol: READY, STATUS, watchdog pings only
 //    while the pipeline is alive, STOPPING.
 #include <sys/file.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 
@@ -200,6 +201,48 @@ TEST(ArticuladReplay, KillNineLeavesARecordingThatReadsBackToItsLastChunk) {
   // Chunks of 1 MiB (3 frames) are flushed as they fill: all but the last
   // few frames of 1.5 s are there.
   ExpectFramesOfTheSource(recorded, 150);
+}
+
+// A disk that fills (here a file-size limit, as `LimitFSIZE=` or a full
+// quota gives) ends the recording with an error the status reports; the
+// daemon goes on streaming, and what was written reads back. An existing
+// file is never overwritten.
+TEST(ArticuladReplay, ARecordingThatHitsAFullDiskEndsWithAnErrorAndTheDaemonGoesOn) {
+  TempDir dir("_full");
+  const std::string ctl = Ipc(dir, "ctl"), pub = Ipc(dir, "pub");
+  const fs::path file = dir.path / "big.mcap";
+  const std::string session = Session();  // made before the limit applies
+  rlimit old{};
+  getrlimit(RLIMIT_FSIZE, &old);
+  rlimit limit = old;
+  limit.rlim_cur = 24 << 20;  // about 100 frames
+  setrlimit(RLIMIT_FSIZE, &limit);
+  const pid_t pid =
+      Start({"--source", "replay", "--replay", session, "--loop", "1", "--publish", pub, "--control", ctl},
+            dir.path / "daemon.txt");
+  setrlimit(RLIMIT_FSIZE, &old);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(RunCli({"ctl", ctl, "record", "start", file.string()}, dir.path / "ctl1.txt"), 0)
+      << Read(dir.path / "ctl1.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // 300 frames: three times the limit
+  ASSERT_EQ(RunCli({"ctl", ctl, "status", "--json"}, dir.path / "status.json"), 0);
+  const std::string status = Read(dir.path / "status.json");
+  EXPECT_NE(status.find("\"recording\": false"), std::string::npos) << status;
+  EXPECT_NE(status.find("write failed (File too large)"), std::string::npos) << status;
+  // Still streaming: a subscriber gets depth fields.
+  EXPECT_EQ(RunCli({"subscribe", pub, "--count", "3"}, dir.path / "sub.txt"), 0) << Read(dir.path / "sub.txt");
+  // A new recording may start, but never over an existing file.
+  EXPECT_EQ(RunCli({"ctl", ctl, "record", "start", file.string()}, dir.path / "ctl2.txt"), 1);
+  EXPECT_NE(Read(dir.path / "ctl2.txt").find(file.string() + " exists"), std::string::npos) << Read(dir.path / "ctl2.txt");
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  EXPECT_NE(Read(dir.path / "daemon.txt").find("recording ended: record: writing " + file.string()), std::string::npos)
+      << Read(dir.path / "daemon.txt");
+  Frames recorded;
+  auto info = io::ReadSession(file.string(), &recorded);
+  ASSERT_TRUE(info) << info.message();
+  EXPECT_FALSE(info->file.complete);
+  ExpectFramesOfTheSource(recorded, 50);
 }
 
 TEST(ArticuladReplay, AnUnwritableRecordingPathIsRefusedAtStart) {
