@@ -6,7 +6,7 @@ target_link_libraries(articula_daemon_core PUBLIC articula_core articula_drivers
   articula_mesh articula_io Threads::Threads)
 
 # The ZeroMQ side (PkgConfig::ZMQ, found in the top CMakeLists).
-add_library(articula_daemon_net STATIC publisher.cc control_server.cc)
+add_library(articula_daemon_net STATIC bound_socket.cc publisher.cc control_server.cc)
 target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_io articula_proto PRIVATE PkgConfig::ZMQ)
 
 add_library(articula_daemon_config STATIC config.cc)

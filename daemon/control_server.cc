@@ -7,33 +7,19 @@
 
 namespace articula::daemon {
 
-namespace {
-std::string ZmqError() { return zmq_strerror(zmq_errno()); }
-}  // namespace
-
 Expected<std::unique_ptr<ControlServer>> ControlServer::Create(const std::string& endpoint) {
   std::unique_ptr<ControlServer> c(new ControlServer());
-  c->context_ = zmq_ctx_new();
-  if (!c->context_) return Status::Error("control: zmq_ctx_new: " + ZmqError());
-  c->socket_ = zmq_socket(c->context_, ZMQ_REP);
-  if (!c->socket_) return Status::Error("control: zmq_socket: " + ZmqError());
-  const int linger = 0;
-  const int64_t max_size = 64 * 1024;
-  zmq_setsockopt(c->socket_, ZMQ_LINGER, &linger, sizeof linger);
-  zmq_setsockopt(c->socket_, ZMQ_MAXMSGSIZE, &max_size, sizeof max_size);
-  if (zmq_bind(c->socket_, endpoint.c_str()) != 0)
-    return Status::Error("control: cannot bind " + endpoint + ": " + ZmqError());
-  char bound[256] = {0};
-  size_t size = sizeof bound;
-  zmq_getsockopt(c->socket_, ZMQ_LAST_ENDPOINT, bound, &size);
-  c->endpoint_ = bound;
+  auto socket = BoundSocket::Bind(ZMQ_REP, endpoint, "control", [](void* socket) {
+    const int64_t max_size = 64 * 1024;
+    zmq_setsockopt(socket, ZMQ_MAXMSGSIZE, &max_size, sizeof max_size);
+  });
+  if (!socket) return socket.status();
+  c->bound_ = std::move(*socket);
+  c->socket_ = c->bound_->get();
   return c;
 }
 
-ControlServer::~ControlServer() {
-  if (socket_) zmq_close(socket_);
-  if (context_) zmq_ctx_term(context_);
-}
+ControlServer::~ControlServer() = default;
 
 int ControlServer::Serve(int timeout_ms, const Handler& handler) {
   zmq_pollitem_t item{socket_, 0, ZMQ_POLLIN, 0};

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "articula/control.pb.h"
+#include "daemon/bound_socket.h"
 #include "pipeline/core/status.h"
 
 namespace articula::daemon {
@@ -27,7 +28,7 @@ class ControlServer {
   ControlServer(const ControlServer&) = delete;
   ControlServer& operator=(const ControlServer&) = delete;
 
-  const std::string& endpoint() const { return endpoint_; }
+  const std::string& endpoint() const { return bound_->endpoint(); }
   // Waits up to timeout_ms for a request and answers it (and any others
   // already waiting). Returns the number answered.
   int Serve(int timeout_ms, const Handler& handler);
@@ -36,9 +37,8 @@ class ControlServer {
  private:
   ControlServer() = default;
   bool AnswerOne(const Handler& handler);  // false when nothing was waiting
-  void* context_ = nullptr;
-  void* socket_ = nullptr;
-  std::string endpoint_;
+  std::unique_ptr<BoundSocket> bound_;
+  void* socket_ = nullptr;  // bound_'s
   uint64_t malformed_ = 0;
 };
 

@@ -22,7 +22,6 @@ int64_t NowNs() {
       .count();
 }
 
-std::string ZmqError() { return zmq_strerror(zmq_errno()); }
 
 }  // namespace
 
@@ -36,32 +35,23 @@ Expected<std::unique_ptr<Publisher>> Publisher::Create(const PublisherOptions& o
   const cv::Matx33d& k = calibration.camera_matrix;
   p->encoding_ = {calibration.camera_size.width, calibration.camera_size.height, options.z_unit_mm,
                   k(0, 0), k(1, 1), k(0, 2), k(1, 2)};
-  p->context_ = zmq_ctx_new();
-  if (!p->context_) return Status::Error("publisher: zmq_ctx_new: " + ZmqError());
-  p->socket_ = zmq_socket(p->context_, ZMQ_XPUB);
-  if (!p->socket_) return Status::Error("publisher: zmq_socket: " + ZmqError());
-  const int hwm = options.send_hwm, linger = 0, verbose = 1;
-  zmq_setsockopt(p->socket_, ZMQ_XPUB_VERBOSE, &verbose, sizeof verbose);  // every subscriber's, not only the first
-  zmq_setsockopt(p->socket_, ZMQ_SNDHWM, &hwm, sizeof hwm);
-  zmq_setsockopt(p->socket_, ZMQ_LINGER, &linger, sizeof linger);
-  if (zmq_bind(p->socket_, options.endpoint.c_str()) != 0)
-    return Status::Error("publisher: cannot bind " + options.endpoint + ": " + ZmqError());
-  char bound[256] = {0};
-  size_t size = sizeof bound;
-  zmq_getsockopt(p->socket_, ZMQ_LAST_ENDPOINT, bound, &size);
-  p->endpoint_ = bound;
+  auto socket = BoundSocket::Bind(ZMQ_XPUB, options.endpoint, "publisher", [&](void* socket) {
+    const int hwm = options.send_hwm, verbose = 1;
+    zmq_setsockopt(socket, ZMQ_XPUB_VERBOSE, &verbose, sizeof verbose);  // every subscriber's, not only the first
+    zmq_setsockopt(socket, ZMQ_SNDHWM, &hwm, sizeof hwm);
+  });
+  if (!socket) return socket.status();
+  p->bound_ = std::move(*socket);
+  p->socket_ = p->bound_->get();
   return p;
 }
 
-Publisher::~Publisher() {
-  if (socket_) zmq_close(socket_);
-  if (context_) zmq_ctx_term(context_);
-}
+Publisher::~Publisher() = default;
 
 Status Publisher::Send(const void* data, size_t size, bool more) {
   // ZMQ_DONTWAIT: never block (a PUB socket drops rather than waits anyway).
   if (zmq_send(socket_, data, size, ZMQ_DONTWAIT | (more ? ZMQ_SNDMORE : 0)) < 0 && zmq_errno() != EAGAIN)
-    return Status::Error("publisher: send on " + endpoint_ + ": " + ZmqError());
+    return Status::Error("publisher: send on " + endpoint() + ": " + ZmqError());
   return Status::Ok();
 }
 

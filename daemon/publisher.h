@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "daemon/bound_socket.h"
 #include "daemon/decode_stage.h"
 #include "pipeline/core/calibration.h"
 #include "pipeline/core/mesh.h"
@@ -51,7 +52,7 @@ class Publisher {
   Publisher& operator=(const Publisher&) = delete;
 
   // The endpoint bound (with a "*" port resolved).
-  const std::string& endpoint() const { return endpoint_; }
+  const std::string& endpoint() const { return bound_->endpoint(); }
   // Encodes and sends one depth field (3D frame `frame_index`). Nothing is
   // sent (Ok) while streaming is off.
   Status PublishDepth(const DepthItem& item, uint64_t frame_index);
@@ -82,9 +83,8 @@ class Publisher {
   std::string header_bytes_, mesh_header_bytes_, status_bytes_;
   std::vector<uint32_t> faces_;  // the mesh's faces as uint32 (Eigen stores int)
   std::mutex mu_;                // the socket
-  void* context_ = nullptr;
-  void* socket_ = nullptr;
-  std::string endpoint_;
+  std::unique_ptr<BoundSocket> bound_;
+  void* socket_ = nullptr;  // bound_'s
   std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0};
   std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true};
   int subscriptions_ = 0;

@@ -1,0 +1,38 @@
+// A ZeroMQ context with one socket bound to an endpoint (the daemon's PUB
+// and control sockets), closed together. Linger is 0: a daemon stopping
+// never waits for a peer to take what is queued.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "pipeline/core/status.h"
+
+namespace articula::daemon {
+
+class BoundSocket {
+ public:
+  // `configure` sets options on the socket before the bind. Errors name
+  // `who`, the endpoint and ZeroMQ's reason.
+  static Expected<std::unique_ptr<BoundSocket>> Bind(int type, const std::string& endpoint, const std::string& who,
+                                                     const std::function<void(void*)>& configure = {});
+  ~BoundSocket();
+  BoundSocket(const BoundSocket&) = delete;
+  BoundSocket& operator=(const BoundSocket&) = delete;
+
+  void* get() const { return socket_; }
+  // The endpoint bound (a "*" port resolved).
+  const std::string& endpoint() const { return endpoint_; }
+
+ private:
+  BoundSocket() = default;
+  void* context_ = nullptr;
+  void* socket_ = nullptr;
+  std::string endpoint_;
+};
+
+// zmq_strerror of the last ZeroMQ error.
+std::string ZmqError();
+
+}  // namespace articula::daemon
