@@ -106,9 +106,11 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
   if (!flow) return flow.status();
   d->flow_ = std::move(*flow);
   d->pattern_count_ = codec::CreateCodec(d->rig_.codec).value()->PatternCount();
-  d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_);
+  d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_,
+                                            dynamic_cast<drivers::AudioSource*>(d->source_.get()));
   if (!config.record_path.empty())
     if (Status s = d->recorder_->Start(config.record_path); !s) return Status::Error("record_path: " + s.message());
+  d->recorder_->Begin();
   return d;
 }
 
@@ -184,7 +186,8 @@ Status Daemon::Shutdown() {
     auto r = recorder_->Stop();
     if (r) {
       Log("recording closed: " + r->path + ", " + std::to_string(r->frames) + " frames, " +
-          std::to_string(r->triggers) + " triggers, " + std::to_string(r->dropped) + " dropped");
+          std::to_string(r->triggers) + " triggers, " + std::to_string(r->audio_blocks) + " audio blocks, " +
+          std::to_string(r->dropped) + " dropped");
     } else {
       Log(r.message());
     }
@@ -307,6 +310,8 @@ void Daemon::Handle(const proto::ControlRequest& request, proto::ControlReply* r
       sum->set_frames(r->frames);
       sum->set_triggers(r->triggers);
       sum->set_dropped(r->dropped);
+      sum->set_audio_blocks(r->audio_blocks);
+      sum->set_transcript_entries(r->transcript_entries);
       Log("control: recording closed: " + r->path + ", " + std::to_string(r->frames) + " frames");
       break;
     }

@@ -5,14 +5,17 @@
 
 namespace articula::daemon {
 
-Recorder::Recorder(RecordTap* tap, io::RigDescription rig) : tap_(tap), rig_(std::move(rig)) {
-  thread_ = std::thread([this] { Run(); });
+Recorder::Recorder(RecordTap* tap, io::RigDescription rig, drivers::AudioSource* audio)
+    : tap_(tap), audio_(audio), rig_(std::move(rig)) {}
+
+void Recorder::Begin() {
+  if (!thread_.joinable()) thread_ = std::thread([this] { Run(); });
 }
 
 Recorder::~Recorder() {
   if (status().active) (void)Stop();
   quit_ = true;
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
 }
 
 Status Recorder::Start(const std::string& path) {
@@ -50,7 +53,11 @@ Expected<RecordingStatus> Recorder::Stop() {
   // Everything the capture thread took is in the ring now; wait for the
   // recorder thread to write it.
   const uint64_t taken = tap_->pushed();
-  while (handled_.load() < taken) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  while (thread_.joinable() && handled_.load() < taken) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  // And the audio that arrived by now: a whole pass of the recorder's loop
+  // that began after this point drains it.
+  const uint64_t pass = passes_.load();
+  while (thread_.joinable() && passes_.load() < pass + 2) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   std::lock_guard<std::mutex> lock(mu_);
   status_.active = false;
   status_.dropped = tap_->dropped() - base_dropped_;
@@ -82,9 +89,35 @@ void Recorder::Fail(const std::string& error) {
   writer_.reset();
 }
 
+void Recorder::WriteSideChannels() {
+  if (!audio_) return;
+  io::AudioBlock block;
+  while (audio_->TakeAudio(&block)) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!writer_) continue;
+    if (Status s = writer_->WriteAudio(block); !s) {
+      Fail("record: writing " + status_.path + ": " + s.message());
+    } else {
+      ++status_.audio_blocks;
+    }
+  }
+  io::TranscriptEntry entry;
+  while (audio_->TakeTranscript(&entry)) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!writer_) continue;
+    if (Status s = writer_->WriteTranscript(entry); !s) {
+      Fail("record: writing " + status_.path + ": " + s.message());
+    } else {
+      ++status_.transcript_entries;
+    }
+  }
+}
+
 void Recorder::Run() {
   RecordItem item;
   while (!quit_.load()) {
+    passes_.fetch_add(1);
+    WriteSideChannels();
     if (!tap_->TryPop(&item)) {
       std::this_thread::sleep_for(std::chrono::microseconds(500));
       continue;

@@ -1,7 +1,9 @@
 // Recording a session while the daemon runs: the recorder thread takes
 // what the capture thread copied into the RecordTap (every camera frame and
-// trigger from the ingest boundary) and writes it with io::SessionWriter,
-// the session format of the virtual rig, with the rig's description.
+// trigger from the ingest boundary), and the audio and transcript of the
+// source's AudioSource if it has one, and writes them with
+// io::SessionWriter, the session format of the virtual rig, with the rig's
+// description.
 // Start opens the file first, so a path that cannot be written is refused
 // at once, naming it. Stop (or the daemon's end) writes what was taken and
 // closes the file cleanly; a crash or kill -9 leaves a file that reads back
@@ -18,6 +20,7 @@
 #include <thread>
 
 #include "daemon/record_tap.h"
+#include "drivers/audio_source.h"
 #include "pipeline/io/session.h"
 
 namespace articula::daemon {
@@ -26,13 +29,18 @@ struct RecordingStatus {
   bool active = false;
   std::string path;
   uint64_t frames = 0, triggers = 0;  // written to the current (or last) recording
+  uint64_t audio_blocks = 0, transcript_entries = 0;
   uint64_t dropped = 0;               // frames lost to it: the disk fell behind the tap's pool
   std::string error;                  // why the last recording ended, if it failed
 };
 
 class Recorder {
  public:
-  Recorder(RecordTap* tap, io::RigDescription rig);
+  // `audio` (optional) is drained all the time, into the recording while
+  // one runs. The thread starts with Begin: a recording started before it
+  // (from the config) holds the source's audio from its first block.
+  Recorder(RecordTap* tap, io::RigDescription rig, drivers::AudioSource* audio = nullptr);
+  void Begin();
   ~Recorder();  // stops a recording (closing its file) and the thread
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
@@ -49,13 +57,17 @@ class Recorder {
   void Run();
   void Fail(const std::string& error);  // with mu_ held
 
+  void WriteSideChannels();  // audio and transcript
+
   RecordTap* tap_;
+  drivers::AudioSource* audio_;
   io::RigDescription rig_;
   mutable std::mutex mu_;  // the writer and status; never taken by the capture thread
   std::unique_ptr<io::SessionWriter> writer_;
   RecordingStatus status_;
   uint64_t base_dropped_ = 0;
   std::atomic<uint64_t> handled_{0};  // items the recorder thread has taken from the tap
+  std::atomic<uint64_t> passes_{0};   // of the recorder thread's loop
   std::atomic<bool> quit_{false};
   std::thread thread_;
 };

@@ -41,6 +41,10 @@ bool SessionSourceOptions::IsValid(std::string* error) const {
     *error = "replay rate must be 0 (as fast as possible) or a speed-up in (0, 1000], got " + std::to_string(rate);
     return false;
   }
+  if (buffered_audio < 1) {
+    *error = "replay buffered_audio must be at least 1, got " + std::to_string(buffered_audio);
+    return false;
+  }
   if (buffered_frames < 2 || buffered_frames > 1024) {
     *error = "replay buffered_frames must be in 2..1024, got " + std::to_string(buffered_frames);
     return false;
@@ -92,11 +96,38 @@ class SessionSource::Reader final : public io::SessionVisitor {
     e.trigger.time_ns += time_offset_;
     if (!s_->Push(e)) interrupted_ = true;
   }
+  void OnAudio(const io::AudioBlock& a) override {
+    if (interrupted_) return;
+    io::AudioBlock b = a;
+    b.time_ns += time_offset_;
+    b.first_sample += sample_offset_;
+    pass_rate_ = a.sample_rate_hz;
+    std::lock_guard<std::mutex> lock(s_->side_mu_);
+    if (s_->audio_.size() >= static_cast<size_t>(s_->options_.buffered_audio)) {
+      s_->audio_.pop_front();
+      s_->audio_dropped_.fetch_add(1);
+    }
+    s_->audio_.push_back(std::move(b));
+  }
+  void OnTranscript(const io::TranscriptEntry& t) override {
+    if (interrupted_) return;
+    io::TranscriptEntry e = t;
+    e.start_ns += time_offset_;
+    e.end_ns += time_offset_;
+    std::lock_guard<std::mutex> lock(s_->side_mu_);
+    if (s_->transcript_.size() < 1024) s_->transcript_.push_back(std::move(e));
+  }
   // After a pass: the next continues where this one ended, one frame
   // period later.
   void NextPass(int64_t period_ns) {
     sequence_offset_ += last_sequence_ - first_sequence_ + 1;
     time_offset_ += last_time_ - first_time_ + period_ns;
+    // Audio continues at the same place on the clock: the samples of the
+    // pass's length, so first_sample stays time * rate.
+    if (pass_rate_ > 0)
+      sample_offset_ += static_cast<uint64_t>(static_cast<double>(last_time_ - first_time_ + period_ns) * 1e-9 *
+                                              pass_rate_ + 0.5);
+
     if (have_first_trigger_) trigger_offset_ += last_trigger_ - first_trigger_ + 1;
     have_first_ = have_first_trigger_ = false;
   }
@@ -108,8 +139,9 @@ class SessionSource::Reader final : public io::SessionVisitor {
   bool have_first_ = false, have_first_trigger_ = false;
   uint64_t first_sequence_ = 0, last_sequence_ = 0, first_trigger_ = 0, last_trigger_ = 0;
   int64_t first_time_ = 0, last_time_ = 0;
-  uint64_t sequence_offset_ = 0, trigger_offset_ = 0;
+  uint64_t sequence_offset_ = 0, trigger_offset_ = 0, sample_offset_ = 0;
   int64_t time_offset_ = 0;
+  int pass_rate_ = 0;
 };
 
 Expected<std::unique_ptr<SessionSource>> SessionSource::Open(const std::string& path,
@@ -258,6 +290,22 @@ Status SessionSource::Next(CameraFrame* frame) {
     cv_.notify_all();
     return Status::Ok();
   }
+}
+
+bool SessionSource::TakeAudio(io::AudioBlock* out) {
+  std::lock_guard<std::mutex> lock(side_mu_);
+  if (audio_.empty()) return false;
+  *out = std::move(audio_.front());
+  audio_.pop_front();
+  return true;
+}
+
+bool SessionSource::TakeTranscript(io::TranscriptEntry* out) {
+  std::lock_guard<std::mutex> lock(side_mu_);
+  if (transcript_.empty()) return false;
+  *out = std::move(transcript_.front());
+  transcript_.pop_front();
+  return true;
 }
 
 int SessionSource::TakeTriggers(TriggerEvent* out, int max) {

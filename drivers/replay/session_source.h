@@ -9,11 +9,17 @@
 // A reader thread decodes the file ahead of the consumer into a few
 // preallocated frame buffers; the consumer never waits for the disk unless
 // the reader is behind. Memory is fixed by `buffered_frames`.
+//
+// The session's audio and transcript come out through AudioSource (for a
+// recording of the replay), shifted like the frames when looping; at most
+// `buffered_audio` blocks wait (a minute at 0.1 s blocks), older ones are
+// dropped and counted when nobody takes them.
 #pragma once
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -21,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "drivers/audio_source.h"
 #include "drivers/frame_source.h"
 #include "pipeline/io/session.h"
 
@@ -31,10 +38,11 @@ struct SessionSourceOptions {
   double rate = 1.0;
   bool loop = false;
   int buffered_frames = 8;
+  int buffered_audio = 600;
   bool IsValid(std::string* error) const;
 };
 
-class SessionSource final : public FrameSource {
+class SessionSource final : public FrameSource, public AudioSource {
  public:
   // Reads the session's rig description; errors name the file and what is
   // missing (not a session, no rig description, no camera frames).
@@ -50,6 +58,9 @@ class SessionSource final : public FrameSource {
   bool has_triggers() const override { return has_triggers_; }
   int TakeTriggers(TriggerEvent* out, int max) override;
   void Interrupt() override;
+  bool TakeAudio(io::AudioBlock* out) override;
+  bool TakeTranscript(io::TranscriptEntry* out) override;
+  uint64_t audio_dropped() const { return audio_dropped_.load(); }
 
   uint64_t delivered() const { return delivered_; }
   // Completed passes over the file (looping).
@@ -84,6 +95,11 @@ class SessionSource final : public FrameSource {
   bool ended_without_room_ = false;
   std::atomic<bool> cancel_{false};
   std::atomic<uint64_t> passes_{0};
+
+  std::mutex side_mu_;  // audio and transcript: reader thread and their consumer
+  std::deque<io::AudioBlock> audio_;
+  std::deque<io::TranscriptEntry> transcript_;
+  std::atomic<uint64_t> audio_dropped_{0};
 
   std::vector<TriggerEvent> pending_triggers_;  // consumer side, capacity fixed
   uint64_t delivered_ = 0;

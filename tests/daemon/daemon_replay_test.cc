@@ -101,8 +101,19 @@ std::string WriteFaultySession(const fs::path& dir) {
   const std::string path = (dir / "faulty.mcap").string();
   auto w = io::SessionWriter::Create(path, c.rig);
   EXPECT_TRUE(w) << w.message();
+  EXPECT_TRUE((*w)->WriteTranscript({"the birch canoe", 0, 700'000'000}));
+  int64_t next_audio = 0;
   for (uint64_t i = kMidCycleStart; i < c.frames.size(); ++i) {
     CameraFrame f = c.frames[i];
+    // 16 kHz audio in 0.1 s blocks, in time order with the frames.
+    for (; next_audio <= f.sensor_time_ns; next_audio += 100'000'000) {
+      io::AudioBlock a;
+      a.sample_rate_hz = 16000;
+      a.first_sample = static_cast<uint64_t>(next_audio / 62'500);
+      a.time_ns = next_audio;
+      for (int k = 0; k < 1600; ++k) a.samples.push_back(static_cast<int16_t>((a.first_sample + k) * 7));
+      EXPECT_TRUE((*w)->WriteAudio(a));
+    }
     TriggerEvent t = c.triggers[i];
     if (i == kLateTrigger) t.time_ns += 2'000'000;
     if (i == kGlitchedTrigger) t.pattern_index = (t.pattern_index + 1) % kPatterns;
@@ -280,12 +291,16 @@ TEST(DaemonReplay, RecordingAtFullReplaySpeedKeepsEveryFrameAndTrigger) {
   struct Collect final : io::SessionVisitor {
     std::vector<CameraFrame> frames;
     std::vector<TriggerEvent> triggers;
+    std::vector<io::AudioBlock> audio;
+    std::vector<io::TranscriptEntry> transcript;
     void OnFrame(const CameraFrame& f) override {
       CameraFrame copy = f;
       copy.image = f.image.clone();
       frames.push_back(copy);
     }
     void OnTrigger(const TriggerEvent& t) override { triggers.push_back(t); }
+    void OnAudio(const io::AudioBlock& a) override { audio.push_back(a); }
+    void OnTranscript(const io::TranscriptEntry& t) override { transcript.push_back(t); }
   } in, out;
   ASSERT_TRUE(io::ReadSession(source, &in));
   auto info = io::ReadSession(c.record_path, &out);
@@ -303,6 +318,17 @@ TEST(DaemonReplay, RecordingAtFullReplaySpeedKeepsEveryFrameAndTrigger) {
     EXPECT_EQ(out.triggers[i].sequence, in.triggers[i].sequence);
     EXPECT_EQ(out.triggers[i].pattern_index, in.triggers[i].pattern_index);
   }
+  // The session's audio and transcript, through the replay source's
+  // AudioSource, are in the recording too.
+  ASSERT_EQ(in.audio.size(), 8u);
+  ASSERT_EQ(out.audio.size(), in.audio.size());
+  for (size_t i = 0; i < in.audio.size(); ++i) {
+    EXPECT_EQ(out.audio[i].first_sample, in.audio[i].first_sample);
+    EXPECT_EQ(out.audio[i].time_ns, in.audio[i].time_ns);
+    EXPECT_EQ(out.audio[i].samples, in.audio[i].samples);
+  }
+  ASSERT_EQ(out.transcript.size(), 1u);
+  EXPECT_EQ(out.transcript[0].text, "the birch canoe");
   EXPECT_EQ(run.status.recorded_frames(), in.frames.size());
   EXPECT_EQ(run.status.recording_dropped(), 0u);
 }
