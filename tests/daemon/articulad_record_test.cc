@@ -290,6 +290,55 @@ TEST(ArticuladReplay, ASubscriberThatStopsReadingSlowsNothing) {
   zmq_ctx_term(ctx);
 }
 
+// `articula ctl stream off` stops the depth and mesh topics (processing and
+// the status topic go on); `stream on` brings them back.
+TEST(ArticuladReplay, StreamingOffStopsDepthAndMeshButNotStatus) {
+  TempDir dir("_stream");
+  const std::string pub = Ipc(dir, "pub"), ctl = Ipc(dir, "ctl");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", pub, "--control", ctl,
+                           "--status-interval", "0.2"},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  void* ctx = zmq_ctx_new();
+  void* sub = zmq_socket(ctx, ZMQ_SUB);
+  zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0);
+  zmq_connect(sub, pub.c_str());
+  // Messages per topic over `seconds`; the last status seen.
+  const auto count = [&](double seconds, proto::DaemonStatus* last_status) {
+    std::map<std::string, int> n;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+      const auto parts = stream::ReceiveMessage(sub, 50);
+      if (parts.empty()) continue;
+      ++n[parts[0]];
+      if (parts[0] == "status" && parts.size() == 2) last_status->ParseFromString(parts[1]);
+    }
+    return n;
+  };
+  proto::DaemonStatus status;
+  auto on = count(1.0, &status);
+  EXPECT_GE(on["depth"], 20);
+  EXPECT_GE(on["mesh"], 20);
+  ASSERT_EQ(RunCli({"ctl", ctl, "stream", "off"}, dir.path / "off.txt"), 0) << Read(dir.path / "off.txt");
+  count(0.2, &status);  // what was on its way
+  auto off = count(1.0, &status);
+  EXPECT_EQ(off["depth"], 0);
+  EXPECT_EQ(off["mesh"], 0);
+  EXPECT_GE(off["status"], 3);
+  EXPECT_FALSE(status.streaming());
+  EXPECT_GT(status.frames_out(), 0u);  // still processing
+  ASSERT_EQ(RunCli({"ctl", ctl, "stream", "on"}, dir.path / "on.txt"), 0) << Read(dir.path / "on.txt");
+  auto again = count(1.0, &status);
+  EXPECT_GE(again["depth"], 20);
+  EXPECT_TRUE(status.streaming());
+  const int linger = 0;
+  zmq_setsockopt(sub, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_close(sub);
+  zmq_ctx_term(ctx);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0);
+}
+
 TEST(ArticuladReplay, SighupAppliesTheReloadableFieldsAndNamesTheRest) {
   TempDir dir("_hup");
   const fs::path config = dir.path / "articulad.yaml";
