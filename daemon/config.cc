@@ -218,15 +218,18 @@ Status Validate(const Config& c) {
   if (Status s = Expect(c.mesh_step >= 1 && c.mesh_step <= 16, "mesh_step", "1..16"); !s) return s;
   if (Status s = Expect(!c.control_endpoint.empty(), "control_endpoint", "a ZeroMQ endpoint"); !s) return s;
   if (Status s = Expect(c.wait_subscribers >= 0, "wait_subscribers", ">= 0"); !s) return s;
-  if (Status s = Expect(c.log_interval_s > 0, "log_interval_s", "> 0"); !s) return s;
+  if (Status s = Expect(c.log_interval_s > 0 && c.log_interval_s <= 86400, "log_interval_s", "> 0 and <= 86400"); !s)
+    return s;
   if (Status s = Expect(!c.lossless || c.source == "replay", "lossless", "0 unless the source is replay (a live "
                         "source cannot wait)");
       !s)
     return s;
-  if (Status s = Expect(c.sim_seconds >= 0, "sim_seconds", ">= 0 (0: endless)"); !s) return s;
+  if (Status s = Expect(c.sim_seconds >= 0 && c.sim_seconds <= 1e7, "sim_seconds", "0 (endless) to 1e7"); !s) return s;
   if (Status s = Expect(c.publish_hwm >= 1, "publish_hwm", ">= 1"); !s) return s;
   if (Status s = Expect(!c.publish_endpoint.empty(), "publish_endpoint", "a ZeroMQ endpoint"); !s) return s;
-  if (Status s = Expect(c.status_interval_s > 0, "status_interval_s", "> 0"); !s) return s;
+  if (Status s = Expect(c.status_interval_s > 0 && c.status_interval_s <= 3600, "status_interval_s", "> 0 and <= 3600");
+      !s)
+    return s;
   if (Status s = Expect(!c.rig_id.empty(), "rig_id", "a name"); !s) return s;
   return Status::Ok();
 }

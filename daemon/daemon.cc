@@ -1,6 +1,9 @@
 #include "daemon/daemon.h"
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
 
 #include "drivers/replay/session_source.h"
 #include "drivers/sim/sim_frame_source.h"
@@ -22,7 +25,17 @@ int64_t NowNs() {
 
 }  // namespace
 
-Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
+std::string FreeRecordingName(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return path;
+  const std::filesystem::path p(path);
+  for (int k = 2;; ++k) {
+    std::filesystem::path candidate = p.parent_path() / (p.stem().string() + "-" + std::to_string(k) + p.extension().string());
+    if (!std::filesystem::exists(candidate, ec)) return candidate.string();
+  }
+}
+
+Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool check_only) {
   if (Status s = Validate(config); !s) return Status::Error("config: " + s.message());
   std::unique_ptr<Daemon> d(new Daemon());
   d->config_ = config;
@@ -45,6 +58,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
     d->rig_.calibration = d->simulator_->calibration();
     d->rig_.codec = d->simulator_->codec();
     d->source_name_ = "sim";
+    d->source_period_ns_ = static_cast<int64_t>(1e9 / rig_options.frame_rate_hz + 0.5);
   } else {
     drivers::SessionSourceOptions o;
     o.rate = config.lossless ? 0 : config.replay_rate;
@@ -54,20 +68,14 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
     d->rig_ = (*s)->rig();
     d->source_ = std::move(*s);
     d->source_name_ = config.replay_path;
+    d->source_period_ns_ = static_cast<drivers::SessionSource*>(d->source_.get())->frame_period_ns();
   }
-
-  PublisherOptions publish;
-  publish.endpoint = config.publish_endpoint;
-  publish.send_hwm = config.publish_hwm;
-  publish.texture = config.publish_texture;
-  publish.mesh = config.publish_mesh;
-  publish.rig_id = d->rig_.rig_id;
-  auto publisher = Publisher::Create(publish, d->rig_.calibration);
-  if (!publisher) return publisher.status();
-  d->publisher_ = std::move(*publisher);
-  auto control = ControlServer::Create(config.control_endpoint);
-  if (!control) return control.status();
-  d->control_ = std::move(*control);
+  {
+    auto codec = codec::CreateCodec(d->rig_.codec);
+    if (!codec) return Status::Error((config.source == "sim" ? "config: " : "replay_path: the session's codec: ") +
+                                     codec.message());
+    d->pattern_count_ = (*codec)->PatternCount();
+  }
 
   MeshStageOptions mesh_options;
   mesh_options.step = config.mesh_step;
@@ -92,6 +100,37 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
   flow_options.patterns.tolerance_ns = static_cast<int64_t>(config.sync_tolerance_ms * 1e6);
   flow_options.max_wait_frames = config.trigger_wait_frames;
   d->pattern_sync_ = sync::PatternSourceName(flow_options.patterns.mode);
+  // The frame period the source runs at (the sim's rate, or measured from
+  // the session's sensor times): triggers and timestamps are checked on it.
+  flow_options.patterns.frame_period_ns = d->source_period_ns_;
+  std::string pattern_error;
+  sync::PatternAssignerOptions check = flow_options.patterns;
+  check.pattern_count = d->pattern_count_;
+  if (!check.IsValid(&pattern_error)) return Status::Error("config: " + pattern_error);
+  if (!config.record_path.empty()) {
+    const std::filesystem::path dir = std::filesystem::absolute(config.record_path).parent_path();
+    if (!std::filesystem::is_directory(dir) || access(dir.c_str(), W_OK) != 0)
+      return Status::Error("record_path: cannot write " + config.record_path + ": " + dir.string() +
+                           " is not a writable directory");
+  }
+  // --check-config stops here: the config is valid and the source opens;
+  // the sockets are not bound (a running daemon may hold them).
+  if (check_only) return d;
+
+  PublisherOptions publish;
+  publish.endpoint = config.publish_endpoint;
+  publish.send_hwm = config.publish_hwm;
+  publish.texture = config.publish_texture;
+  publish.mesh = config.publish_mesh;
+  publish.rig_id = d->rig_.rig_id;
+  auto publisher = Publisher::Create(publish, d->rig_.calibration);
+  if (!publisher) return publisher.status();
+  d->publisher_ = std::move(*publisher);
+  auto control = ControlServer::Create(config.control_endpoint);
+  if (!control) return control.status();
+  d->control_ = std::move(*control);
+
+
   Daemon* self = d.get();
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
@@ -105,12 +144,8 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config) {
       flow_options);
   if (!flow) return flow.status();
   d->flow_ = std::move(*flow);
-  d->pattern_count_ = codec::CreateCodec(d->rig_.codec).value()->PatternCount();
   d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_,
                                             dynamic_cast<drivers::AudioSource*>(d->source_.get()));
-  if (!config.record_path.empty())
-    if (Status s = d->recorder_->Start(config.record_path); !s) return Status::Error("record_path: " + s.message());
-  d->recorder_->Begin();
   return d;
 }
 
@@ -119,6 +154,18 @@ Daemon::~Daemon() {
 }
 
 void Daemon::Start() {
+  if (!config_.record_path.empty()) {
+    // A restarted service finds its last recording there: never overwrite
+    // it, take the next free name (take.mcap, take-2.mcap, ...).
+    const std::string path = FreeRecordingName(config_.record_path);
+    if (Status s = recorder_->Start(path); !s) {
+      Log("record_path: " + s.message() + "; running without recording");
+      startup_recording_error_ = s.message();
+    } else {
+      Log("recording to " + path);
+    }
+  }
+  recorder_->Begin();
   started_ = rate_time_ = Clock::now();
   next_status_ = started_ + Seconds(config_.status_interval_s);
   next_log_ = started_ + Seconds(config_.log_interval_s);
@@ -156,6 +203,10 @@ void Daemon::Tick(int timeout_ms) {
   }
   if (now >= next_status_) {
     const DataflowStatus s = flow_->status();
+    if (s.decode_error != decode_error_) {
+      decode_error_ = s.decode_error;
+      Log("decode refused a group (" + std::to_string(s.decode_failed) + " so far): " + s.decode_error);
+    }
     const double dt = std::chrono::duration<double>(now - rate_time_).count();
     if (dt > 0) {
       camera_fps_ = static_cast<double>(s.frames - rate_frames_) / dt;
@@ -260,6 +311,7 @@ proto::DaemonStatus Daemon::Report() {
   p.set_decode_skipped_behind(s.decode_skipped_behind);
   p.set_decode_dropped_no_output(s.decode_dropped_no_output);
   p.set_decode_failed(s.decode_failed);
+  p.set_decode_error(s.decode_error);
   p.set_frames_out(s.out);
   p.set_depth_published(publisher_->published());
   p.set_mesh_published(publisher_->meshes_published());
@@ -276,7 +328,7 @@ proto::DaemonStatus Daemon::Report() {
   p.set_recording_path(r.path);
   p.set_recorded_frames(r.frames);
   p.set_recording_dropped(r.dropped);
-  p.set_recording_error(r.error);
+  p.set_recording_error(r.error.empty() ? startup_recording_error_ : r.error);
   return p;
 }
 

@@ -31,15 +31,23 @@ class RigSimulator;
 
 namespace articula::daemon {
 
+// `path` if no file is there, else the first of path-2, path-3, ... (before
+// the extension) that is free.
+std::string FreeRecordingName(const std::string& path);
+
 class Daemon {
  public:
-  // Opens the source, binds both sockets, starts a recording if the config
-  // names one. Errors name the field, file or endpoint at fault.
-  static Expected<std::unique_ptr<Daemon>> Create(const Config& config);
+  // Opens the source and binds both sockets. Errors name the field, file or
+  // endpoint at fault. check_only (--check-config): stops once the source
+  // is open and the options are checked, binding nothing; such a daemon is
+  // only for destroying.
+  static Expected<std::unique_ptr<Daemon>> Create(const Config& config, bool check_only = false);
   ~Daemon();
 
-  // Starts the source and the dataflow, or, with wait_subscribers, has
-  // Tick start them once that many subscriptions arrived.
+  // Starts a recording if the config names one (at the first free name:
+  // FreeRecordingName), then the source and the dataflow, or, with
+  // wait_subscribers, has Tick start them once that many subscriptions to
+  // the depth or mesh topic arrived.
   void Start();
   bool running() const { return flow_started_; }
   // Serves control requests for up to timeout_ms, then publishes the status
@@ -62,6 +70,9 @@ class Daemon {
   const std::string& publish_endpoint() const { return publisher_->endpoint(); }
   const std::string& control_endpoint() const { return control_->endpoint(); }
   uint64_t publish_errors() const { return publish_errors_.load(); }
+  // After Shutdown: the source came to its normal end (or was stopped),
+  // rather than failing.
+  bool source_failed() const { return finished_.load() && !source_->ended(); }
 
  private:
   Daemon() = default;
@@ -71,7 +82,7 @@ class Daemon {
   bool flow_started_ = false, waiting_ = false;
 
   Config config_;
-  std::string source_name_, pattern_sync_, recording_error_;
+  std::string source_name_, pattern_sync_, recording_error_, startup_recording_error_, decode_error_;
   io::RigDescription rig_;
   std::unique_ptr<sim::Performance> performance_;
   std::unique_ptr<sim::RigSimulator> simulator_;
@@ -82,6 +93,7 @@ class Daemon {
   std::unique_ptr<Dataflow> flow_;
   std::unique_ptr<Recorder> recorder_;
   int pattern_count_ = 5;
+  int64_t source_period_ns_ = 5'000'000;
   std::atomic<uint64_t> publish_errors_{0};
   std::atomic<bool> finished_{false};
   std::thread waiter_;

@@ -98,7 +98,7 @@ void Dataflow::Process() {
     // sync, and groups for decode.
     if (captured_.load() && to_sync_->size() == 0) {
       if (sync_->Flush()) continue;  // a frame that waited for its trigger
-      if (to_decode_->size() == 0) break;
+      if (to_decode_->size() == 0 && !sync_->waiting()) break;
     }
     std::this_thread::sleep_for(kIdle);
   }
@@ -119,6 +119,9 @@ void Dataflow::Output() {
     timing.last_frame_arrival_ns = item.last_host_time_ns;
     timing.output_ns = NowNs();
     if (sink_) sink_(item, timing);
+    // Latency counts the sink's work too (mesh, encoding, sends): until it
+    // returns, the 3D frame is not out.
+    timing.output_ns = NowNs();
     depths_->Release(slot);
     out_.fetch_add(1, std::memory_order_relaxed);
     std::lock_guard<std::mutex> lock(latency_mu_);
@@ -162,6 +165,7 @@ DataflowStatus Dataflow::status() const {
   s.decode_skipped_behind = d.skipped_behind.load();
   s.decode_dropped_no_output = d.dropped_no_output.load();
   s.decode_failed = d.failed.load();
+  if (s.decode_failed > 0) s.decode_error = decode_->last_error();
   s.out = out_.load();
   s.sync_queue = to_sync_->size();
   s.decode_queue = to_decode_->size();

@@ -6,8 +6,9 @@
 //            counted when it is behind; lossless mode waits instead);
 //   process  SyncStage and DecodeStage steps (sync is cheap; decode's
 //            codec and triangulator use TBB's parallel loops);
-//   output   the sink (publish, record) for each depth field, in order, with
-//            its latency: the group's last frame's arrival to the sink.
+//   output   the sink (mesh, publish) for each depth field, in order, with
+//            its latency: the group's last frame's arrival to the sink's
+//            return.
 // Memory is fixed at construction whatever the load.
 #pragma once
 
@@ -50,7 +51,8 @@ struct OutputTiming {
 };
 
 // Called on the output thread for every depth field, in order; `item` is
-// valid during the call only.
+// valid during the call only. timing.output_ns is the call's start; the
+// latency recorded is to its return.
 using DepthSink = std::function<void(const DepthItem& item, const OutputTiming& timing)>;
 
 struct DataflowStatus {
@@ -60,6 +62,7 @@ struct DataflowStatus {
   uint64_t frames_without_pattern = 0, trigger_glitches = 0, duplicate_triggers = 0, timestamp_jumps = 0;
   uint64_t decoded = 0, decode_skipped_behind = 0, decode_dropped_no_output = 0, decode_failed = 0;
   uint64_t out = 0;
+  std::string decode_error;  // the last group decode refused, why
   size_t sync_queue = 0, decode_queue = 0, output_queue = 0;
   double latency_p50_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;  // over the last 4096 3D frames
 };

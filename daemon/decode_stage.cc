@@ -65,7 +65,10 @@ bool DecodeStage::Step() {
   images_.clear();  // release the headers before the frames go back
   HandBack(group);
   if (!s) {
-    last_error_ = s.message();
+    {
+      std::lock_guard<std::mutex> lock(error_mu_);
+      if (last_error_ != s.message()) last_error_ = s.message();
+    }
     counters_.failed.fetch_add(1, std::memory_order_relaxed);
     return true;  // the depth slot is kept for the next group
   }

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <atomic>
+#include <mutex>
 #include <cstdint>
 #include <vector>
 
@@ -59,8 +60,12 @@ class DecodeStage {
   // otherwise take several times longer and fall behind.
   void WarmUp(int pattern_count);
   const DecodeCounters& counters() const { return counters_; }
-  // The last codec or triangulator error (for the log), empty if none.
-  const std::string& last_error() const { return last_error_; }
+  // The last codec or triangulator error (for the log and status), empty
+  // if none. Any thread.
+  std::string last_error() const {
+    std::lock_guard<std::mutex> lock(error_mu_);
+    return last_error_;
+  }
 
  private:
   void HandBack(const SlotGroup& g);
@@ -76,6 +81,7 @@ class DecodeStage {
   std::vector<cv::Mat> images_;      // headers of the group's frames (no copies)
   codec::DecodedGroup decoded_;      // reused: its buffers are allocated once
   int held_ = -1;                    // a depth slot not yet passed on (out was full)
+  mutable std::mutex error_mu_;  // taken only when a group fails, and by status readers
   std::string last_error_;
   DecodeCounters counters_;
 };

@@ -42,12 +42,22 @@ int Fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   using namespace articula;
+  // First of all: a SIGTERM or SIGHUP that comes while the daemon is being
+  // set up must not kill it (their default action).
+  std::signal(SIGTERM, OnStop);
+  std::signal(SIGINT, OnStop);
+  std::signal(SIGHUP, OnReload);
+  std::signal(SIGPIPE, SIG_IGN);
+  // A file-size limit (ulimit -f, LimitFSIZE=) must end a recording with an
+  // error (EFBIG), not the daemon.
+  std::signal(SIGXFSZ, SIG_IGN);
   std::string config_path;
   bool check_only = false;
   std::vector<std::string> flags;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--config" && i + 1 < argc) {
+    if (a == "--config") {
+      if (i + 1 >= argc) return Fail("--config: expected a file");
       config_path = argv[++i];
     } else if (a == "--check-config") {
       check_only = true;
@@ -74,22 +84,16 @@ int main(int argc, char** argv) {
   auto config = load();
   if (!config) return Fail(config.message());
 
-  // Creating the daemon checks everything a run needs short of running:
-  // the source opens, the sockets bind.
-  auto created = daemon::Daemon::Create(*config);
+  // Creating the daemon checks everything a run needs short of running
+  // (with --check-config, short of binding the sockets too).
+  auto created = daemon::Daemon::Create(*config, check_only);
   if (!created) return Fail(created.message());
   daemon::Daemon& d = **created;
   if (check_only) {
     std::printf("articulad: config is valid\n");
     return 0;
   }
-  std::signal(SIGTERM, OnStop);
-  std::signal(SIGINT, OnStop);
-  std::signal(SIGHUP, OnReload);
-  std::signal(SIGPIPE, SIG_IGN);
-  // A file-size limit (ulimit -f, LimitFSIZE=) must end a recording with an
-  // error (EFBIG), not the daemon.
-  std::signal(SIGXFSZ, SIG_IGN);
+  if (g_stop.load() != 0) return 0;  // stopped while setting up
   std::fprintf(stderr, "articulad: publishing on %s, control on %s; source %s\n", d.publish_endpoint().c_str(),
                d.control_endpoint().c_str(), config->source == "sim" ? "sim" : config->replay_path.c_str());
   daemon::ServiceNotifier systemd;
@@ -143,5 +147,6 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "articulad: stopped: %llu frames, %llu 3D frames out%s%s\n",
                static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.out),
                g_stop.load() != 0 ? "" : "; the source ended: ", g_stop.load() != 0 ? "" : end.message().c_str());
+  if (g_stop.load() == 0 && d.source_failed()) return 1;
   return d.publish_errors() == 0 ? 0 : 1;
 }

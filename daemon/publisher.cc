@@ -127,12 +127,14 @@ int Publisher::PollSubscriptions() {
   for (;;) {
     const int n = zmq_recv(socket_, buf, sizeof buf, ZMQ_DONTWAIT);
     if (n < 0) break;
-    // [1, topic...] subscribes, [0, topic...] unsubscribes; an empty topic
-    // subscribes to everything.
-    const std::string topic(buf + 1, static_cast<size_t>(std::min(n, static_cast<int>(sizeof buf))) - 1);
+    // [1, topic...] subscribes, [0, topic...] unsubscribes (an empty topic:
+    // everything); anything else a peer sends (an empty message, say) is
+    // not a subscription and is ignored.
+    if (n < 1 || buf[0] != 1) continue;
+    const std::string topic(buf + 1, static_cast<size_t>(std::min(n, static_cast<int>(sizeof buf)) - 1));
     const bool data = topic.empty() || std::string(kDepthTopic).rfind(topic, 0) == 0 ||
                       std::string(kMeshTopic).rfind(topic, 0) == 0;
-    if (n >= 1 && buf[0] == 1 && data) ++subscriptions_;
+    if (data) ++subscriptions_;
   }
   return subscriptions_;
 }

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <thread>
 
 #include <opencv2/core.hpp>
 
@@ -36,7 +37,12 @@ class RecordTap {
     in_offer_.store(true);
     if (active_.load()) {
       int slot = pool_.TryAcquire();
-      while (slot < 0 && wait && !stop.load(std::memory_order_relaxed)) slot = pool_.TryAcquire();
+      // Lossless: wait for the disk, unless the recording ends meanwhile
+      // (stopped, or failed: then nobody frees slots any more).
+      while (slot < 0 && wait && active_.load(std::memory_order_relaxed) && !stop.load(std::memory_order_relaxed)) {
+        std::this_thread::yield();
+        slot = pool_.TryAcquire();
+      }
       if (slot < 0) {
         dropped_.fetch_add(1, std::memory_order_relaxed);
       } else {
@@ -75,6 +81,11 @@ class RecordTap {
       }
   }
   bool active() const { return active_.load(); }
+  // The recorder thread, on a write error: stops taking frames at once,
+  // without waiting for the capture thread (which may be waiting for a slot
+  // only that thread frees). A frame already being offered may still land
+  // in the ring; Recorder::Start drains it before the next recording.
+  void Deactivate() { active_.store(false); }
 
   // Recorder thread: the ring's consumer and the pool's releasing thread.
   bool TryPop(RecordItem* item) { return ring_.TryPop(item); }

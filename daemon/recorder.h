@@ -45,8 +45,9 @@ class Recorder {
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  // Control thread. Fails, naming the path, when it exists (recordings are
-  // never overwritten), cannot be created, or a recording is running.
+  // Control thread. Fails, naming the path (made absolute), when it exists
+  // (recordings are never overwritten), cannot be created, or a recording
+  // is running.
   Status Start(const std::string& path);
   // Writes everything taken so far and closes the file. Returns what was
   // recorded; an error when nothing was recording or the close failed.
@@ -55,14 +56,22 @@ class Recorder {
 
  private:
   void Run();
-  void Fail(const std::string& error);  // with mu_ held
+  void Fail(const std::string& error);  // recorder thread, writer_mu_ held
+  void Count(uint64_t RecordingStatus::*counter);
+  void WaitForTaken();
+  std::string path() const;
 
   void WriteSideChannels();  // audio and transcript
 
   RecordTap* tap_;
   drivers::AudioSource* audio_;
   io::RigDescription rig_;
-  mutable std::mutex mu_;  // the writer and status; never taken by the capture thread
+  // Never taken by the capture thread. writer_mu_: the file, held by the
+  // recorder thread while it writes (and by Start/Stop to open or close it);
+  // status_mu_: the counters, held briefly, so status readers (the main
+  // thread, every 20 ms) never wait for the disk. Order: writer_mu_ first.
+  std::mutex writer_mu_;
+  mutable std::mutex status_mu_;
   std::unique_ptr<io::SessionWriter> writer_;
   RecordingStatus status_;
   uint64_t base_dropped_ = 0;

@@ -40,9 +40,23 @@ SyncStage::SyncStage(const sync::PatternAssignerOptions& patterns, FramePool* po
       assigner_(patterns),
       tracker_(patterns.pattern_count) {}
 
-void SyncStage::DrainTriggers() {
-  TriggerEvent t;
-  while (triggers_ && triggers_->TryPop(&t)) assigner_.AddTrigger(t);
+void SyncStage::DrainTriggers(int64_t frame_time_ns) {
+  // Triggers up to two frame periods past the frame's window: enough to
+  // decide it (the first trigger beyond the window closes it, the second
+  // outvotes a glitch in the first), and never so many at once that the
+  // assigner's history (64) forgets the ones this frame needs, as a backlog
+  // after a stall would.
+  const sync::PatternAssignerOptions& o = assigner_.options();
+  const int64_t up_to = frame_time_ns - o.trigger_offset_ns + o.tolerance_ns + 2 * o.frame_period_ns;
+  for (;;) {
+    if (!have_trigger_) {
+      if (!triggers_ || !triggers_->TryPop(&trigger_)) return;
+      have_trigger_ = true;
+    }
+    if (trigger_.time_ns > up_to) return;  // kept for a later frame
+    assigner_.AddTrigger(trigger_);
+    have_trigger_ = false;
+  }
 }
 
 void SyncStage::Place(int slot, int pattern) {
@@ -95,8 +109,8 @@ bool SyncStage::Step() {
     // Frames behind this one first, then the triggers: every trigger that
     // came before those frames is in (ingest pushes triggers first).
     const bool may_wait = in_->size() < static_cast<size_t>(max_wait_frames_);
-    DrainTriggers();
     const CameraFrame& frame = pool_->frame(slot);
+    DrainTriggers(frame.sensor_time_ns);
     int pattern = -1;
     if (assigner_.Assign(frame.sequence, frame.sensor_time_ns, frame.pattern_index, may_wait, &pattern) ==
         sync::PatternAssigner::Decision::kWait) {
@@ -113,8 +127,11 @@ bool SyncStage::Step() {
 }
 
 bool SyncStage::Flush() {
-  DrainTriggers();
   if (waiting_ < 0) return false;
+  DrainTriggers(pool_->frame(waiting_).sensor_time_ns);
+  // Lossless: the group this frame may complete needs room in decode's
+  // ring; until then the dataflow keeps calling.
+  if (lossless_ && out_->size() >= out_->capacity()) return false;
   const CameraFrame& frame = pool_->frame(waiting_);
   int pattern = -1;
   (void)assigner_.Assign(frame.sequence, frame.sensor_time_ns, frame.pattern_index, false, &pattern);

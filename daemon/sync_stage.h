@@ -71,6 +71,8 @@ class SyncStage {
   // trigger is decided now. True when there was one (its group may now go
   // to decode).
   bool Flush();
+  // A frame is held, waiting for its trigger or for room (Flush).
+  bool waiting() const { return waiting_ >= 0; }
   // The stream ended: frames of a partial group are freed, and so are the
   // groups decode has handed back.
   void Finish();
@@ -80,7 +82,7 @@ class SyncStage {
  private:
   void Free(const int* slots, int count);
   void Place(int slot, int pattern);  // the decided frame into its group
-  void DrainTriggers();
+  void DrainTriggers(int64_t frame_time_ns);  // the triggers that may concern this frame
   void Publish();  // the tracker's counts into the atomics
 
   int pattern_count_;
@@ -94,6 +96,8 @@ class SyncStage {
   sync::PatternAssigner assigner_;
   sync::GroupTracker tracker_;
   int waiting_ = -1;  // the slot of a frame waiting for its trigger
+  TriggerEvent trigger_;      // taken from the ring, not yet due (have_trigger_)
+  bool have_trigger_ = false;
   SlotGroup partial_;
   SyncCounters counters_;
 };

@@ -24,6 +24,10 @@ class FrameSource {
   // From any thread: a blocked Next returns (an error) soon; sources whose
   // Next never blocks for long need not implement it.
   virtual void Interrupt() {}
+  // After Next returned an error: whether that was the source's normal end
+  // (a session or simulation played to its last frame) rather than a
+  // failure (a device gone, a file that does not decode).
+  virtual bool ended() const { return false; }
 };
 
 }  // namespace articula::drivers

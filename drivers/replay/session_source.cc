@@ -224,6 +224,7 @@ void SessionSource::ReadLoop() {
     }
     passes_.fetch_add(1);
     if (!options_.loop) {
+      ended_ = true;
       end = Status::Error("replay: end of " + path_ +
                           (info->file.warning.empty() ? std::string() : " (" + info->file.warning + ")"));
       break;

@@ -53,11 +53,14 @@ class SessionSource final : public FrameSource, public AudioSource {
 
   const io::RigDescription& rig() const { return rig_; }
   const std::string& path() const { return path_; }
+  // The median sensor-time step of the session's first frames.
+  int64_t frame_period_ns() const { return frame_period_ns_; }
 
   Status Next(CameraFrame* frame) override;
   bool has_triggers() const override { return has_triggers_; }
   int TakeTriggers(TriggerEvent* out, int max) override;
   void Interrupt() override;
+  bool ended() const override { return ended_.load(); }
   bool TakeAudio(io::AudioBlock* out) override;
   bool TakeTranscript(io::TranscriptEntry* out) override;
   uint64_t audio_dropped() const { return audio_dropped_.load(); }
@@ -95,6 +98,7 @@ class SessionSource final : public FrameSource, public AudioSource {
   bool ended_without_room_ = false;
   std::atomic<bool> cancel_{false};
   std::atomic<uint64_t> passes_{0};
+  std::atomic<bool> ended_{false};  // the last pass read to the file's end
 
   std::mutex side_mu_;  // audio and transcript: reader thread and their consumer
   std::deque<io::AudioBlock> audio_;

@@ -29,6 +29,7 @@ class SimFrameSource final : public FrameSource {
   // The trigger that showed the last delivered frame's pattern.
   const io::TriggerEvent& last_trigger() const { return trigger_; }
   uint64_t delivered() const { return next_; }
+  bool ended() const override { return next_ >= options_.frame_count; }
 
  private:
   sim::RigSimulator* simulator_;

@@ -75,7 +75,9 @@ Expected<std::unique_ptr<Writer>> Writer::Open(const std::string& path, const Wr
   std::unique_ptr<Writer> w(new Writer());
   w->path_ = path;
   w->options_ = options;
-  w->file_ = std::fopen(path.c_str(), "wb");
+  // "x": O_EXCL, so a file that appears between a caller's check and here
+  // is not overwritten either.
+  w->file_ = std::fopen(path.c_str(), options.exclusive ? "wbx" : "wb");
   if (!w->file_) return Status::Error(path + ": cannot create file (" + std::strerror(errno) + ")");
   std::string header;
   Encoder e(&header);

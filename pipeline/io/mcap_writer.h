@@ -24,6 +24,7 @@ struct WriterOptions {
   int zstd_level = 3;
   std::string profile;                 // Header profile ("" = none)
   std::string library = "articula";
+  bool exclusive = false;              // fail when the file exists (never overwrite it)
   bool IsValid(std::string* error) const;
 };
 

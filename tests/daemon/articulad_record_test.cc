@@ -16,11 +16,13 @@
 #include <sys/un.h>
 
 #include <cmath>
+#include <functional>
 #include <map>
 
 #include <gtest/gtest.h>
 #include <zmq.h>
 
+#include "clients/stream/control_client.h"
 #include "clients/stream/depth_stream.h"
 #include "pipeline/io/pcd.h"
 #include "pipeline/io/session.h"
@@ -72,6 +74,23 @@ struct Frames final : io::SessionVisitor {
 };
 
 std::string Ipc(const TempDir& dir, const std::string& name) { return "ipc://" + (dir.path / name).string(); }
+
+// Polls the daemon's status until `ready` holds (false after timeout_s):
+// timings in these tests start from what the daemon did, not from its
+// spawn, so a slow start on a loaded machine does not fail them.
+bool WaitForStatus(const std::string& ctl, const std::function<bool(const proto::DaemonStatus&)>& ready,
+                   double timeout_s = 20) {
+  stream::ControlClient client(ctl, 1000);
+  proto::ControlRequest request;
+  request.mutable_status();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < until) {
+    auto reply = client.Request(request);
+    if (reply && ready(reply->status())) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
 
 TEST(ArticuladReplay, LosslessReplayEqualsArticulaReconstruct) {
   TempDir dir("_equal");
@@ -186,11 +205,13 @@ TEST(ArticuladReplay, RecordStopReportsWhatWasRecorded) {
 TEST(ArticuladReplay, KillNineLeavesARecordingThatReadsBackToItsLastChunk) {
   TempDir dir("_kill");
   const fs::path file = dir.path / "crash.mcap";
+  const std::string ctl = Ipc(dir, "ctl");
   const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", Ipc(dir, "pub"),
-                           "--record", file.string()},
+                           "--record", file.string(), "--control", ctl},
                           dir.path / "daemon.txt");
   ASSERT_GT(pid, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // Killed mid-recording, once 1.5 s of frames are written.
+  EXPECT_TRUE(WaitForStatus(ctl, [](const proto::DaemonStatus& s) { return s.recorded_frames() >= 300; }));
   ASSERT_EQ(kill(pid, SIGKILL), 0);
   EXPECT_EQ(WaitExit(pid, 5), 128 + SIGKILL);
   Frames recorded;
@@ -199,8 +220,8 @@ TEST(ArticuladReplay, KillNineLeavesARecordingThatReadsBackToItsLastChunk) {
   EXPECT_FALSE(info->file.complete);
   EXPECT_FALSE(info->file.warning.empty());
   // Chunks of 1 MiB (3 frames) are flushed as they fill: all but the last
-  // few frames of 1.5 s are there.
-  ExpectFramesOfTheSource(recorded, 150);
+  // few of the 300 are there.
+  ExpectFramesOfTheSource(recorded, 290);
 }
 
 // A disk that fills (here a file-size limit, as `LimitFSIZE=` or a full
@@ -245,6 +266,85 @@ TEST(ArticuladReplay, ARecordingThatHitsAFullDiskEndsWithAnErrorAndTheDaemonGoes
   ExpectFramesOfTheSource(recorded, 50);
 }
 
+// Lossless replay outruns the disk, so capture waits for the tap's slots;
+// when the recording then fails, capture must stop waiting (nobody frees
+// them any more): the daemon goes on and stops cleanly.
+TEST(ArticuladReplay, AFailingRecordingDoesNotHangALosslessReplay) {
+  TempDir dir("_lossless_full");
+  const std::string ctl = Ipc(dir, "ctl"), pub = Ipc(dir, "pub");
+  const std::string session = Session();
+  rlimit old{};
+  getrlimit(RLIMIT_FSIZE, &old);
+  rlimit limit = old;
+  limit.rlim_cur = 24 << 20;
+  setrlimit(RLIMIT_FSIZE, &limit);
+  const pid_t pid = Start({"--source", "replay", "--replay", session, "--loop", "1", "--lossless", "1", "--publish", pub,
+                           "--control", ctl, "--record", (dir.path / "full.mcap").string()},
+                          dir.path / "daemon.txt");
+  setrlimit(RLIMIT_FSIZE, &old);
+  ASSERT_GT(pid, 0);
+  EXPECT_TRUE(WaitForStatus(ctl, [](const proto::DaemonStatus& s) { return !s.recording_error().empty(); }));
+  // Still running: 3D frames keep coming out.
+  uint64_t before = 0;
+  EXPECT_TRUE(WaitForStatus(ctl, [&](const proto::DaemonStatus& s) {
+    before = s.frames_out();
+    return true;
+  }));
+  EXPECT_TRUE(WaitForStatus(ctl, [&](const proto::DaemonStatus& s) { return s.frames_out() > before + 10; }, 5));
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+}
+
+// Whatever a peer sends up the PUB socket (an XSUB can send any message)
+// is not a subscription and harms nothing.
+TEST(ArticuladReplay, GarbageFromAPeerOnThePublishSocketHarmsNothing) {
+  TempDir dir("_xsub");
+  const std::string ctl = Ipc(dir, "ctl"), pub = Ipc(dir, "pub");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", pub, "--control", ctl},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  void* ctx = zmq_ctx_new();
+  void* xsub = zmq_socket(ctx, ZMQ_XSUB);
+  zmq_connect(xsub, pub.c_str());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  zmq_send(xsub, "", 0, 0);
+  zmq_send(xsub, "\x02junk", 5, 0);
+  zmq_send(xsub, "\x01", 1, 0);  // subscribes to everything: fine
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(RunCli({"subscribe", pub, "--count", "3"}, dir.path / "sub.txt"), 0) << Read(dir.path / "sub.txt");
+  EXPECT_TRUE(WaitForStatus(ctl, [](const proto::DaemonStatus& s) { return s.frames() > 0; }, 5));
+  const int linger = 0;
+  zmq_setsockopt(xsub, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_close(xsub);
+  zmq_ctx_term(ctx);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+}
+
+// A service restarted with record_path set finds its last recording there:
+// it takes the next free name instead of failing (or overwriting).
+TEST(ArticuladReplay, ARestartWithARecordPathTakesTheNextFreeName) {
+  TempDir dir("_rename");
+  const fs::path file = dir.path / "take.mcap";
+  std::ofstream(file) << "the last recording";
+  const std::string ctl = Ipc(dir, "ctl");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--publish", Ipc(dir, "pub"), "--control", ctl,
+                           "--record", file.string(), "--loop", "1"},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  EXPECT_TRUE(WaitForStatus(ctl, [](const proto::DaemonStatus& s) { return s.recorded_frames() > 20; }));
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  EXPECT_EQ(Read(file), "the last recording");
+  EXPECT_NE(Read(dir.path / "daemon.txt").find("recording to " + (dir.path / "take-2.mcap").string()),
+            std::string::npos)
+      << Read(dir.path / "daemon.txt");
+  Frames recorded;
+  auto info = io::ReadSession((dir.path / "take-2.mcap").string(), &recorded);
+  ASSERT_TRUE(info) << info.message();
+  EXPECT_TRUE(info->file.complete);
+}
+
 TEST(ArticuladReplay, AnUnwritableRecordingPathIsRefusedAtStart) {
   TempDir dir("_unwritable");
   const fs::path log = dir.path / "daemon.txt";
@@ -252,8 +352,22 @@ TEST(ArticuladReplay, AnUnwritableRecordingPathIsRefusedAtStart) {
                                 "/proc/articula/take.mcap"},
                                log),
             2);
-  EXPECT_NE(Read(log).find("record_path: record: cannot write /proc/articula/take.mcap"), std::string::npos)
+  EXPECT_NE(Read(log).find("record_path: cannot write /proc/articula/take.mcap: /proc/articula is not a writable "
+                           "directory"),
+            std::string::npos)
       << Read(log);
+  // --check-config finds the same, and a good record_path is only checked:
+  // no file is made (a later start would find it there).
+  EXPECT_EQ(testing::RunDaemon({"--check-config", "--source", "replay", "--replay", Session(), "--record",
+                                "/proc/articula/take.mcap"},
+                               log),
+            2);
+  EXPECT_EQ(testing::RunDaemon({"--check-config", "--source", "replay", "--replay", Session(), "--record",
+                                (dir.path / "later.mcap").string()},
+                               log),
+            0)
+      << Read(log);
+  EXPECT_FALSE(fs::exists(dir.path / "later.mcap"));
   EXPECT_EQ(testing::RunDaemon({"--source", "replay", "--replay", (dir.path / "none.mcap").string()}, log), 2);
   EXPECT_NE(Read(log).find("none.mcap"), std::string::npos) << Read(log);
 }
@@ -316,6 +430,7 @@ TEST(ArticuladReplay, StreamingOffStopsDepthAndMeshButNotStatus) {
     return n;
   };
   proto::DaemonStatus status;
+  ASSERT_TRUE(WaitForStatus(ctl, [](const proto::DaemonStatus& s) { return s.depth_published() > 0; }));
   auto on = count(1.0, &status);
   EXPECT_GE(on["depth"], 20);
   EXPECT_GE(on["mesh"], 20);
@@ -429,10 +544,12 @@ TEST(ArticuladService, NotifiesReadyStatusWatchdogAndStopping) {
   EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
   ASSERT_FALSE(first.empty());
   EXPECT_EQ(first[0].second.rfind("READY=1\nSTATUS=", 0), 0u) << first[0].second;
-  // Pings every watchdog interval / 4 = 200 ms while frames flow: about 9
-  // in 1.8 s after start-up.
-  EXPECT_GE(Count(first, "WATCHDOG=1"), 6);
-  EXPECT_GE(Count(first, "STATUS="), 2);
+  const double ready = first[0].first;
+  ASSERT_LT(ready, 1.0) << "READY came late: the counts below need a second after it";
+  // Pings every watchdog interval / 4 = 200 ms while frames flow: 5 in the
+  // second after READY (4 would do with a late one).
+  EXPECT_GE(Count(first, "WATCHDOG=1", ready) - Count(first, "WATCHDOG=1", ready + 1.0), 4);
+  EXPECT_GE(Count(first, "STATUS=", ready), 1);
   EXPECT_EQ(Count(last, "STOPPING=1"), 1);
 }
 
@@ -445,12 +562,14 @@ TEST(ArticuladService, AStalledSourceStopsTheWatchdogPings) {
                                        Ipc(dir, "pub")},
                                       dir.path / "daemon.txt", notify.path, 400000);
   ASSERT_GT(pid, 0);
-  const auto messages = notify.Collect(2.5);
+  const auto messages = notify.Collect(3.0);
   kill(pid, SIGTERM);
   EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
-  EXPECT_GE(Count(messages, "READY=1"), 1);
-  EXPECT_GE(Count(messages, "WATCHDOG=1"), 1);           // alive at first
-  EXPECT_EQ(Count(messages, "WATCHDOG=1", 1.3), 0);      // then silent: systemd would restart it
+  ASSERT_GE(Count(messages, "READY=1"), 1);
+  const double ready = messages[0].first;
+  ASSERT_LT(ready, 1.0) << "READY came late: the stall needs 1.3 s after it";
+  EXPECT_GE(Count(messages, "WATCHDOG=1"), 1);               // alive at first
+  EXPECT_EQ(Count(messages, "WATCHDOG=1", ready + 1.3), 0);  // then silent: systemd would restart it
   EXPECT_NE(Read(dir.path / "daemon.txt").find("pipeline stalled: no camera frame for"), std::string::npos)
       << Read(dir.path / "daemon.txt");
 }

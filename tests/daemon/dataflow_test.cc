@@ -187,8 +187,12 @@ void ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode mode, 
     (*flow)->record_tap()->SetActive(true);
     recorder = std::thread([&] {
       RecordItem item;
-      while (!done.load() || (*flow)->record_tap()->TryPop(&item)) {
-        if (!(*flow)->record_tap()->TryPop(&item)) continue;
+      for (;;) {
+        const bool finished = done.load();  // read before the pop: what came before it is in the ring
+        if (!(*flow)->record_tap()->TryPop(&item)) {
+          if (finished) break;
+          continue;
+        }
         if (item.slot >= 0) {
           (*flow)->record_tap()->Release(item.slot);
           ++recorded;

@@ -117,3 +117,49 @@ TEST(SyncStage, RejectsAPatternCountItCannotHold) {
 
 }  // namespace
 }  // namespace articula::daemon
+
+namespace articula::daemon {
+namespace {
+
+// Trigger sync after a stall of the process thread: ingest filled sync's
+// ring with 60 frames and then dropped the frames that found no room, but
+// their triggers went on into the trigger ring: 256 triggers from the first
+// waiting frame's on. The stage hands the assigner only the triggers each
+// frame may need, so its 64-trigger history still holds them: all 12
+// groups complete, none mixed. (Handing it all 256 at once would leave it
+// the last 64, none of these frames'.)
+TEST(SyncStage, ABacklogOfTriggersAfterAStallLosesNothing) {
+  FramePool pool(64, cv::Size(8, 8));
+  SpscRing<int> in(64);
+  SpscRing<SlotGroup> out(16), done(32);
+  SpscRing<TriggerEvent> triggers(512);
+  sync::PatternAssignerOptions o;
+  o.mode = sync::PatternAssignerOptions::Mode::kTrigger;
+  SyncStage stage(o, &pool, &in, &out, &done, /*lossless=*/true, &triggers);
+  for (uint64_t s = 240; s < 240 + 256; ++s)
+    ASSERT_TRUE(triggers.TryPush({s, static_cast<int64_t>(s) * 5'000'000, static_cast<int>(s % 5)}));
+  for (uint64_t s = 240; s < 300; ++s) {
+    const int slot = pool.TryAcquire();
+    CameraFrame& f = pool.frame(slot);
+    f.sequence = s;
+    f.sensor_time_ns = static_cast<int64_t>(s) * 5'000'000;
+    f.pattern_index = -7;  // not trusted: the pattern must come from the triggers
+    ASSERT_TRUE(in.TryPush(slot));
+  }
+  std::vector<uint64_t> firsts;
+  for (int k = 0; k < 200; ++k) {
+    if (!stage.Step() && !stage.Flush() && in.size() == 0) break;
+    SlotGroup g;
+    while (out.TryPop(&g)) {
+      for (int j = 0; j < g.count; ++j) EXPECT_EQ(pool.frame(g.slots[j]).sequence, g.first_sequence + j);
+      firsts.push_back(g.first_sequence);
+      EXPECT_TRUE(done.TryPush(g));
+    }
+  }
+  EXPECT_EQ(firsts.size(), 12u);
+  EXPECT_EQ(firsts.front(), 240u);
+  EXPECT_EQ(stage.counters().frames_without_pattern.load(), 0u);
+}
+
+}  // namespace
+}  // namespace articula::daemon
