@@ -3,8 +3,8 @@
 # /etc/articula/articulad.yaml. Every field is optional with the default
 # shown; flags override the file (articulad --help lists them); unknown
 # fields are refused by name; `articulad --config FILE --check-config`
-# checks a file (and that the source opens and the sockets bind) without
-# running. SIGHUP re-reads it: status_interval_s, log_interval_s,
+# checks a file (and that the source opens) without binding the sockets or
+# creating anything, so it works beside a running daemon. SIGHUP re-reads it: status_interval_s, log_interval_s,
 # publish_texture and publish_mesh take effect at once, the others at the
 # next restart.
 
@@ -18,7 +18,7 @@ sim_seconds: 0          # 0: run until SIGTERM
 sim_seed: 1
 codec: "ps3+2"          # the sim's: ps3+2, ps2x3, ps3, gray; a session carries its own
 replay_path: ""         # a session (.mcap) from `articula simulate` or a recording
-replay_rate: 1          # 1: the recorded 200 Hz; 2: twice as fast
+replay_rate: 1          # 1: the recorded 200 Hz; 2: twice as fast; 0 (with lossless): unpaced
 replay_loop: 0          # 1: loop, continuing sequence numbers and the clock
 lossless: 0             # replay only: as fast as possible, every group processed
 
@@ -34,7 +34,7 @@ trigger_wait_frames: 2  # a frame waits for a late or conflicting trigger (costs
 
 # --- Streaming ----------------------------------------------------------
 # ZeroMQ PUB socket, topics "depth", "mesh" and "status" (docs/FORMATS.md,
-# "articulad on the wire"). Slow subscribers are dropped per subscriber
+# "Meshes, status and control on the wire"). Slow subscribers are dropped per subscriber
 # after publish_hwm messages and never slow the pipeline.
 publish_endpoint: "tcp://127.0.0.1:5555"
 publish_hwm: 8
@@ -47,6 +47,6 @@ wait_subscribers: 0     # start the source once this many depth/mesh subscribers
 control_endpoint: "tcp://127.0.0.1:5556"
 
 # --- Recording and logs -------------------------------------------------
-record_path: ""         # non-empty: record every camera frame and trigger from the start
+record_path: ""         # non-empty: record every frame and trigger from the start (an existing file is kept: NAME-2.mcap, ...)
 status_interval_s: 1    # the status topic and systemd's STATUS= this often
 log_interval_s: 10      # a status line to the log (journal) this often
