@@ -288,6 +288,16 @@ Status SessionSource::Next(CameraFrame* frame) {
     ++delivered_;
     std::lock_guard<std::mutex> lock(mu_);
     free_buffers_.push_back(e.buffer);
+    // A camera delivers a frame once its exposure is over, one frame period
+    // after it began, while the trigger device reports each trigger as it
+    // fires: the triggers fired by then (the next frame's, just ahead in
+    // the file) come with this frame.
+    while (count_ > 0 && events_[head_].kind == Event::Kind::kTrigger &&
+           events_[head_].trigger.time_ns <= frame->sensor_time_ns + frame_period_ns_) {
+      if (pending_triggers_.size() < kPendingTriggers) pending_triggers_.push_back(events_[head_].trigger);
+      head_ = (head_ + 1) % events_.size();
+      --count_;
+    }
     cv_.notify_all();
     return Status::Ok();
   }

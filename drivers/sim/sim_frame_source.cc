@@ -18,16 +18,21 @@ Status SimFrameSource::Next(CameraFrame* frame) {
   trigger_.sequence = frame->sequence;
   trigger_.time_ns = frame->sensor_time_ns;
   trigger_.pattern_index = frame->pattern_index;
-  trigger_taken_ = false;
   ++next_;
   return Status::Ok();
 }
 
 int SimFrameSource::TakeTriggers(TriggerEvent* out, int max) {
-  if (trigger_taken_ || max < 1) return 0;
-  out[0] = trigger_;
-  trigger_taken_ = true;
-  return 1;
+  // Every trigger fired by the end of the last delivered frame's exposure:
+  // its own and the next frame's (a camera delivers a frame after its
+  // exposure; the trigger device reports triggers as they fire).
+  int n = 0;
+  const uint64_t n_patterns = static_cast<uint64_t>(simulator_->pattern_count());
+  while (n < max && next_trigger_ <= next_ && next_trigger_ < options_.frame_count) {
+    out[n++] = {next_trigger_, simulator_->FrameTimeNs(next_trigger_), static_cast<int>(next_trigger_ % n_patterns)};
+    ++next_trigger_;
+  }
+  return n;
 }
 
 }  // namespace articula::drivers

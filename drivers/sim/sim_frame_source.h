@@ -23,7 +23,9 @@ class SimFrameSource final : public FrameSource {
  public:
   SimFrameSource(sim::RigSimulator* simulator, const SimFrameSourceOptions& options);
   Status Next(CameraFrame* frame) override;
-  // One trigger per frame: the one that showed its pattern.
+  // One trigger per frame (the one that showed its pattern), each given
+  // once it has fired by the end of a delivered frame's exposure: with
+  // frame k come the triggers up to k + 1.
   bool has_triggers() const override { return true; }
   int TakeTriggers(TriggerEvent* out, int max) override;
   // The trigger that showed the last delivered frame's pattern.
@@ -36,7 +38,7 @@ class SimFrameSource final : public FrameSource {
   SimFrameSourceOptions options_;
   uint64_t next_ = 0;
   io::TriggerEvent trigger_;
-  bool trigger_taken_ = true;
+  uint64_t next_trigger_ = 0;  // the next trigger TakeTriggers gives
   std::chrono::steady_clock::time_point start_;
 };
 

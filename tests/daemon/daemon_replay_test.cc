@@ -67,10 +67,11 @@ const Clean& CleanSession() {
       CameraFrame copy = f;
       copy.image = f.image.clone();
       c->frames.push_back(copy);
-      TriggerEvent t[2];
-      EXPECT_EQ(source.TakeTriggers(t, 2), 1);
-      c->triggers.push_back(t[0]);
+      TriggerEvent t[4];
+      for (int n = source.TakeTriggers(t, 4), k = 0; k < n; ++k) c->triggers.push_back(t[k]);
     }
+    EXPECT_EQ(c->triggers.size(), c->frames.size());
+    for (size_t i = 0; i < c->triggers.size(); ++i) EXPECT_EQ(c->triggers[i].sequence, i);
     auto codec = codec::CreateCodec(c->rig.codec);
     auto tri = Triangulator::Create(c->rig.calibration);
     for (int g = 0; g < kGroups; ++g) {

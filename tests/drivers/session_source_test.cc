@@ -48,6 +48,11 @@ std::string WriteSession(const std::string& name, int count) {
   return path;
 }
 
+void TakeAll(SessionSource* s, std::vector<TriggerEvent>* taken) {
+  TriggerEvent t[8];
+  for (int n = s->TakeTriggers(t, 8); n > 0; n = s->TakeTriggers(t, 8)) taken->insert(taken->end(), t, t + n);
+}
+
 TEST(SessionSource, DeliversEveryFrameInOrderWithItsTriggerThenEnds) {
   const std::string path = WriteSession("once.mcap", 23);
   auto s = SessionSource::Open(path, {.rate = 0});
@@ -55,7 +60,7 @@ TEST(SessionSource, DeliversEveryFrameInOrderWithItsTriggerThenEnds) {
   EXPECT_TRUE((*s)->has_triggers());
   EXPECT_EQ((*s)->rig().rig_id, "replay-test");
   CameraFrame f;
-  TriggerEvent t[8];
+  std::vector<TriggerEvent> taken;
   for (int i = 0; i < 23; ++i) {
     ASSERT_TRUE((*s)->Next(&f)) << i;
     EXPECT_EQ(f.sequence, 1000u + i);
@@ -63,9 +68,16 @@ TEST(SessionSource, DeliversEveryFrameInOrderWithItsTriggerThenEnds) {
     EXPECT_EQ(f.pattern_index, i % 5);
     ASSERT_EQ(f.image.size(), cv::Size(640, 480));
     EXPECT_EQ(f.image(240, 320), i);
-    ASSERT_EQ((*s)->TakeTriggers(t, 8), 1) << i;
-    EXPECT_EQ(t[0].sequence, 7000u + i);
-    EXPECT_EQ(t[0].time_ns, f.sensor_time_ns);
+    TakeAll(s->get(), &taken);
+    // Its own trigger, and the next frame's when the reader has it (it
+    // fired by the end of this frame's exposure); never a later one.
+    ASSERT_GE(taken.size(), static_cast<size_t>(i) + 1) << i;
+    ASSERT_LE(taken.size(), static_cast<size_t>(i) + 2) << i;
+  }
+  ASSERT_EQ(taken.size(), 23u);
+  for (int i = 0; i < 23; ++i) {
+    EXPECT_EQ(taken[i].sequence, 7000u + i);
+    EXPECT_EQ(taken[i].time_ns, 9'000'000'000 + kPeriod * i);
   }
   const Status end = (*s)->Next(&f);
   ASSERT_FALSE(end);
@@ -79,15 +91,19 @@ TEST(SessionSource, LoopingContinuesSequenceTriggersAndClock) {
   auto s = SessionSource::Open(path, {.rate = 0, .loop = true});
   ASSERT_TRUE(s) << s.message();
   CameraFrame f;
-  TriggerEvent t[8];
+  std::vector<TriggerEvent> taken;
   for (int i = 0; i < 35; ++i) {  // three and a half passes
     ASSERT_TRUE((*s)->Next(&f)) << i;
     EXPECT_EQ(f.sequence, 1000u + i);
     EXPECT_EQ(f.sensor_time_ns, 9'000'000'000 + kPeriod * i);
     EXPECT_EQ(f.image(0, 0), i % 10);
-    ASSERT_EQ((*s)->TakeTriggers(t, 8), 1);
-    EXPECT_EQ(t[0].sequence, 7000u + i);
-    EXPECT_EQ(t[0].pattern_index, (i % 10) % 5);
+    TakeAll(s->get(), &taken);
+  }
+  ASSERT_GE(taken.size(), 35u);
+  for (int i = 0; i < 35; ++i) {
+    EXPECT_EQ(taken[i].sequence, 7000u + i);
+    EXPECT_EQ(taken[i].time_ns, 9'000'000'000 + kPeriod * i);
+    EXPECT_EQ(taken[i].pattern_index, (i % 10) % 5);
   }
   EXPECT_GE((*s)->passes(), 3u);
 }
