@@ -33,6 +33,10 @@ target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_m
 
 
 
+# Preprocessing of depth fields before registration (issue 5).
+add_library(articula_preprocess STATIC preprocess/hole_fill.cc)
+target_link_libraries(articula_preprocess PUBLIC articula_core)
+
 add_library(articula_sync STATIC sync/group_assembler.cc sync/group_tracker.cc sync/pattern_assigner.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
 
