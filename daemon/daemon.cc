@@ -298,7 +298,9 @@ proto::DaemonStatus Daemon::Report() {
   p.set_frames_dropped_no_slot(s.frames_dropped_no_slot);
   p.set_frames_dropped_queue_full(s.frames_dropped_queue_full);
   p.set_triggers(s.triggers);
-  p.set_triggers_dropped(s.triggers_dropped);
+  const auto* replay = dynamic_cast<const drivers::SessionSource*>(source_.get());
+  p.set_triggers_dropped(s.triggers_dropped + (replay ? replay->triggers_dropped() : 0));
+  if (replay) p.set_audio_dropped(replay->audio_dropped());
   p.set_groups(s.groups);
   p.set_groups_broken(s.groups_broken);
   p.set_groups_dropped_behind(s.groups_dropped_behind);

@@ -262,7 +262,11 @@ Status SessionSource::Next(CameraFrame* frame) {
       cv_.notify_all();
     }
     if (e.kind == Event::Kind::kTrigger) {
-      if (pending_triggers_.size() < kPendingTriggers) pending_triggers_.push_back(e.trigger);
+      if (pending_triggers_.size() < kPendingTriggers) {
+        pending_triggers_.push_back(e.trigger);
+      } else {
+        triggers_dropped_.fetch_add(1);
+      }
       continue;
     }
     CameraFrame& src = buffers_[static_cast<size_t>(e.buffer)];
@@ -294,7 +298,11 @@ Status SessionSource::Next(CameraFrame* frame) {
     // the file) come with this frame.
     while (count_ > 0 && events_[head_].kind == Event::Kind::kTrigger &&
            events_[head_].trigger.time_ns <= frame->sensor_time_ns + frame_period_ns_) {
-      if (pending_triggers_.size() < kPendingTriggers) pending_triggers_.push_back(events_[head_].trigger);
+      if (pending_triggers_.size() < kPendingTriggers) {
+        pending_triggers_.push_back(events_[head_].trigger);
+      } else {
+        triggers_dropped_.fetch_add(1);
+      }
       head_ = (head_ + 1) % events_.size();
       --count_;
     }

@@ -64,6 +64,9 @@ class SessionSource final : public FrameSource, public AudioSource {
   bool TakeAudio(io::AudioBlock* out) override;
   bool TakeTranscript(io::TranscriptEntry* out) override;
   uint64_t audio_dropped() const { return audio_dropped_.load(); }
+  // Triggers dropped because more than 64 came between two frames (a
+  // corrupt session): the frames they belong to find no trigger.
+  uint64_t triggers_dropped() const { return triggers_dropped_.load(); }
 
   uint64_t delivered() const { return delivered_; }
   // Completed passes over the file (looping).
@@ -103,7 +106,7 @@ class SessionSource final : public FrameSource, public AudioSource {
   std::mutex side_mu_;  // audio and transcript: reader thread and their consumer
   std::deque<io::AudioBlock> audio_;
   std::deque<io::TranscriptEntry> transcript_;
-  std::atomic<uint64_t> audio_dropped_{0};
+  std::atomic<uint64_t> audio_dropped_{0}, triggers_dropped_{0};
 
   std::vector<TriggerEvent> pending_triggers_;  // consumer side, capacity fixed
   uint64_t delivered_ = 0;

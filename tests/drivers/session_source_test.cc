@@ -145,6 +145,30 @@ TEST(SessionSource, InterruptEndsABlockedNext) {
   EXPECT_LT(ms, 1000.0);
 }
 
+// More than 64 triggers between two frames (a corrupt recording): the
+// excess is dropped and counted, never held without bound.
+TEST(SessionSource, AFloodOfTriggersIsCountedNotHeld) {
+  const std::string path = (testing::TempDir("replay_flood") / "flood.mcap").string();
+  {
+    auto w = io::SessionWriter::Create(path, Rig());
+    ASSERT_TRUE(w);
+    for (uint64_t k = 0; k < 100; ++k) ASSERT_TRUE((*w)->WriteTrigger({k, 1000, 0}));
+    CameraFrame f;
+    f.image = cv::Mat1b(480, 640, uint8_t{0});
+    f.sensor_time_ns = 1000;
+    ASSERT_TRUE((*w)->WriteFrame(f));
+    ASSERT_TRUE((*w)->Close());
+  }
+  auto s = SessionSource::Open(path, {.rate = 0});
+  ASSERT_TRUE(s) << s.message();
+  CameraFrame f;
+  ASSERT_TRUE((*s)->Next(&f));
+  std::vector<TriggerEvent> taken;
+  TakeAll(s->get(), &taken);
+  EXPECT_EQ(taken.size(), 64u);
+  EXPECT_EQ((*s)->triggers_dropped(), 36u);
+}
+
 TEST(SessionSource, RefusesWhatIsNotAReplayableSession) {
   const auto dir = testing::TempDir("replay_bad");
   const std::string text = (dir / "notes.mcap").string();
