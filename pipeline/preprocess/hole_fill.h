@@ -10,8 +10,11 @@
 // into the gap, so the fill joins both sides smoothly (a chord leaves a kink
 // at each end) and a filled mouth, whose lips slope back into it, becomes a
 // smooth concave surface behind them. (Smoothing the chord with fixed
-// kernels cannot do that: positive ones flatten the join further, and
-// polynomial-preserving ones ring at the kink; measured in the tests.)
+// kernels cannot do that: positive ones can only flatten the join, and
+// polynomial-preserving ones ring at the kink: tried on the tests' sphere,
+// Savitzky-Golay passes of degree 9 to 3 raised the largest second
+// difference at the gap's ends from 0.097 to 0.154 mm; this fit brings it
+// to 0.003 mm.)
 // Measured pixels are never changed; filled pixels become valid, and are
 // flagged in the result.
 //
