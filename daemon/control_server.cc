@@ -59,7 +59,6 @@ bool ControlServer::AnswerOne(const Handler& handler) {
         "daemon, or empty)");
   }
   if (!reply.error().empty()) {
-    ++malformed_;
     reply.set_ok(false);
     proto::ControlRequest status_only;
     status_only.mutable_status();

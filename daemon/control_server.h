@@ -32,14 +32,12 @@ class ControlServer {
   // Waits up to timeout_ms for a request and answers it (and any others
   // already waiting). Returns the number answered.
   int Serve(int timeout_ms, const Handler& handler);
-  uint64_t malformed() const { return malformed_; }
 
  private:
   ControlServer() = default;
   bool AnswerOne(const Handler& handler);  // false when nothing was waiting
   std::unique_ptr<BoundSocket> bound_;
   void* socket_ = nullptr;  // bound_'s
-  uint64_t malformed_ = 0;
 };
 
 }  // namespace articula::daemon

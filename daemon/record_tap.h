@@ -80,7 +80,6 @@ class RecordTap {
       while (in_offer_.load()) {
       }
   }
-  bool active() const { return active_.load(); }
   // The recorder thread, on a write error: stops taking frames at once,
   // without waiting for the capture thread (which may be waiting for a slot
   // only that thread frees). A frame already being offered may still land
