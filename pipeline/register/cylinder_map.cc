@@ -1,0 +1,229 @@
+#include "pipeline/register/cylinder_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace articula::reg {
+
+cv::Point2d CylinderGrid::CellOf(const Eigen::Vector3d& p, double* radius) const {
+  const double dx = p.x() - axis_x_mm, dz = axis_z_mm - p.z();
+  *radius = std::hypot(dx, dz);
+  return {(std::atan2(dx, dz) - angle0_rad) / angle_step_rad, (p.y() - height0_mm) / height_step_mm};
+}
+
+Eigen::Vector3d CylinderGrid::PointAt(double col, double row, double radius) const {
+  const double a = angle0_rad + col * angle_step_rad;
+  return {axis_x_mm + radius * std::sin(a), height0_mm + row * height_step_mm, axis_z_mm - radius * std::cos(a)};
+}
+
+bool CylinderGridOptions::IsValid(std::string* error) const {
+  if (!(cell_mm > 0.05 && cell_mm < 10)) {
+    *error = "cylinder grid: cell_mm must be in (0.05, 10) mm, got " + std::to_string(cell_mm);
+    return false;
+  }
+  if (!(axis_depth_mm > 10)) {
+    *error = "cylinder grid: axis_depth_mm must exceed 10 mm, got " + std::to_string(axis_depth_mm);
+    return false;
+  }
+  if (margin_cells < 0) {
+    *error = "cylinder grid: margin_cells must not be negative, got " + std::to_string(margin_cells);
+    return false;
+  }
+  return true;
+}
+
+bool CylinderMapOptions::IsValid(std::string* error) const {
+  if (!(max_depth_jump_mm > 0)) {
+    *error = "cylinder map: max_depth_jump_mm must be positive, got " + std::to_string(max_depth_jump_mm);
+    return false;
+  }
+  return true;
+}
+
+RigidPose Inverse(const RigidPose& pose) {
+  RigidPose inv;
+  inv.rotation = pose.rotation.transpose();
+  inv.translation = -(inv.rotation * pose.translation);
+  return inv;
+}
+
+Expected<CylinderGrid> MakeCylinderGrid(const DepthField& reference, const CylinderGridOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) return Status::Error(error);
+  std::vector<double> xs, zs;
+  for (int y = 0; y < reference.height(); ++y)
+    for (int x = 0; x < reference.width(); ++x)
+      if (reference.valid(y, x)) {
+        const cv::Vec3f& p = reference.points_mm(y, x);
+        xs.push_back(p[0]);
+        zs.push_back(p[2]);
+      }
+  if (xs.size() < 1000)
+    return Status::Error("cylinder grid: the reference has " + std::to_string(xs.size()) +
+                         " valid pixels (expected a face: at least 1000)");
+  const auto median = [](std::vector<double>& v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  CylinderGrid g;
+  g.axis_x_mm = median(xs);
+  g.axis_z_mm = median(zs) + options.axis_depth_mm;
+  // The extent of the surface in angle and height, and its median radius
+  // (which sets the angular step for cell_mm on the face).
+  double a_min = 1e9, a_max = -1e9, h_min = 1e9, h_max = -1e9;
+  std::vector<double> radii;
+  radii.reserve(xs.size());
+  g.angle0_rad = 0;
+  g.angle_step_rad = 1;
+  g.height0_mm = 0;
+  g.height_step_mm = 1;
+  for (int y = 0; y < reference.height(); ++y)
+    for (int x = 0; x < reference.width(); ++x)
+      if (reference.valid(y, x)) {
+        const cv::Vec3f& p = reference.points_mm(y, x);
+        double r = 0;
+        const cv::Point2d c = g.CellOf({p[0], p[1], p[2]}, &r);
+        a_min = std::min(a_min, c.x), a_max = std::max(a_max, c.x);
+        h_min = std::min(h_min, c.y), h_max = std::max(h_max, c.y);
+        radii.push_back(r);
+      }
+  g.angle_step_rad = options.cell_mm / median(radii);
+  g.height_step_mm = options.cell_mm;
+  g.angle0_rad = a_min - options.margin_cells * g.angle_step_rad;
+  g.height0_mm = h_min - options.margin_cells * g.height_step_mm;
+  g.cols = static_cast<int>(std::ceil((a_max - a_min) / g.angle_step_rad)) + 2 * options.margin_cells + 1;
+  g.rows = static_cast<int>(std::ceil((h_max - h_min) / g.height_step_mm)) + 2 * options.margin_cells + 1;
+  return g;
+}
+
+namespace {
+
+// One triangle into the band [row0, row1) of `out`: cells at integer
+// coordinates inside it get radius and grey interpolated barycentrically,
+// unless a larger radius is already there.
+inline void Raster(const cv::Vec4f& a, const cv::Vec4f& b, const cv::Vec4f& c, int row0, int row1,
+                   CylinderImage* out) {
+  const float area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+  if (std::abs(area) < 1e-9f) return;
+  const float inv = 1.0f / area;
+  const int r_lo = std::max(row0, static_cast<int>(std::ceil(std::min({a[1], b[1], c[1]}))));
+  const int r_hi = std::min(row1 - 1, static_cast<int>(std::floor(std::max({a[1], b[1], c[1]}))));
+  const int c_lo = std::max(0, static_cast<int>(std::ceil(std::min({a[0], b[0], c[0]}))));
+  const int c_hi = std::min(out->radius.cols - 1, static_cast<int>(std::floor(std::max({a[0], b[0], c[0]}))));
+  constexpr float kEdge = -1e-5f;  // cells on a shared edge belong to both triangles (the values agree)
+  for (int r = r_lo; r <= r_hi; ++r) {
+    float* rad = out->radius[r];
+    float* grey = out->grey[r];
+    for (int col = c_lo; col <= c_hi; ++col) {
+      const float px = static_cast<float>(col), py = static_cast<float>(r);
+      const float wb = ((px - a[0]) * (c[1] - a[1]) - (py - a[1]) * (c[0] - a[0])) * inv;
+      const float wc = ((b[0] - a[0]) * (py - a[1]) - (b[1] - a[1]) * (px - a[0])) * inv;
+      const float wa = 1.0f - wb - wc;
+      if (wa < kEdge || wb < kEdge || wc < kEdge) continue;
+      const float radius = wa * a[2] + wb * b[2] + wc * c[2];
+      if (radius <= rad[col]) continue;
+      rad[col] = radius;
+      grey[col] = wa * a[3] + wb * b[3] + wc * c[3];
+    }
+  }
+}
+
+}  // namespace
+
+void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_frame, const CylinderGrid& grid,
+                   const CylinderMapOptions& options, CylinderImage* out) {
+  const int w = depth.width(), h = depth.height();
+  out->radius.create(grid.rows, grid.cols);
+  out->grey.create(grid.rows, grid.cols);
+  out->valid.create(grid.rows, grid.cols);
+  out->radius.setTo(-std::numeric_limits<float>::infinity());
+  out->grey.setTo(0);
+  // Each pixel's place on the grid first; then a band of grid rows visits
+  // only the depth rows that reach it.
+  out->projected.create(h, w);
+  out->row_min.assign(static_cast<size_t>(h), std::numeric_limits<float>::infinity());
+  out->row_max.assign(static_cast<size_t>(h), -std::numeric_limits<float>::infinity());
+  const Eigen::Matrix3d& R = reference_from_frame.rotation;
+  const Eigen::Vector3d& t = reference_from_frame.translation;
+  cv::Mat4f& proj = out->projected;
+  std::vector<float>& rmin = out->row_min;
+  std::vector<float>& rmax = out->row_max;
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y < range.end(); ++y) {
+      const cv::Vec3f* p = depth.points_mm[y];
+      const uint8_t* v = depth.valid[y];
+      const uint8_t* g = depth.texture[y];
+      cv::Vec4f* o = proj[y];
+      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+      for (int x = 0; x < w; ++x) {
+        if (!v[x]) continue;
+        const Eigen::Vector3d q = R * Eigen::Vector3d(p[x][0], p[x][1], p[x][2]) + t;
+        double radius = 0;
+        const cv::Point2d c = grid.CellOf(q, &radius);
+        o[x] = cv::Vec4f(static_cast<float>(c.x), static_cast<float>(c.y), static_cast<float>(radius), g[x]);
+        lo = std::min(lo, o[x][1]);
+        hi = std::max(hi, o[x][1]);
+      }
+      rmin[static_cast<size_t>(y)] = lo;
+      rmax[static_cast<size_t>(y)] = hi;
+    }
+  });
+  const float jump = static_cast<float>(options.max_depth_jump_mm);
+  constexpr int kBand = 16;
+  const int bands = (grid.rows + kBand - 1) / kBand;
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
+    for (int band = range.begin(); band < range.end(); ++band) {
+      const int row0 = band * kBand, row1 = std::min(grid.rows, row0 + kBand);
+      for (int y = 0; y + 1 < h; ++y) {
+        const float lo = std::min(rmin[static_cast<size_t>(y)], rmin[static_cast<size_t>(y + 1)]);
+        const float hi = std::max(rmax[static_cast<size_t>(y)], rmax[static_cast<size_t>(y + 1)]);
+        if (hi < static_cast<float>(row0) - 1 || lo > static_cast<float>(row1)) continue;
+        const uint8_t* v0 = depth.valid[y];
+        const uint8_t* v1 = depth.valid[y + 1];
+        const cv::Vec3f* p0 = depth.points_mm[y];
+        const cv::Vec3f* p1 = depth.points_mm[y + 1];
+        const cv::Vec4f* o0 = proj[y];
+        const cv::Vec4f* o1 = proj[y + 1];
+        for (int x = 0; x + 1 < w; ++x) {
+          if (!(v0[x] && v0[x + 1] && v1[x] && v1[x + 1])) continue;
+          const float z_lo = std::min({p0[x][2], p0[x + 1][2], p1[x][2], p1[x + 1][2]});
+          const float z_hi = std::max({p0[x][2], p0[x + 1][2], p1[x][2], p1[x + 1][2]});
+          if (z_hi - z_lo > jump) continue;
+          // The mesh's split (pipeline/mesh/grid_mesh.h): (tl, bl, tr), (tr, bl, br).
+          Raster(o0[x], o1[x], o0[x + 1], row0, row1, out);
+          Raster(o0[x + 1], o1[x], o1[x + 1], row0, row1, out);
+        }
+      }
+    }
+  });
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int r = 0; r < grid.rows; ++r) {
+    float* rad = out->radius[r];
+    uint8_t* ok = out->valid[r];
+    for (int c = 0; c < grid.cols; ++c) {
+      ok[c] = std::isfinite(rad[c]) ? 255 : 0;
+      if (!ok[c]) rad[c] = nan;
+    }
+  }
+}
+
+bool SampleCylinder(const CylinderImage& image, double col, double row, double* radius, double* grey) {
+  const int c = static_cast<int>(std::floor(col)), r = static_cast<int>(std::floor(row));
+  if (c < 0 || r < 0 || c + 1 >= image.radius.cols || r + 1 >= image.radius.rows) return false;
+  if (!(image.valid(r, c) && image.valid(r, c + 1) && image.valid(r + 1, c) && image.valid(r + 1, c + 1)))
+    return false;
+  const double fx = col - c, fy = row - r;
+  const auto lerp = [&](const cv::Mat1f& m) {
+    return (1 - fy) * ((1 - fx) * m(r, c) + fx * m(r, c + 1)) + fy * ((1 - fx) * m(r + 1, c) + fx * m(r + 1, c + 1));
+  };
+  *radius = lerp(image.radius);
+  *grey = lerp(image.grey);
+  return true;
+}
+
+}  // namespace articula::reg

@@ -1,0 +1,88 @@
+// The reference parameterisation of registration (issue 5, DESIGN.md
+// roadmap step 3): cylindrical coordinates about the head's vertical axis.
+// A face seen from the front is one surface per (angle, height), so a depth
+// field carried into the reference head frame becomes a two-channel image on
+// a fixed grid: the radius from the axis (mm) and the grey texture. Optical
+// flow between two such images is the dense correspondence, and the grid's
+// cells inside the common crop are the reference mesh's vertices.
+//
+// The axis is parallel to the reference camera's y axis (the rig films an
+// upright head), at the face's lateral centre and axis_depth_mm behind its
+// median depth; angle 0 faces the camera and grows toward +x. Where the axis
+// sits only changes how evenly the grid samples the face, never what
+// corresponds to what: every frame is mapped onto the same grid.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "pipeline/core/depth_field.h"
+#include "pipeline/core/status.h"
+#include "pipeline/register/rigid_align.h"
+
+namespace articula::reg {
+
+struct CylinderGrid {
+  double axis_x_mm = 0, axis_z_mm = 0;       // the axis, in reference camera coordinates
+  double angle0_rad = 0, angle_step_rad = 0; // column c is at angle0 + c * step
+  double height0_mm = 0, height_step_mm = 0; // row r is at y = height0 + r * step
+  int cols = 0, rows = 0;
+
+  // Fractional (column, row) and radius of a point in reference coordinates.
+  cv::Point2d CellOf(const Eigen::Vector3d& p, double* radius) const;
+  // The point at fractional (column, row) and radius.
+  Eigen::Vector3d PointAt(double col, double row, double radius) const;
+  cv::Size size() const { return {cols, rows}; }
+};
+
+struct CylinderGridOptions {
+  double cell_mm = 0.5;         // cell spacing on the face (at its median radius): the camera's ~0.45 mm per pixel
+  double axis_depth_mm = 90;    // behind the face's median depth: about the head's half depth
+  int margin_cells = 4;         // around the reference's surface
+  bool IsValid(std::string* error) const;
+};
+
+// The grid that covers the valid surface of `reference` (in its own camera
+// coordinates, which become the reference head frame). Fails on a field
+// with too little valid surface to place the axis.
+Expected<CylinderGrid> MakeCylinderGrid(const DepthField& reference, const CylinderGridOptions& options);
+
+struct CylinderImage {
+  cv::Mat1f radius;  // mm; NaN where not valid
+  cv::Mat1f grey;    // grey levels; 0 where not valid
+  cv::Mat1b valid;   // 255 where a surface covers the cell
+  // Scratch of MapToCylinder, kept so that mapping every frame allocates
+  // nothing once sized: each depth pixel's (col, row, radius, grey), and
+  // each depth row's range of grid rows.
+  cv::Mat4f projected;
+  std::vector<float> row_min, row_max;
+};
+
+struct CylinderMapOptions {
+  // Cells of the depth grid spanning more depth than this are a
+  // discontinuity, not surface (the mesh's rule, pipeline/mesh/grid_mesh.h).
+  double max_depth_jump_mm = 3.0;
+  bool IsValid(std::string* error) const;
+};
+
+// Resamples `depth` onto the grid after carrying its points into the
+// reference head frame (p_ref = reference_from_frame.rotation * p +
+// translation): every 2x2 block of valid pixels within max_depth_jump_mm is
+// two triangles, rasterised with radius and grey interpolated linearly over
+// them; where two surfaces cover a cell the outer one (larger radius) wins.
+// Written by hand: OpenCV fills polygons with constants only. Parallel over
+// bands of the depth field's rows. *out is reused (no allocation once sized).
+void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_frame, const CylinderGrid& grid,
+                   const CylinderMapOptions& options, CylinderImage* out);
+
+// Bilinear radius and grey at fractional (col, row); false unless all four
+// neighbouring cells are valid.
+bool SampleCylinder(const CylinderImage& image, double col, double row, double* radius, double* grey);
+
+// The inverse of a pose: reference_from_frame from frame_from_reference.
+RigidPose Inverse(const RigidPose& pose);
+
+}  // namespace articula::reg
