@@ -10,5 +10,6 @@ int InspectCommand(int argc, char** argv);  // argv[0] is "inspect"
 int SimulateCommand(int argc, char** argv);  // argv[0] is "simulate"
 int SubscribeCommand(int argc, char** argv);  // argv[0] is "subscribe"
 int CtlCommand(int argc, char** argv);        // argv[0] is "ctl"
+int RegisterCommand(int argc, char** argv);   // argv[0] is "register"
 
 }  // namespace articula::cli

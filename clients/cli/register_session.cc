@@ -1,0 +1,239 @@
+#include "clients/cli/register_session.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "clients/cli/register_preview.h"
+#include "clients/cli/session_depth.h"
+#include "pipeline/io/atomic_file.h"
+#include "pipeline/io/mcap_writer.h"
+#include "pipeline/io/proto_schema.h"
+#include "pipeline/io/session.h"
+#include "pipeline/register/registration_proto.h"
+
+namespace articula::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// One rig: the depth fields of every session lie on the same pinhole grid
+// and the markers were painted on for it.
+Status SameRig(const std::string& path, const io::RigDescription& rig, const std::string& ref_path,
+               const io::RigDescription& ref) {
+  const Calibration& a = rig.calibration;
+  const Calibration& b = ref.calibration;
+  std::string what;
+  if (rig.rig_id != ref.rig_id) what = "rig id '" + rig.rig_id + "' vs '" + ref.rig_id + "'";
+  else if (a.camera_size != b.camera_size) what = "camera size";
+  else if (cv::norm(a.camera_matrix - b.camera_matrix) > 1e-9) what = "camera matrix";
+  else if (a.camera_distortion != b.camera_distortion) what = "camera distortion";
+  if (what.empty()) return Status::Ok();
+  return Status::Error(path + ": recorded on another rig than the reference session " + ref_path + " (" + what +
+                       " differ); registration needs the reference's rig");
+}
+
+template <typename Proto>
+Expected<uint16_t> AddChannel(mcap::Writer* w, const char* topic) {
+  const google::protobuf::Descriptor* d = Proto::descriptor();
+  auto schema = w->AddSchema(d->full_name(), "protobuf", io::FileDescriptorSetOf(d));
+  if (!schema) return schema.status();
+  return w->AddChannel(*schema, topic, "protobuf");
+}
+
+// The reference frame of its session, reconstructed.
+Expected<DepthField> ReadFrame(const std::string& path, const io::RigDescription& rig, int64_t frame) {
+  std::optional<DepthField> found;
+  uint64_t last = 0;
+  bool any = false;
+  auto stats = ForEachDepthField(
+      path, rig, Triangulator::Options(), [&](uint64_t index) {
+        last = index;
+        any = true;
+        return index == static_cast<uint64_t>(frame);
+      },
+      [&](const DepthFrame& f, bool* stop) -> Status {
+        found = DepthField{f.depth->points_mm.clone(), f.depth->texture.clone(), f.depth->valid.clone(),
+                           f.depth->proj_column.clone(), f.depth->quality.clone()};
+        *stop = true;
+        return Status::Ok();
+      });
+  if (!stats) return stats.status();
+  if (!found)
+    return Status::Error("--reference: " + path + " has " + (any ? std::to_string(last + 1) : std::string("no")) +
+                         " 3D frames" + (any ? " (0.." + std::to_string(last) + ")" : std::string()) + ", not frame " +
+                         std::to_string(frame));
+  return std::move(*found);
+}
+
+}  // namespace
+
+Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
+  const auto t_start = Clock::now();
+  if (job.sessions.empty()) return Status::Error("no sessions given");
+  if (fs::path(job.output).extension() != ".mcap") return Status::Error("-o " + job.output + ": expected a .mcap file");
+  if (job.reference_frame < 0) return Status::Error("--reference: the frame index must not be negative");
+  std::string error;
+  if (!job.options.IsValid(&error)) return Status::Error(error);
+  const std::string ref_path = job.reference_session.empty() ? job.sessions.front() : job.reference_session;
+  auto ref_rig = ReadRig(ref_path);
+  if (!ref_rig) return ref_rig.status();
+  std::vector<io::RigDescription> rigs;
+  for (const auto& s : job.sessions) {
+    auto rig = ReadRig(s);
+    if (!rig) return rig.status();
+    if (Status st = SameRig(s, *rig, ref_path, *ref_rig); !st) return st;
+    rigs.push_back(std::move(*rig));
+  }
+
+  // The reference face.
+  auto ref_depth = ReadFrame(ref_path, *ref_rig, job.reference_frame);
+  if (!ref_depth) return ref_depth.status();
+  auto reference = reg::MakeReference(*ref_depth, ref_rig->calibration.camera_matrix, job.options);
+  if (!reference)
+    return Status::Error(ref_path + " 3D frame " + std::to_string(job.reference_frame) + ": " + reference.message());
+  const reg::ReferenceFace& ref = *reference;
+  if (!job.quiet)
+    std::fprintf(stderr, "articula register: reference %s frame %lld: %zu markers (%d rigid, %d around the mouth), %zu vertices\n",
+                 ref_path.c_str(), static_cast<long long>(job.reference_frame), ref.markers.size(), ref.roles.rigid_count,
+                 ref.roles.mouth_count, ref.vertex_cells.size());
+
+  // The output appears whole or not at all.
+  io::AtomicFile out_file(job.output);
+  auto writer = mcap::Writer::Open(out_file.temp_path(), io::SessionWriterOptions());
+  if (!writer) return Status::Error(job.output + ": " + writer.message());
+  auto ch_ref = AddChannel<proto::RegistrationReference>(writer->get(), "/registration/reference");
+  auto ch_frame = AddChannel<proto::RegisteredFrame>(writer->get(), "/registration/frame");
+  auto ch_crop = AddChannel<proto::RegistrationCrop>(writer->get(), "/registration/crop");
+  if (!ch_ref || !ch_frame || !ch_crop) return Status::Error(job.output + ": cannot add the registration channels");
+  std::map<std::string, std::string> meta = {{"reference_session", ref_path},
+                                             {"reference_frame", std::to_string(job.reference_frame)},
+                                             {"sessions", std::to_string(job.sessions.size())}};
+  for (size_t i = 0; i < job.sessions.size(); ++i) meta["session." + std::to_string(i)] = job.sessions[i];
+  if (Status s = (*writer)->WriteMetadata({"articula.registration", meta}); !s) return s;
+  {
+    const std::string bytes = reg::ReferenceToProto(ref, job.options, ref_path, static_cast<uint64_t>(job.reference_frame))
+                                  .SerializeAsString();
+    if (Status s = (*writer)->WriteMessage(*ch_ref, 0, 0, 0, bytes); !s) return s;
+  }
+
+  std::optional<Preview> preview;
+  if (!job.preview_dir.empty()) {
+    auto p = Preview::Create(job.preview_dir, ref);
+    if (!p) return p.status();
+    preview.emplace(std::move(*p));
+  }
+
+  RegisterSummary summary;
+  summary.vertices = ref.vertex_cells.size();
+  cv::Mat1b crop = ref.image.valid.clone();
+  uint32_t sequence = 0;
+  double valid_sum = 0;
+  reg::FrameRegistration reg;
+  for (size_t si = 0; si < job.sessions.size(); ++si) {
+    const std::string& path = job.sessions[si];
+    SessionRegistered done;
+    done.session = path;
+    // An estimate of the session's length for progress and previews.
+    auto header = io::ReadSessionHeader(path);
+    uint64_t camera_frames = 0;
+    if (header)
+      for (const auto& c : header->channels)
+        if (c.topic == "/camera/image") camera_frames = c.messages;
+    const uint64_t expected = camera_frames / static_cast<uint64_t>(std::max(1, PatternCount(rigs[si])));
+    const uint64_t preview_every =
+        std::max<uint64_t>(1, expected / static_cast<uint64_t>(std::max(1, job.preview_pictures)));
+    std::unique_ptr<reg::Registrar> registrar;
+    const auto t_session = Clock::now();
+    auto stats = ForEachDepthField(
+        path, rigs[si], Triangulator::Options(), nullptr, [&](const DepthFrame& f, bool*) -> Status {
+          ++done.frames;
+          const DepthField& depth = *f.depth;
+          // Markers: located by matching the reference's constellation in
+          // the first frame, and again whenever tracking has lost too many
+          // of the rigid ones to trust the pose.
+          const auto acquire = [&]() -> Status {
+            auto start = reg::AcquireMarkers(ref, depth, job.options);
+            if (!start) return start.status();
+            if (!registrar) registrar = std::make_unique<reg::Registrar>(ref, job.options, std::move(*start), depth.texture.clone());
+            else registrar->Restart(std::move(*start), depth.texture.clone());
+            return Status::Ok();
+          };
+          Status s = Status::Ok();
+          if (!registrar) {
+            s = acquire();
+          } else if (registrar->rigid_markers_followed() < job.options.min_rigid_followed) {
+            s = acquire();
+            if (s) ++done.reacquired;
+          }
+          if (s) s = registrar->Register(depth, &reg);
+          if (!s && registrar) {
+            // Lost: find the markers afresh in this frame and try once more.
+            if (Status a = acquire(); a) {
+              ++done.reacquired;
+              s = registrar->Register(depth, &reg);
+            }
+          }
+          if (!s) {
+            ++done.failed;
+            if (done.first_failure.empty())
+              done.first_failure = "3D frame " + std::to_string(f.index) + ": " + s.message();
+            return Status::Ok();  // reported, not fatal: the next frame may register
+          }
+          ++done.registered;
+          cv::bitwise_and(crop, reg.image.valid, crop);
+          valid_sum += static_cast<double>(reg.valid_vertices) / static_cast<double>(std::max<size_t>(1, summary.vertices));
+          summary.mean_ms = {summary.mean_ms.track_ms + reg.times.track_ms, summary.mean_ms.rigid_ms + reg.times.rigid_ms,
+                             summary.mean_ms.preprocess_ms + reg.times.preprocess_ms,
+                             summary.mean_ms.map_ms + reg.times.map_ms, summary.mean_ms.flow_ms + reg.times.flow_ms,
+                             summary.mean_ms.sample_ms + reg.times.sample_ms};
+          const std::string bytes =
+              reg::FrameToProto(ref, reg, static_cast<uint32_t>(si), f.index, f.time_ns, false).SerializeAsString();
+          const uint64_t t = static_cast<uint64_t>(std::max<int64_t>(0, f.time_ns));
+          if (Status w = (*writer)->WriteMessage(*ch_frame, sequence++, t, t, bytes); !w) return w;
+          if (preview) {
+            preview->Track(si, reg);
+            if (f.index % preview_every == 0)
+              if (Status p = preview->Frame(si, f.index, depth, reg); !p) return p;
+          }
+          if (!job.quiet && done.registered % 25 == 0) {
+            const double s_elapsed = std::chrono::duration<double>(Clock::now() - t_session).count();
+            std::fprintf(stderr,
+                         "articula register: session %zu/%zu, 3D frame %llu of ~%llu, %.1f frames/s, %d of %zu vertices "
+                         "placed, %llu failed\n",
+                         si + 1, job.sessions.size(), static_cast<unsigned long long>(f.index),
+                         static_cast<unsigned long long>(expected), static_cast<double>(done.frames) / s_elapsed,
+                         reg.valid_vertices, summary.vertices, static_cast<unsigned long long>(done.failed));
+          }
+          return Status::Ok();
+        });
+    if (!stats) return Status::Error(path + ": " + stats.message());
+    if (done.frames == 0) return Status::Error(path + ": session has no complete 3D frames");
+    if (done.registered == 0)
+      return Status::Error(path + ": no 3D frame registered (" + done.first_failure + ")");
+    summary.registered += done.registered;
+    summary.failed += done.failed;
+    summary.sessions.push_back(done);
+  }
+  const auto crop_msg = reg::CropToProto(ref, crop, static_cast<uint32_t>(summary.registered));
+  summary.vertices_in_crop = crop_msg.vertices_in_crop();
+  if (Status s = (*writer)->WriteMessage(*ch_crop, 0, 0, 0, crop_msg.SerializeAsString()); !s) return s;
+  if (Status s = (*writer)->Close(); !s) return Status::Error(job.output + ": " + s.message());
+  if (preview)
+    if (Status s = preview->Finish(crop); !s) return s;
+  if (Status s = out_file.Commit(); !s) return s;
+  const double n = static_cast<double>(summary.registered);
+  summary.valid_vertex_fraction = valid_sum / n;
+  summary.mean_ms = {summary.mean_ms.track_ms / n, summary.mean_ms.rigid_ms / n, summary.mean_ms.preprocess_ms / n,
+                     summary.mean_ms.map_ms / n, summary.mean_ms.flow_ms / n, summary.mean_ms.sample_ms / n};
+  summary.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  return summary;
+}
+
+}  // namespace articula::cli

@@ -1,0 +1,43 @@
+// `articula register SESSION... [--reference SESSION:FRAME] -o OUT.mcap
+// [--preview DIR]`: every 3D frame of every session registered to one
+// reference face (pipeline/register/registration.h), written as the
+// channels of docs/FORMATS.md "Registered sequences".
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pipeline/core/status.h"
+#include "pipeline/register/registration.h"
+
+namespace articula::cli {
+
+struct RegisterJob {
+  std::vector<std::string> sessions;
+  std::string reference_session;     // empty: the first session
+  int64_t reference_frame = 0;       // its 3D frame index
+  std::string output;                // .mcap
+  std::string preview_dir;           // empty: no pictures
+  int preview_pictures = 6;          // per session, spread over it
+  reg::RegistrationOptions options;
+  bool quiet = false;                // no progress lines
+};
+
+struct SessionRegistered {
+  std::string session;
+  uint64_t frames = 0, registered = 0, failed = 0, reacquired = 0;
+  std::string first_failure;         // the first frame that failed, and why
+};
+
+struct RegisterSummary {
+  std::vector<SessionRegistered> sessions;
+  uint64_t registered = 0, failed = 0;
+  size_t vertices = 0, vertices_in_crop = 0;
+  double valid_vertex_fraction = 0;  // mean over registered frames
+  reg::StepTimes mean_ms;            // per registered frame
+  double wall_ms = 0;
+};
+
+Expected<RegisterSummary> RegisterSessions(const RegisterJob& job);
+
+}  // namespace articula::cli

@@ -1,0 +1,47 @@
+// A recorded session as a stream of depth fields: its camera frames
+// assembled into pattern groups and reconstructed with the session's own
+// rig description (calibration and codec), for the offline tools that work
+// per 3D frame (`articula reconstruct SESSION`, `articula register`).
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "pipeline/core/depth_field.h"
+#include "pipeline/core/status.h"
+#include "pipeline/io/session.h"
+#include "pipeline/sync/group_assembler.h"
+#include "pipeline/triangulate/triangulator.h"
+
+namespace articula::cli {
+
+// The rig's description, read in a pass that skips the chunks, so the
+// decoder exists before the first frame wherever the metadata sits.
+Expected<io::RigDescription> ReadRig(const std::string& path);
+
+// Camera frames per 3D frame under the rig's codec (0 for an unknown codec).
+int PatternCount(const io::RigDescription& rig);
+
+struct DepthFrame {
+  uint64_t index = 0;      // 3D frame: (first camera sequence - the session's first) / patterns
+  int64_t time_ns = 0;     // the group's first camera frame, camera clock
+  const DepthField* depth = nullptr;  // valid during the call only
+};
+
+struct SessionDepthStats {
+  sync::GroupStats groups;
+  uint64_t reconstructed = 0;
+  double compute_ms = 0;   // decode and triangulate
+  io::SessionInfo info;
+};
+
+// Calls `on_frame` for each 3D frame whose index passes `want` (all when
+// empty), in order. `on_frame` returns an error to stop with it, or false
+// in `*stop` to end early without one.
+using DepthCallback = std::function<Status(const DepthFrame&, bool* stop)>;
+Expected<SessionDepthStats> ForEachDepthField(const std::string& path, const io::RigDescription& rig,
+                                              const Triangulator::Options& triangulator,
+                                              const std::function<bool(uint64_t)>& want, const DepthCallback& on_frame);
+
+}  // namespace articula::cli

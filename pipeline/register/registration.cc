@@ -1,0 +1,279 @@
+#include "pipeline/register/registration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace articula::reg {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+DepthField Clone(const DepthField& d) {
+  DepthField c;
+  c.points_mm = d.points_mm.clone();
+  c.texture = d.texture.clone();
+  c.valid = d.valid.clone();
+  c.proj_column = d.proj_column.clone();
+  c.quality = d.quality.clone();
+  return c;
+}
+
+cv::Point2d Project(const cv::Matx33d& k, const Eigen::Vector3d& p) {
+  return {k(0, 0) * p.x() / p.z() + k(0, 2), k(1, 1) * p.y() / p.z() + k(1, 2)};
+}
+
+// The mouth markers' bounding box, grown by the margin and clipped to the
+// field: a marker the tracker lost is placed by the pose instead.
+cv::Rect MouthRect(const std::vector<cv::Point2d>& pixels, int margin, cv::Size size) {
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  for (const auto& p : pixels) {
+    x0 = std::min(x0, p.x), y0 = std::min(y0, p.y);
+    x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+  }
+  if (pixels.empty()) return {};
+  const cv::Rect r(cv::Point(static_cast<int>(std::floor(x0)) - margin, static_cast<int>(std::floor(y0)) - margin),
+                   cv::Point(static_cast<int>(std::ceil(x1)) + margin + 1, static_cast<int>(std::ceil(y1)) + margin + 1));
+  return r & cv::Rect(cv::Point(0, 0), size);
+}
+
+Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, const cv::Rect& mouth, DepthField* depth,
+                  preprocess::MouthInteriorResult* mouth_result, preprocess::HoleFillResult* fill_result) {
+  if (mouth.area() > 0)
+    if (Status s = preprocess::RemoveMouthInterior(mouth, options.mouth, depth, mouth_result); !s) return s;
+  return preprocess::FillHoles(k, options.fill, depth, fill_result);
+}
+
+}  // namespace
+
+bool RegistrationOptions::IsValid(std::string* error) const {
+  if (!detect.IsValid(error) || !track.IsValid(error) || !roles.IsValid(error) || !rigid.IsValid(error) ||
+      !match.IsValid(error) || !mouth.IsValid(error) || !fill.IsValid(error) || !grid.IsValid(error) || !map.IsValid(error) ||
+      !flow.IsValid(error))
+    return false;
+  if (mouth_margin_px < 0 || mouth_margin_px > 100) {
+    *error = "registration: mouth_margin_px must be in 0..100, got " + std::to_string(mouth_margin_px);
+    return false;
+  }
+  if (!(radius_weight > 0)) {
+    *error = "registration: radius_weight must be positive, got " + std::to_string(radius_weight);
+    return false;
+  }
+  if (min_rigid_followed < rigid.min_markers) {
+    *error = "registration: min_rigid_followed must be at least rigid.min_markers (" +
+             std::to_string(rigid.min_markers) + "), got " + std::to_string(min_rigid_followed);
+    return false;
+  }
+  if (vertex_step < 1 || vertex_step > 16) {
+    *error = "registration: vertex_step must be in 1..16, got " + std::to_string(vertex_step);
+    return false;
+  }
+  return true;
+}
+
+void FlowImage(const CylinderImage& image, double radius_weight, cv::Mat2f* out) {
+  out->create(image.radius.size());
+  const float w = static_cast<float>(radius_weight);
+  for (int r = 0; r < image.radius.rows; ++r) {
+    const float* rad = image.radius[r];
+    const float* grey = image.grey[r];
+    const uint8_t* ok = image.valid[r];
+    cv::Vec2f* o = (*out)[r];
+    for (int c = 0; c < image.radius.cols; ++c) o[c] = ok[c] ? cv::Vec2f(w * rad[c], grey[c]) : cv::Vec2f(0, 0);
+  }
+}
+
+void ReferenceFace::BuildMesh(int vertex_step) {
+  vertex_cells.clear();
+  mesh.vertices_mm.clear();
+  mesh.grey.clear();
+  mesh.faces.clear();
+  const int gc = (grid.cols + vertex_step - 1) / vertex_step, gr = (grid.rows + vertex_step - 1) / vertex_step;
+  cv::Mat1i index(gr, gc, -1);
+  for (int r = 0; r < gr; ++r)
+    for (int c = 0; c < gc; ++c) {
+      const int cr = r * vertex_step, cc = c * vertex_step;
+      if (!crop(cr, cc) || !image.valid(cr, cc)) continue;
+      index(r, c) = static_cast<int>(vertex_cells.size());
+      vertex_cells.emplace_back(cc, cr);
+      mesh.vertices_mm.push_back(grid.PointAt(cc, cr, image.radius(cr, cc)).cast<float>());
+      mesh.grey.push_back(cv::saturate_cast<uint8_t>(image.grey(cr, cc)));
+    }
+  // Faces counter-clockwise seen from outside the cylinder (from the
+  // camera): columns grow toward +x, rows toward +y (down).
+  for (int r = 0; r + 1 < gr; ++r)
+    for (int c = 0; c + 1 < gc; ++c) {
+      const int a = index(r, c), b = index(r, c + 1), d = index(r + 1, c), e = index(r + 1, c + 1);
+      if (a >= 0 && d >= 0 && b >= 0) mesh.faces.emplace_back(a, d, b);
+      if (b >= 0 && d >= 0 && e >= 0) mesh.faces.emplace_back(b, d, e);
+    }
+}
+
+Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d& camera_matrix,
+                                      const RegistrationOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) return Status::Error(error);
+  ReferenceFace ref;
+  ref.camera_matrix = camera_matrix;
+  ref.depth = Clone(depth);
+  auto found = DetectMarkers(ref.depth, options.detect);
+  if (!found) return found.status();
+  // Markers without surface under them cannot anchor anything.
+  for (const auto& m : *found) {
+    Eigen::Vector3d p;
+    if (!MarkerPoint(ref.depth, m.pixel, &p)) continue;
+    ref.markers.push_back(m);
+    ref.marker_points.push_back(p);
+  }
+  auto roles = AssignMarkerRoles(ref.marker_points, options.roles);
+  if (!roles)
+    return Status::Error("reference frame: " + std::to_string(ref.markers.size()) + " markers found on its surface; " +
+                         roles.message());
+  ref.roles = *roles;
+  std::vector<cv::Point2d> mouth;
+  for (size_t i = 0; i < ref.markers.size(); ++i)
+    if (ref.roles.mouth[i]) mouth.push_back(ref.markers[i].pixel);
+  preprocess::MouthInteriorResult mouth_result;
+  preprocess::HoleFillResult fill_result;
+  if (Status s = Preprocess(camera_matrix, options, MouthRect(mouth, options.mouth_margin_px, ref.depth.valid.size()),
+                            &ref.depth, &mouth_result, &fill_result);
+      !s)
+    return Status::Error("reference frame: " + s.message());
+  auto grid = MakeCylinderGrid(ref.depth, options.grid);
+  if (!grid) return Status::Error("reference frame: " + grid.message());
+  ref.grid = *grid;
+  MapToCylinder(ref.depth, RigidPose(), ref.grid, options.map, &ref.image);
+  FlowImage(ref.image, options.radius_weight, &ref.flow_image);
+  ref.crop = ref.image.valid.clone();
+  ref.BuildMesh(options.vertex_step);
+  return ref;
+}
+
+std::vector<TrackedMarker> ReferenceMarkers(const ReferenceFace& reference) {
+  std::vector<TrackedMarker> m;
+  for (const auto& r : reference.markers) m.push_back({r.pixel, true, 0});
+  return m;
+}
+
+Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& reference, const DepthField& depth,
+                                                    const RegistrationOptions& options) {
+  auto found = DetectMarkers(depth, options.detect);
+  if (!found) return found.status();
+  std::vector<Eigen::Vector3d> points;
+  std::vector<cv::Point2d> pixels;
+  for (const auto& m : *found) {
+    Eigen::Vector3d p;
+    if (!MarkerPoint(depth, m.pixel, &p)) continue;
+    points.push_back(p);
+    pixels.push_back(m.pixel);
+  }
+  auto match = MatchMarkers(reference.marker_points, points, options.match);
+  if (!match)
+    return Status::Error("markers: " + std::to_string(points.size()) +
+                         " found on the surface do not match the reference's " +
+                         std::to_string(reference.marker_points.size()) + " (" + match.message() + ")");
+  std::vector<TrackedMarker> markers(reference.markers.size());
+  for (size_t i = 0; i < markers.size(); ++i) {
+    const int j = match->frame_of_reference[i];
+    if (j >= 0) markers[i] = {pixels[static_cast<size_t>(j)], true, 0};
+  }
+  return markers;
+}
+
+void Registrar::Restart(std::vector<TrackedMarker> markers, cv::Mat1b texture) {
+  markers_ = std::move(markers);
+  previous_texture_ = std::move(texture);
+}
+
+int Registrar::rigid_markers_followed() const {
+  int n = 0;
+  for (size_t i = 0; i < markers_.size(); ++i) n += (markers_[i].found && reference_.roles.rigid[i]) ? 1 : 0;
+  return n;
+}
+
+Registrar::Registrar(const ReferenceFace& reference, const RegistrationOptions& options,
+                     std::vector<TrackedMarker> start, cv::Mat1b start_texture)
+    : reference_(reference), options_(options), markers_(std::move(start)), previous_texture_(std::move(start_texture)) {}
+
+Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
+  const auto t0 = Clock::now();
+  const ReferenceFace& ref = reference_;
+  if (depth.texture.size() != ref.depth.texture.size())
+    return Status::Error("registration: the frame is " + std::to_string(depth.width()) + "x" +
+                         std::to_string(depth.height()) + " but the reference " + std::to_string(ref.depth.width()) +
+                         "x" + std::to_string(ref.depth.height()));
+  // 1. Markers, followed from the previous frame.
+  markers_ = TrackMarkers(previous_texture_, markers_, depth.texture, options_.track, &depth.valid);
+  previous_texture_ = depth.texture.clone();
+  out->markers = markers_;
+  const auto t1 = Clock::now();
+
+  // 2. The head pose from the rigid markers on surface.
+  const size_t n = ref.markers.size();
+  std::vector<Eigen::Vector3d> points(n, Eigen::Vector3d::Zero());
+  std::vector<bool> usable(n, false);
+  for (size_t i = 0; i < n; ++i)
+    usable[i] = ref.roles.rigid[i] && markers_[i].found && MarkerPoint(depth, markers_[i].pixel, &points[i]);
+  auto rigid = AlignRigid(ref.marker_points, points, &usable, options_.rigid);
+  if (!rigid) return Status::Error("registration: head pose: " + rigid.message());
+  out->rigid = *rigid;
+  out->pose = rigid->pose;
+  const auto t2 = Clock::now();
+
+  // 3. Mouth interior out, holes filled.
+  std::vector<cv::Point2d> mouth;
+  for (size_t i = 0; i < n; ++i)
+    if (ref.roles.mouth[i])
+      mouth.push_back(markers_[i].found
+                          ? markers_[i].pixel
+                          : Project(ref.camera_matrix, out->pose.rotation * ref.marker_points[i] + out->pose.translation));
+  out->mouth_rect = MouthRect(mouth, options_.mouth_margin_px, depth.valid.size());
+  out->depth = Clone(depth);
+  out->mouth = preprocess::MouthInteriorResult();
+  out->fill = preprocess::HoleFillResult();
+  if (Status s = Preprocess(ref.camera_matrix, options_, out->mouth_rect, &out->depth, &out->mouth, &out->fill); !s)
+    return Status::Error("registration: " + s.message());
+  const auto t3 = Clock::now();
+
+  // 4. Onto the reference grid, in the reference head frame.
+  MapToCylinder(out->depth, Inverse(out->pose), ref.grid, options_.map, &out->image);
+  FlowImage(out->image, options_.radius_weight, &out->flow_image);
+  const auto t4 = Clock::now();
+
+  // 5. Flow from the reference to the frame.
+  if (Status s = ComputeFlow(ref.flow_image, ref.image.valid, out->flow_image, out->image.valid,
+                             previous_flow_.empty() ? nullptr : &previous_flow_, options_.flow, &out->flow);
+      !s)
+    return Status::Error("registration: flow: " + s.message());
+  previous_flow_ = out->flow.flow.clone();
+  const auto t5 = Clock::now();
+
+  // 6. The reference's vertices on the frame's surface.
+  const size_t v = ref.vertex_cells.size();
+  out->shape.assign(3 * v, std::numeric_limits<float>::quiet_NaN());
+  out->texture.assign(v, 0.0f);
+  out->vertex_valid.assign(v, 0);
+  out->valid_vertices = 0;
+  for (size_t i = 0; i < v; ++i) {
+    const cv::Point cell = ref.vertex_cells[i];
+    const cv::Vec2f f = out->flow.flow(cell);
+    const double col = cell.x + f[0], row = cell.y + f[1];
+    double radius = 0, grey = 0;
+    if (!SampleCylinder(out->image, col, row, &radius, &grey)) continue;
+    const Eigen::Vector3d p = ref.grid.PointAt(col, row, radius);
+    out->shape[3 * i] = static_cast<float>(p.x());
+    out->shape[3 * i + 1] = static_cast<float>(p.y());
+    out->shape[3 * i + 2] = static_cast<float>(p.z());
+    out->texture[i] = static_cast<float>(grey);
+    out->vertex_valid[i] = 1;
+    ++out->valid_vertices;
+  }
+  const auto t6 = Clock::now();
+  out->times = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3), Ms(t3, t4), Ms(t4, t5), Ms(t5, t6)};
+  return Status::Ok();
+}
+
+}  // namespace articula::reg

@@ -1,0 +1,150 @@
+// Registration of depth fields to one reference face (issue 5, DESIGN.md
+// roadmap step 3): every vertex of the reference mesh followed through
+// every frame. Per frame, in order:
+//   1. markers tracked from the previous frame (markers.h);
+//   2. the head pose from the rigid markers (rigid_align.h, marker_roles.h);
+//   3. the mouth interior removed inside the rectangle the mouth markers
+//      span (preprocess/mouth_interior.h), holes filled (preprocess/hole_fill.h);
+//   4. the field carried into the reference head frame and mapped onto the
+//      reference's cylinder grid (cylinder_map.h);
+//   5. optical flow from the reference's two-channel image to the frame's
+//      (optical_flow.h), warm-started from the previous frame's;
+//   6. the shape and texture vectors: each reference vertex at its cell
+//      plus flow, on the frame's surface, in the reference head frame.
+// The reference is a frame of some session, preprocessed the same way; its
+// head frame is its camera frame. The reference mesh's vertices are the
+// cells of the common crop (the surface valid in every aligned frame),
+// every vertex_step cells.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "pipeline/core/depth_field.h"
+#include "pipeline/core/mesh.h"
+#include "pipeline/core/status.h"
+#include "pipeline/preprocess/hole_fill.h"
+#include "pipeline/preprocess/mouth_interior.h"
+#include "pipeline/register/cylinder_map.h"
+#include "pipeline/register/marker_match.h"
+#include "pipeline/register/marker_roles.h"
+#include "pipeline/register/markers.h"
+#include "pipeline/register/optical_flow.h"
+#include "pipeline/register/rigid_align.h"
+
+namespace articula::reg {
+
+struct RegistrationOptions {
+  MarkerDetectOptions detect;
+  MarkerTrackOptions track;
+  MarkerRoleOptions roles;
+  RigidAlignOptions rigid;
+  MarkerMatchOptions match;
+  preprocess::MouthInteriorOptions mouth;
+  preprocess::HoleFillOptions fill;
+  CylinderGridOptions grid;
+  CylinderMapOptions map;
+  FlowOptions flow;
+  // The mouth rectangle: the mouth markers' bounding box grown by this on
+  // every side (pixels; ~4 mm: the lips reach past the markers on them).
+  int mouth_margin_px = 10;
+  // The flow's first channel is the radius times this (grey levels per
+  // mm), so that shape and texture weigh alike in its cost: the skin's
+  // texture varies by ~20 levels over its 3 mm period, the face's relief
+  // by a few mm over the same distance.
+  double radius_weight = 10;
+  int vertex_step = 2;  // reference mesh: a vertex every this many cells
+  // Fewer rigid markers than this still followed: find them afresh by
+  // matching the reference's constellation (a pose from fewer is weak).
+  int min_rigid_followed = 8;
+  bool IsValid(std::string* error) const;
+};
+
+struct ReferenceFace {
+  DepthField depth;                      // the reference frame, preprocessed
+  cv::Matx33d camera_matrix;             // its pinhole grid
+  std::vector<Marker2D> markers;         // detected, with 3D points:
+  std::vector<Eigen::Vector3d> marker_points;
+  MarkerRoles roles;
+  CylinderGrid grid;
+  CylinderImage image;
+  cv::Mat2f flow_image;                  // (radius * radius_weight, grey)
+  cv::Mat1b crop;                        // the common crop (cells)
+  std::vector<cv::Point> vertex_cells;   // the mesh's vertices, row-major in the crop
+  Mesh mesh;                             // vertices (reference head frame), grey, faces
+  // Rebuilds vertex_cells and mesh from crop.
+  void BuildMesh(int vertex_step);
+};
+
+// The reference from one frame. Fails, naming the counts, when its markers
+// are too few to anchor a pose or ring the mouth.
+Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d& camera_matrix,
+                                      const RegistrationOptions& options);
+
+struct StepTimes {
+  double track_ms = 0, rigid_ms = 0, preprocess_ms = 0, map_ms = 0, flow_ms = 0, sample_ms = 0;
+  double total() const { return track_ms + rigid_ms + preprocess_ms + map_ms + flow_ms + sample_ms; }
+};
+
+struct FrameRegistration {
+  RigidPose pose;                         // frame camera = R * reference head + t
+  RigidAlignResult rigid;
+  std::vector<TrackedMarker> markers;     // in reference marker order
+  cv::Rect mouth_rect;
+  preprocess::MouthInteriorResult mouth;
+  preprocess::HoleFillResult fill;
+  DepthField depth;                       // the frame, preprocessed
+  CylinderImage image;                    // the frame on the reference grid
+  cv::Mat2f flow_image;
+  FlowResult flow;                        // reference cell -> frame cell
+  std::vector<float> shape;               // x1 y1 z1 ... in the reference head frame, mm
+  std::vector<float> texture;             // grey per vertex
+  std::vector<uint8_t> vertex_valid;      // 1 where the vertex found surface
+  int valid_vertices = 0;
+  StepTimes times;
+};
+
+// Registers the frames of one session in order.
+class Registrar {
+ public:
+  // `start`: the reference markers located in the session's first frame
+  // (TrackedMarker per reference marker), and that frame's texture; for the
+  // reference's own session starting at the reference frame, the
+  // reference's markers and texture.
+  Registrar(const ReferenceFace& reference, const RegistrationOptions& options, std::vector<TrackedMarker> start,
+            cv::Mat1b start_texture);
+  // The depth field is copied (preprocessing changes the copy). Fails when
+  // the pose cannot be found (too few rigid markers followed).
+  Status Register(const DepthField& depth, FrameRegistration* out);
+  // Markers found afresh (AcquireMarkers) in the frame about to be
+  // registered, whose texture this is; the flow's warm start is kept.
+  void Restart(std::vector<TrackedMarker> markers, cv::Mat1b texture);
+  // Rigid markers followed into the last frame (or given at the start).
+  int rigid_markers_followed() const;
+
+ private:
+  const ReferenceFace& reference_;
+  RegistrationOptions options_;
+  std::vector<TrackedMarker> markers_;
+  cv::Mat1b previous_texture_;
+  cv::Mat2f previous_flow_;
+};
+
+// The reference's markers where they are in the reference frame itself.
+std::vector<TrackedMarker> ReferenceMarkers(const ReferenceFace& reference);
+
+// The reference's markers located in a frame without tracking: detected
+// there and matched to the reference's constellation (marker_match.h);
+// those not matched are lost. Fails when the constellation is not found
+// (no markers in view, another face).
+Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& reference, const DepthField& depth,
+                                                    const RegistrationOptions& options);
+
+// The two-channel image the flow compares: (radius * weight, grey), zero
+// where not valid.
+void FlowImage(const CylinderImage& image, double radius_weight, cv::Mat2f* out);
+
+}  // namespace articula::reg

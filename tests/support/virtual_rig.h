@@ -1,0 +1,90 @@
+// The virtual rig as the registration tests use it: a speaking, swaying
+// head (Festival's timeline of Harvard sentence 1, so the mouth opens wide
+// on "aa" and "ae" and the eyes blink at 0.6 s), its 3D frames
+// reconstructed by the real decoder and triangulator, and the ground truth
+// of each 3D frame.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/codec/codec_factory.h"
+#include "pipeline/sim/performance.h"
+#include "pipeline/sim/rig_simulator.h"
+#include "pipeline/triangulate/triangulator.h"
+
+namespace articula::testing {
+
+// Festival's phone timeline (festvox kal_diphone) for "The birch canoe slid
+// on the smooth planks.": phone and end time (s).
+inline std::vector<speech::Phone> HarvardOnePhones() {
+  const std::pair<const char*, double> ends[] = {
+      {"pau", 0.220}, {"dh", 0.257}, {"ax", 0.301}, {"b", 0.411},  {"er", 0.505}, {"ch", 0.606}, {"k", 0.706},
+      {"ax", 0.736},  {"n", 0.799},  {"uw", 0.923}, {"s", 1.033},  {"l", 1.084},  {"ih", 1.152}, {"d", 1.186},
+      {"aa", 1.286},  {"n", 1.347},  {"dh", 1.368}, {"ax", 1.438}, {"s", 1.547},  {"m", 1.600},  {"uw", 1.712},
+      {"dh", 1.741},  {"p", 1.856},  {"l", 1.923},  {"ae", 2.135}, {"ng", 2.219}, {"k", 2.354},  {"s", 2.561},
+      {"pau", 3.009}};
+  std::vector<speech::Phone> phones;
+  double t = 0;
+  for (const auto& [name, end] : ends) {
+    phones.push_back({name, t, end});
+    t = end;
+  }
+  return phones;
+}
+
+class VirtualRig {
+ public:
+  // `speaking`: the Harvard sentence, else a silent face; `motion` the head's.
+  VirtualRig(bool speaking, const sim::HeadMotionOptions& motion, uint64_t seed,
+             const sim::RigSimulatorOptions& options = sim::RigSimulatorOptions())
+      : performance_(speaking ? std::optional<speech::Coarticulation>(speech::Coarticulation(
+                                    HarvardOnePhones(), speech::CoarticulationOptions()))
+                              : std::nullopt,
+                     motion, seed) {
+    auto sim = sim::RigSimulator::Create(options, &performance_);
+    EXPECT_TRUE(sim) << sim.message();
+    if (!sim) return;
+    sim_ = std::move(*sim);
+    auto codec = codec::CreateCodec(sim_->codec());
+    EXPECT_TRUE(codec) << codec.message();
+    codec_ = std::move(*codec);
+    auto tri = Triangulator::Create(sim_->calibration());
+    EXPECT_TRUE(tri) << tri.message();
+    triangulator_.emplace(std::move(*tri));
+  }
+  bool ok() const { return sim_ && codec_ && triangulator_; }
+  sim::RigSimulator& sim() { return *sim_; }
+  const sim::Performance& performance() const { return performance_; }
+
+  // 3D frame `group`: reconstructed, and its truth (optional).
+  void Reconstruct(uint64_t group, DepthField* depth, sim::GroupTruth* truth = nullptr) {
+    const int n = sim_->pattern_count();
+    std::vector<cv::Mat> frames;
+    for (int j = 0; j < n; ++j) {
+      CameraFrame f;
+      sim_->RenderFrame(group * static_cast<uint64_t>(n) + static_cast<uint64_t>(j), &f);
+      frames.push_back(f.image.clone());
+    }
+    codec::DecodedGroup decoded;
+    ASSERT_TRUE(codec_->Decode(frames, &decoded));
+    ASSERT_TRUE(triangulator_->Triangulate(&decoded, depth));
+    // The triangulator reuses its buffers: the caller keeps its own.
+    depth->points_mm = depth->points_mm.clone();
+    depth->texture = depth->texture.clone();
+    depth->valid = depth->valid.clone();
+    if (truth) sim_->RenderTruth(group, truth);
+  }
+
+ private:
+  sim::Performance performance_;
+  std::unique_ptr<sim::RigSimulator> sim_;
+  std::unique_ptr<codec::Codec> codec_;
+  std::optional<Triangulator> triangulator_;
+};
+
+}  // namespace articula::testing
