@@ -38,12 +38,12 @@ add_library(articula_preprocess STATIC preprocess/hole_fill.cc)
 target_link_libraries(articula_preprocess PUBLIC articula_core)
 
 # Registration of depth fields to a reference face (issue 5).
-add_library(articula_register STATIC register/rigid_align.cc register/markers.cc)
+add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/marker_match.cc)
 target_link_libraries(articula_register PUBLIC articula_core OpenCV::imgproc)
 # GCC 12 warns (-Warray-bounds) inside Eigen's AVX-vectorised umeyama, at an
 # unaligned load it cannot prove in bounds (reported in avxintrin.h, where a
 # pragma cannot reach); the code is Eigen's and correct.
-set_source_files_properties(register/rigid_align.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+set_source_files_properties(register/rigid_align.cc register/marker_match.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
 
 add_library(articula_sync STATIC sync/group_assembler.cc sync/group_tracker.cc sync/pattern_assigner.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
