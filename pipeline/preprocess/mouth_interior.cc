@@ -95,91 +95,97 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
         zm(y, x) = window[k / 2];
       }
   }
-  cv::Mat1b behind(r.size(), uint8_t{0});
-  // Per column, the frontmost (smallest z) above and below each pixel; then
-  // the frontmost over the columns within reach on either side.
+  // Per column, the frontmost (smallest z) above and below each pixel, and
+  // the rows where they are.
   cv::Mat1f above(r.size()), below(r.size());
+  cv::Mat1i above_row(r.size()), below_row(r.size());
   for (int x = 0; x < r.width; ++x) {
     float front = FLT_MAX;
+    int row = -1;
     for (int y = 0; y < r.height; ++y) {
       above(y, x) = front;
-      front = std::min(front, zm(y, x));
+      above_row(y, x) = row;
+      if (zm(y, x) < front) front = zm(y, x), row = y;
     }
     front = FLT_MAX;
+    row = -1;
     for (int y = r.height - 1; y >= 0; --y) {
       below(y, x) = front;
-      front = std::min(front, zm(y, x));
+      below_row(y, x) = row;
+      if (zm(y, x) < front) front = zm(y, x), row = y;
     }
   }
-  // Behind both fronts of its own column: between the lips. Where one lip
-  // lies in a projector shadow (no depth), the fronts of the columns within
-  // reach on either side stand in, but only for pixels connected to the
-  // former (a wider reach alone would also take the skin beside the mouth's
-  // corners, where the face curves away from the lips).
-  const auto behind_both = [&](const cv::Mat1f& a, const cv::Mat1f& b, cv::Mat1b* out) {
-    *out = cv::Mat1b(r.size(), uint8_t{0});
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x) {
-        if (!depth->valid(r.y + y, r.x + x) || a(y, x) == FLT_MAX || b(y, x) == FLT_MAX) continue;
-        if (depth->points_mm(r.y + y, r.x + x)[2] - std::max(a(y, x), b(y, x)) > options.min_depth_behind_mm)
-          (*out)(y, x) = 255;
-      }
+  const auto has_fronts = [&](int y, int x) {
+    return depth->valid(r.y + y, r.x + x) && above(y, x) != FLT_MAX && below(y, x) != FLT_MAX;
   };
-  behind_both(above, below, &behind);
+  const auto zat = [&](int y, int x) { return depth->points_mm(r.y + y, r.x + x)[2]; };
+
+  // Seeds: behind both fronts, so between the lips whatever their depths.
+  cv::Mat1b behind(r.size(), uint8_t{0});
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x)
+      if (has_fronts(y, x) && zat(y, x) - std::max(above(y, x), below(y, x)) > options.min_depth_behind_mm)
+        behind(y, x) = 255;
+  // Pieces too small to be mouth are noise on the lips.
   const double pitch = PixelPitchMm(*depth, r);
-  const bool scaled = std::isfinite(pitch) && pitch > 0;
-  const int reach = scaled ? static_cast<int>(std::lround(options.front_reach_mm / pitch)) : 0;
-  if (reach > 0) {
-    // A neighbour column's front on one side, shifted by how far the two
-    // columns' fronts on the other side differ (the face's slope across
-    // the columns), stands in for a column's own.
-    cv::Mat1f a2 = above.clone(), b2 = below.clone();
+  const double min_area_px = std::isfinite(pitch) && pitch > 0 ? options.min_piece_mm2 / (pitch * pitch) : 0;
+  cv::Mat1i labels, stats;
+  cv::Mat centroids;
+  cv::connectedComponentsWithStats(behind, labels, stats, centroids, 8, CV_32S);
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) {
+      const int l = labels(y, x);
+      if (l > 0 && stats(l, cv::CC_STAT_AREA) < min_area_px) behind(y, x) = 0;
+    }
+  // Grown into what lies behind the chord from the front above to the front
+  // below: where one lip lies further back than the other (the lower lip
+  // recedes as the jaw opens), the teeth next to the forward one are behind
+  // it by the full step but behind the other by less. Only what is
+  // connected to the seeds, and behind both fronts by half the parameter:
+  // the chord also passes in front of the skin's valleys (below the lower
+  // lip) and of the upper lip where the nose's base reaches into the
+  // rectangle.
+  if (cv::countNonZero(behind) > 0) {
+    cv::Mat1b candidate = behind.clone();
     for (int y = 0; y < r.height; ++y)
       for (int x = 0; x < r.width; ++x) {
-        const float a = above(y, x), b = below(y, x);
-        for (int dx = -reach; dx <= reach; ++dx) {
-          const int xx = x + dx;
-          if (dx == 0 || xx < 0 || xx >= r.width) continue;
-          const float an = above(y, xx), bn = below(y, xx);
-          if (an == FLT_MAX || bn == FLT_MAX) continue;
-          // Only columns whose other front agrees within the parameter
-          // are comparable: the same lip, not a lip and a shadow's edge.
-          if (a != FLT_MAX && std::abs(a - an) < options.min_depth_behind_mm)
-            b2(y, x) = std::min(b2(y, x), bn + (a - an));
-          if (b != FLT_MAX && std::abs(b - bn) < options.min_depth_behind_mm)
-            a2(y, x) = std::min(a2(y, x), an + (b - bn));
-        }
+        if (!has_fronts(y, x)) continue;
+        const int ya = above_row(y, x), yb = below_row(y, x);
+        const float chord = above(y, x) + (below(y, x) - above(y, x)) * static_cast<float>(y - ya) / static_cast<float>(yb - ya);
+        if (zat(y, x) - chord > options.min_depth_behind_mm &&
+            zat(y, x) - std::max(above(y, x), below(y, x)) > 0.5 * options.min_depth_behind_mm)
+          candidate(y, x) = 255;
       }
-    // And a stand-in is needed on one side only: the pixel is behind its
-    // own column's front on the other.
-    cv::Mat1b wide;
-    behind_both(a2, b2, &wide);
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x)
-        if (wide(y, x) && !(depth->points_mm(r.y + y, r.x + x)[2] - std::min(above(y, x), below(y, x)) >
-                             options.min_depth_behind_mm))
-          wide(y, x) = 0;
-    cv::Mat1i labels;
-    const int m = cv::connectedComponents(wide, labels, 8, CV_32S);
+    const int m = cv::connectedComponents(candidate, labels, 8, CV_32S);
     std::vector<uint8_t> seeded(static_cast<size_t>(m), 0);
     for (int y = 0; y < r.height; ++y)
       for (int x = 0; x < r.width; ++x)
         if (behind(y, x)) seeded[static_cast<size_t>(labels(y, x))] = 1;
     for (int y = 0; y < r.height; ++y)
       for (int x = 0; x < r.width; ++x)
-        if (wide(y, x) && seeded[static_cast<size_t>(labels(y, x))]) behind(y, x) = 255;
+        if (candidate(y, x) && seeded[static_cast<size_t>(labels(y, x))]) behind(y, x) = 255;
   }
 
-  // Pieces too small to be mouth stay.
-  const double min_area_px = scaled ? options.min_piece_mm2 / (pitch * pitch) : 0;
-  cv::Mat1i labels, stats;
-  cv::Mat centroids;
-  const int n = cv::connectedComponentsWithStats(behind, labels, stats, centroids, 8, CV_32S);
-  for (int y = 0; y < r.height; ++y)
-    for (int x = 0; x < r.width; ++x) {
-      const int l = labels(y, x);
-      if (l > 0 && stats(l, cv::CC_STAT_AREA) < min_area_px) behind(y, x) = 0;
-    }
+  // The pixels straddling the lips' inner edge (the camera's and the
+  // projector's blur give them a depth between lip and tooth) go with the
+  // interior when they touch it and lie behind both fronts by half the
+  // parameter: neither lip nor tooth, they would put a step in the fill.
+  // So do those touching it that lie off their neighbours' surface (the
+  // median's) by more than the parameter: misdecoded, often by tens of mm.
+  {
+    cv::Mat1b ring;
+    cv::dilate(behind, ring, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x) {
+        if (!ring(y, x) || behind(y, x) || !depth->valid(r.y + y, r.x + x)) continue;
+        const float zz = depth->points_mm(r.y + y, r.x + x)[2];
+        const bool straddles = above(y, x) != FLT_MAX && below(y, x) != FLT_MAX &&
+                               zz - std::max(above(y, x), below(y, x)) > 0.5 * options.min_depth_behind_mm;
+        const bool stray = std::abs(zz - zm(y, x)) > options.min_depth_behind_mm;  // off its neighbours' surface
+        if (straddles || stray) ring(y, x) = 128;
+      }
+    behind.setTo(255, ring == 128);
+  }
 
   // The cavity's dark pixels that touch the removal go with it.
   if (has_texture && options.dark_fraction > 0 && cv::countNonZero(behind) > 0) {
@@ -202,7 +208,6 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
       for (int x = 0; x < r.width; ++x)
         if (candidate(y, x) && touches[static_cast<size_t>(labels(y, x))]) behind(y, x) = 255;
   }
-  (void)n;
 
   for (int y = 0; y < r.height; ++y)
     for (int x = 0; x < r.width; ++x) {

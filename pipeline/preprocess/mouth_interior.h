@@ -54,10 +54,6 @@ struct MouthInteriorOptions {
   double min_depth_behind_mm = 2.5;
 
   // Fixed constants, not for tuning:
-  // The fronts above and below a pixel are sought within this distance
-  // (mm) to either side of its column, so that where one lip lies in a
-  // projector shadow (no depth) the lip beside it stands in.
-  double front_reach_mm = 3.0;
   // A connected piece of the removal smaller than this (mm^2, on the lips'
   // surface) is noise, not mouth: a 1 mm x 2 mm sliver of the interior is
   // already 12 pixels at the rig's 0.42 mm per pixel; a 5-sigma noise

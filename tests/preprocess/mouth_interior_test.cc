@@ -5,14 +5,12 @@
 // hole filler then closes the mouth behind the lips.
 #include "pipeline/preprocess/mouth_interior.h"
 
-#include <chrono>
+#include <memory>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "pipeline/codec/codec_factory.h"
 #include "pipeline/preprocess/hole_fill.h"
@@ -134,48 +132,78 @@ struct RigFrame {
   double aperture_mm = 0;
 };
 
-void Reconstruct(sim::RigSimulator* sim, uint64_t group, RigFrame* out) {
-  auto codec = codec::CreateCodec(sim->codec());
-  ASSERT_TRUE(codec);
-  auto tri = Triangulator::Create(sim->calibration());
-  ASSERT_TRUE(tri);
-  const int n = sim->pattern_count();
-  std::vector<cv::Mat> frames;
-  for (int j = 0; j < n; ++j) {
-    CameraFrame f;
-    sim->RenderFrame(group * static_cast<uint64_t>(n) + static_cast<uint64_t>(j), &f);
-    frames.push_back(f.image.clone());
+// The rig of tests/register/markers_test.cc: a group rendered, decoded and
+// triangulated, with its ground truth.
+class Rig {
+ public:
+  Rig(const sim::Performance* performance, bool motion) {
+    sim::RigSimulatorOptions options;
+    options.motion_within_group = motion;
+    auto sim = sim::RigSimulator::Create(options, performance);
+    EXPECT_TRUE(sim) << sim.message();
+    if (!sim) return;
+    sim_ = std::move(*sim);
+    auto codec = codec::CreateCodec(sim_->codec());
+    EXPECT_TRUE(codec);
+    codec_ = std::move(*codec);
+    auto tri = Triangulator::Create(sim_->calibration());
+    EXPECT_TRUE(tri);
+    tri_ = std::make_unique<Triangulator>(std::move(*tri));
   }
-  codec::DecodedGroup decoded;
-  ASSERT_TRUE((*codec)->Decode(frames, &decoded));
-  ASSERT_TRUE(tri->Triangulate(&decoded, &out->depth));
-  sim->RenderTruth(group, &out->truth);
-  out->aperture_mm = out->truth.pose.head.articulation.LipApertureMm();
-  // The lip markers: material y 44..57 within the mouth's width (the cheek
-  // markers at y 52 are at x +-55).
-  const auto& markers = sim->head().markers();
-  cv::Rect box;
-  for (size_t i = 0; i < markers.size(); ++i) {
-    if (markers[i][1] < 44 || markers[i][1] > 57 || std::abs(markers[i][0]) > 30) continue;
-    if (!out->truth.markers[i].visible) continue;
-    const cv::Point p(static_cast<int>(std::lround(out->truth.markers[i].pixel.x)),
-                      static_cast<int>(std::lround(out->truth.markers[i].pixel.y)));
-    box = box.empty() ? cv::Rect(p, cv::Size(1, 1)) : box | cv::Rect(p, cv::Size(1, 1));
-  }
-  out->mouth = cv::Rect(box.x - 8, box.y - 8, box.width + 16, box.height + 16);
-}
+  sim::RigSimulator* sim() { return sim_.get(); }
 
+  bool Reconstruct(uint64_t group, RigFrame* out) {
+    const int n = sim_->pattern_count();
+    std::vector<cv::Mat> frames;
+    for (int j = 0; j < n; ++j) {
+      CameraFrame f;
+      sim_->RenderFrame(group * static_cast<uint64_t>(n) + static_cast<uint64_t>(j), &f);
+      frames.push_back(f.image.clone());
+    }
+    codec::DecodedGroup decoded;
+    if (!codec_->Decode(frames, &decoded) || !tri_->Triangulate(&decoded, &out->depth)) return false;
+    sim_->RenderTruth(group, &out->truth);
+    out->aperture_mm = out->truth.pose.head.articulation.LipApertureMm();
+    // The lip markers: material y 44..57 within the mouth's width (the
+    // cheek markers at y 52 are at x +-55).
+    const auto& markers = sim_->head().markers();
+    cv::Rect box;
+    for (size_t i = 0; i < markers.size(); ++i) {
+      if (markers[i][1] < 44 || markers[i][1] > 57 || std::abs(markers[i][0]) > 30) continue;
+      if (!out->truth.markers[i].visible) continue;
+      const cv::Rect p(static_cast<int>(std::lround(out->truth.markers[i].pixel.x)),
+                       static_cast<int>(std::lround(out->truth.markers[i].pixel.y)), 1, 1);
+      box = box.empty() ? p : (box | p);
+    }
+    out->mouth = cv::Rect(box.x - 8, box.y - 8, box.width + 16, box.height + 16);
+    return !box.empty();
+  }
+
+ private:
+  std::unique_ptr<sim::RigSimulator> sim_;
+  std::unique_ptr<codec::Codec> codec_;
+  std::unique_ptr<Triangulator> tri_;
+};
+
+// Precision: of the pixels removed, the fraction whose true material (at
+// the pixel's centre, at the group's reference instant) is teeth, tongue or
+// cavity. Recall: of the pixels in the rectangle that are teeth or tongue
+// and were valid in the reconstruction, the fraction removed (an invalid
+// pixel cannot be removed; the cavity is left out of recall because the
+// codec rarely measures it, albedo 0.06).
 struct Score {
   int removed = 0, removed_interior = 0, teeth_tongue = 0, teeth_tongue_removed = 0, rect = 0;
   double Precision() const { return removed ? static_cast<double>(removed_interior) / removed : 1.0; }
   double Recall() const { return teeth_tongue ? static_cast<double>(teeth_tongue_removed) / teeth_tongue : 1.0; }
+  void Add(const Score& o) {
+    removed += o.removed;
+    removed_interior += o.removed_interior;
+    teeth_tongue += o.teeth_tongue;
+    teeth_tongue_removed += o.teeth_tongue_removed;
+    rect += o.rect;
+  }
 };
 
-// Precision: of the pixels removed, the fraction whose true material
-// (at the pixel's centre) is teeth, tongue or cavity. Recall: of the pixels
-// in the rectangle that are teeth or tongue and were valid in the
-// reconstruction, the fraction removed (invalid ones cannot be removed; the
-// cavity is left out of recall because the codec rarely measures it).
 Score Measure(const RigFrame& f, const cv::Mat1b& valid_before, const MouthInteriorResult& r) {
   Score s;
   const cv::Rect m = f.mouth & cv::Rect(0, 0, valid_before.cols, valid_before.rows);
@@ -196,67 +224,116 @@ Score Measure(const RigFrame& f, const cv::Mat1b& valid_before, const MouthInter
   return s;
 }
 
-// A picture for a person: material in grey, removed in red, missed teeth
-// and tongue in blue (ARTICULA_MOUTH_PICTURES=dir).
-void Picture(const char* name, const RigFrame& f, const cv::Mat1b& valid_before, const MouthInteriorResult& r) {
-  const char* dir = std::getenv("ARTICULA_MOUTH_PICTURES");
-  if (!dir) return;
-  const cv::Rect m = f.mouth & cv::Rect(0, 0, valid_before.cols, valid_before.rows);
-  cv::Mat3b img(m.size());
-  for (int y = 0; y < m.height; ++y)
-    for (int x = 0; x < m.width; ++x) {
-      const int mat = f.truth.truth.material(m.y + y, m.x + x);
-      const uint8_t g = static_cast<uint8_t>(mat * 28);
-      cv::Vec3b c(g, g, g);
-      if (!valid_before(m.y + y, m.x + x)) c = cv::Vec3b(0, 80, 0);
-      const bool tt = mat == static_cast<int>(sim::Material::kTeeth) || mat == static_cast<int>(sim::Material::kTongue);
-      if (r.removed(m.y + y, m.x + x)) c = tt || mat == static_cast<int>(sim::Material::kCavity) ? cv::Vec3b(0, 0, 255) : cv::Vec3b(0, 255, 255);
-      else if (tt && valid_before(m.y + y, m.x + x)) c = cv::Vec3b(255, 0, 0);
-      img(y, x) = c;
-    }
-  cv::Mat big;
-  cv::resize(img, big, cv::Size(), 4, 4, cv::INTER_NEAREST);
-  cv::imwrite(std::string(dir) + "/" + name + ".png", big);
+// Removes the interior of one frame with the default options and scores it.
+Score RemoveAndScore(const char* name, uint64_t group, RigFrame* f, MouthInteriorResult* r) {
+  const cv::Mat1b valid_before = f->depth.valid.clone();
+  EXPECT_TRUE(RemoveMouthInterior(f->mouth, MouthInteriorOptions(), &f->depth, r));
+  const Score s = Measure(*f, valid_before, *r);
+  std::printf("%-12s group %3d aperture %5.2f mm, rectangle %dx%d: removed %4d, precision %.4f, recall %.4f (%d of %d)\n",
+              name, static_cast<int>(group), f->aperture_mm, f->mouth.width, f->mouth.height, s.removed,
+              s.Precision(), s.Recall(), s.teeth_tongue_removed, s.teeth_tongue);
+  return s;
 }
 
+// The sentence's groups with the widest opening, one nearest half of it and
+// the one with the lips most nearly shut (p b m), over its first 2.6 s.
+void PickGroups(const sim::Performance& speaking, sim::RigSimulator* sim, int* wide, int* half, int* closed) {
+  const int groups = static_cast<int>(2.6 * 200 / sim->pattern_count());
+  std::vector<double> aperture;
+  for (int g = 0; g < groups; ++g)
+    aperture.push_back(speaking.At(sim->GroupTimeNs(static_cast<uint64_t>(g)) * 1e-9).head.articulation.LipApertureMm());
+  const auto at = [&](int g) { return aperture[static_cast<size_t>(g)]; };
+  *wide = *half = *closed = 10;
+  for (int g = 10; g < groups; ++g) {
+    if (at(g) > at(*wide)) *wide = g;
+    if (at(g) < at(*closed)) *closed = g;
+  }
+  for (int g = 10; g < groups; ++g)
+    if (std::abs(at(g) - 0.5 * at(*wide)) < std::abs(at(*half) - 0.5 * at(*wide))) *half = g;
+}
+
+// Wide open, half open, shut, and a silent face, on the rig as it films
+// (the head moving within each group), with the default parameter. The
+// bound is the 95%; closed, nothing is there to remove, and at most
+// 1% of the rectangle may go (measured: a handful of pixels of the slit).
 TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
-  const auto start = std::chrono::steady_clock::now();
   const sim::Performance speaking(speech::Coarticulation(Phones(), speech::CoarticulationOptions()),
                                   sim::HeadMotionOptions(), 3);
-  auto sim = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &speaking);
-  ASSERT_TRUE(sim) << sim.message();
-  // The groups of the sentence with the widest opening, one near half of it
-  // and one with the lips shut (p b m).
-  const int n = (*sim)->pattern_count();
-  const int groups = static_cast<int>(2.6 * 200 / n);
+  Rig rig(&speaking, true);
+  ASSERT_TRUE(rig.sim());
   int wide = 0, half = 0, closed = 0;
-  std::vector<double> aperture(static_cast<size_t>(groups));
-  for (int g = 0; g < groups; ++g)
-    aperture[static_cast<size_t>(g)] =
-        speaking.At((*sim)->GroupTimeNs(static_cast<uint64_t>(g)) * 1e-9).head.articulation.LipApertureMm();
-  for (int g = 0; g < groups; ++g) {
-    const double a = aperture[static_cast<size_t>(g)];
-    if (a > aperture[static_cast<size_t>(wide)]) wide = g;
-    if (g > 10 && a < aperture[static_cast<size_t>(closed)]) closed = g;
-  }
-  for (int g = 0; g < groups; ++g)
-    if (std::abs(aperture[static_cast<size_t>(g)] - 0.5 * aperture[static_cast<size_t>(wide)]) <
-        std::abs(aperture[static_cast<size_t>(half)] - 0.5 * aperture[static_cast<size_t>(wide)]))
-      half = g;
-  const std::pair<const char*, int> cases[] = {{"wide", wide}, {"half", half}, {"closed", closed}};
-  for (const auto& [name, group] : cases) {
+  PickGroups(speaking, rig.sim(), &wide, &half, &closed);
+  ASSERT_GT(speaking.At(rig.sim()->GroupTimeNs(static_cast<uint64_t>(wide)) * 1e-9).head.articulation.LipApertureMm(), 10);
+  for (const auto& [name, group] : {std::pair<const char*, int>{"wide open", wide}, {"half open", half}}) {
     RigFrame f;
-    Reconstruct(sim->get(), static_cast<uint64_t>(group), &f);
-    const cv::Mat1b valid_before = f.depth.valid.clone();
+    ASSERT_TRUE(rig.Reconstruct(static_cast<uint64_t>(group), &f));
     MouthInteriorResult r;
-    ASSERT_TRUE(RemoveMouthInterior(f.mouth, MouthInteriorOptions(), &f.depth, &r));
-    const Score s = Measure(f, valid_before, r);
-    std::printf("%-6s group %3d aperture %5.2f mm rect %dx%d: removed %d, precision %.4f recall %.4f (%d of %d valid teeth+tongue)\n",
-                name, group, f.aperture_mm, f.mouth.width, f.mouth.height, s.removed, s.Precision(), s.Recall(),
-                s.teeth_tongue_removed, s.teeth_tongue);
-    Picture(name, f, valid_before, r);
+    const Score s = RemoveAndScore(name, static_cast<uint64_t>(group), &f, &r);
+    EXPECT_GE(s.teeth_tongue, 500) << name;  // a mouth's worth to score on
+    EXPECT_GE(s.Precision(), 0.95) << name;
+    EXPECT_GE(s.Recall(), 0.95) << name;
   }
-  std::printf("runtime %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  {
+    RigFrame f;
+    ASSERT_TRUE(rig.Reconstruct(static_cast<uint64_t>(closed), &f));
+    EXPECT_LT(f.aperture_mm, 0.5);
+    MouthInteriorResult r;
+    const Score s = RemoveAndScore("closed", static_cast<uint64_t>(closed), &f, &r);
+    EXPECT_LE(s.removed, 0.01 * s.rect);
+  }
+  {
+    const sim::Performance silent(std::nullopt, sim::HeadMotionOptions(), 5);
+    Rig still(&silent, true);
+    ASSERT_TRUE(still.sim());
+    RigFrame f;
+    ASSERT_TRUE(still.Reconstruct(20, &f));
+    MouthInteriorResult r;
+    const Score s = RemoveAndScore("silent", 20, &f, &r);
+    EXPECT_LE(s.removed, 0.01 * s.rect);
+  }
+}
+
+// Over the whole sentence, every 6th group (0.15 s apart) whose lips are at
+// least 3 mm apart (narrower, the slit is under 7 px tall and mostly the
+// pixels straddling its edges). With each group frozen at its reference
+// instant, the ground truth and the measurement show the same scene, and
+// every frame must reach 95%. With the head and lips moving within the
+// group, as filmed, the truth (at the reference instant) and the
+// measurement (over the group's 25 ms) disagree at the lips' edges: the
+// lips move up to ~1 mm within the group (tests/sim), 2 px here, and at
+// those pixels depth and texture both show lip where the truth has teeth
+// (measured: the misses are the teeth's first two rows at the lower lip).
+// So each frame there must reach 92% (the worst measured 93.9%), and the
+// sentence as a whole 95%.
+TEST(MouthInterior, OverASentenceOneParameterHolds) {
+  const sim::Performance speaking(speech::Coarticulation(Phones(), speech::CoarticulationOptions()),
+                                  sim::HeadMotionOptions(), 3);
+  for (const bool motion : {false, true}) {
+    Rig rig(&speaking, motion);
+    ASSERT_TRUE(rig.sim());
+    const int groups = static_cast<int>(2.6 * 200 / rig.sim()->pattern_count());
+    Score all;
+    int frames = 0;
+    for (int g = 2; g < groups; g += 6) {
+      const double aperture =
+          speaking.At(rig.sim()->GroupTimeNs(static_cast<uint64_t>(g)) * 1e-9).head.articulation.LipApertureMm();
+      if (aperture < 3) continue;
+      RigFrame f;
+      ASSERT_TRUE(rig.Reconstruct(static_cast<uint64_t>(g), &f));
+      MouthInteriorResult r;
+      const Score s = RemoveAndScore(motion ? "moving" : "frozen", static_cast<uint64_t>(g), &f, &r);
+      all.Add(s);
+      ++frames;
+      const double bound = motion ? 0.92 : 0.95;
+      EXPECT_GE(s.Precision(), bound) << g;
+      EXPECT_GE(s.Recall(), bound) << g;
+    }
+    std::printf("%s, %d frames: precision %.4f, recall %.4f\n", motion ? "moving" : "frozen", frames, all.Precision(),
+                all.Recall());
+    EXPECT_GE(frames, 8);
+    EXPECT_GE(all.Precision(), 0.95);
+    EXPECT_GE(all.Recall(), 0.95);
+  }
 }
 
 }  // namespace
