@@ -39,6 +39,18 @@ double PixelPitchMm(const DepthField& d, const cv::Rect& r) {
   return Median(&inv_f) * Median(&z);
 }
 
+// The median z of the valid pixels of `r` within `half` pixels of (y, x),
+// itself included (so there is at least one).
+float MedianDepth(const DepthField& d, const cv::Rect& r, int y, int x, int half) {
+  float window[25];
+  int k = 0;
+  for (int yy = std::max(r.y, y - half); yy <= std::min(r.y + r.height - 1, y + half); ++yy)
+    for (int xx = std::max(r.x, x - half); xx <= std::min(r.x + r.width - 1, x + half); ++xx)
+      if (d.valid(yy, xx)) window[k++] = d.points_mm(yy, xx)[2];
+  std::nth_element(window, window + k / 2, window + k);
+  return window[k / 2];
+}
+
 }  // namespace
 
 bool MouthInteriorOptions::IsValid(std::string* error) const {
@@ -79,22 +91,9 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
   // The fronts are taken from a 3x3 median of the valid depths, so that
   // one stray pixel in front (a mixed pixel at an edge) is no front.
   cv::Mat1f zm(r.size(), FLT_MAX);
-  {
-    float window[9];
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x) {
-        if (!depth->valid(r.y + y, r.x + x)) continue;
-        int k = 0;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int yy = r.y + y + dy, xx = r.x + x + dx;
-            if (yy < r.y || yy >= r.y + r.height || xx < r.x || xx >= r.x + r.width || !depth->valid(yy, xx)) continue;
-            window[k++] = depth->points_mm(yy, xx)[2];
-          }
-        std::nth_element(window, window + k / 2, window + k);
-        zm(y, x) = window[k / 2];
-      }
-  }
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x)
+      if (depth->valid(r.y + y, r.x + x)) zm(y, x) = MedianDepth(*depth, r, r.y + y, r.x + x, 1);
   // Per column, the frontmost (smallest z) above and below each pixel, and
   // the rows where they are.
   cv::Mat1f above(r.size()), below(r.size());
@@ -171,17 +170,18 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
   // interior when they touch it and lie behind both fronts by half the
   // parameter: neither lip nor tooth, they would put a step in the fill.
   // So do those touching it that lie off their neighbours' surface (the
-  // median's) by more than the parameter: misdecoded, often by tens of mm.
-  {
+  // 5x5 median) by more than the parameter: misdecoded, often by tens of mm,
+  // they come two deep at the edge (a second pass).
+  for (int pass = 0; pass < 2; ++pass) {
     cv::Mat1b ring;
     cv::dilate(behind, ring, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
     for (int y = 0; y < r.height; ++y)
       for (int x = 0; x < r.width; ++x) {
         if (!ring(y, x) || behind(y, x) || !depth->valid(r.y + y, r.x + x)) continue;
         const float zz = depth->points_mm(r.y + y, r.x + x)[2];
-        const bool straddles = above(y, x) != FLT_MAX && below(y, x) != FLT_MAX &&
+        const bool straddles = pass == 0 && above(y, x) != FLT_MAX && below(y, x) != FLT_MAX &&
                                zz - std::max(above(y, x), below(y, x)) > 0.5 * options.min_depth_behind_mm;
-        const bool stray = std::abs(zz - zm(y, x)) > options.min_depth_behind_mm;  // off its neighbours' surface
+        const bool stray = std::abs(zz - MedianDepth(*depth, r, r.y + y, r.x + x, 2)) > options.min_depth_behind_mm;
         if (straddles || stray) ring(y, x) = 128;
       }
     behind.setTo(255, ring == 128);

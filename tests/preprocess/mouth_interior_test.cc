@@ -6,6 +6,7 @@
 #include "pipeline/preprocess/mouth_interior.h"
 
 #include <memory>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -235,6 +236,62 @@ Score RemoveAndScore(const char* name, uint64_t group, RigFrame* f, MouthInterio
   return s;
 }
 
+// The hole filler after the removal, on the wide-open frame: how much of
+// the removal it fills, and how far the filled mouth lies behind the line
+// joining the lips' inner edges in each column, in the middle third of the
+// mouth's width and in the outer thirds (a measure, printed). FillHoles
+// fills along rows, from one corner of the mouth to the other, so in the
+// middle, where the lips stand furthest forward of the corners, it passes
+// furthest behind them (measured: 5.6 mm in the middle third, 4.9 mm in
+// the outer ones, about where the upper teeth's front is). Asserted only:
+// all of the removal filled, and the fill behind the lips, not in front.
+void FillTheMouth(const cv::Matx33d& k, RigFrame* f, const MouthInteriorResult& removal) {
+  HoleFillResult fill;
+  cv::Mat1b region(f->depth.valid.size(), uint8_t{0});
+  const cv::Rect m = f->mouth & cv::Rect(0, 0, region.cols, region.rows);
+  region(m).setTo(255);
+  ASSERT_TRUE(FillHoles(k, HoleFillOptions(), &f->depth, &fill, region));
+  int x0 = m.x + m.width, x1 = -1;
+  for (int y = m.y; y < m.y + m.height; ++y)
+    for (int x = m.x; x < m.x + m.width; ++x)
+      if (removal.removed(y, x)) x0 = std::min(x0, x), x1 = std::max(x1, x);
+  std::vector<double> middle, outer;
+  int filled = 0;
+  for (int x = x0; x <= x1; ++x) {
+    // The removed run of this column and the lip pixels just above and below it.
+    int top = -1, bottom = -1;
+    for (int y = m.y; y < m.y + m.height; ++y)
+      if (removal.removed(y, x)) {
+        if (top < 0) top = y;
+        bottom = y;
+      }
+    if (top < 0) continue;
+    int up = top - 1, down = bottom + 1;
+    while (up >= m.y && (!f->depth.valid(up, x) || fill.filled(up, x))) --up;
+    while (down < m.y + m.height && (!f->depth.valid(down, x) || fill.filled(down, x))) ++down;
+    if (up < m.y || down >= m.y + m.height) continue;
+    const double z_up = f->depth.points_mm(up, x)[2], z_down = f->depth.points_mm(down, x)[2];
+    const bool in_middle = 3 * std::abs(2 * x - x0 - x1) < x1 - x0;
+    for (int y = top; y <= bottom; ++y) {
+      if (!removal.removed(y, x) || !fill.filled(y, x)) continue;
+      ++filled;
+      (in_middle ? middle : outer).push_back(f->depth.points_mm(y, x)[2] - (z_up + (z_down - z_up) * (y - up) / (down - up)));
+    }
+  }
+  ASSERT_FALSE(middle.empty());
+  ASSERT_FALSE(outer.empty());
+  std::sort(middle.begin(), middle.end());
+  std::sort(outer.begin(), outer.end());
+  const auto q = [](const std::vector<double>& v, double p) { return v[static_cast<size_t>(p * (v.size() - 1))]; };
+  std::printf("filled %d of %d removed pixels; behind the lips' chord (mm): middle third median %.2f (5%% %.2f, 95%% %.2f),"
+              " outer thirds median %.2f (5%% %.2f, 95%% %.2f)\n",
+              filled, removal.removed_pixels, q(middle, 0.5), q(middle, 0.05), q(middle, 0.95), q(outer, 0.5),
+              q(outer, 0.05), q(outer, 0.95));
+  EXPECT_EQ(filled, removal.removed_pixels);
+  EXPECT_GT(q(middle, 0.5), 0.0);
+  EXPECT_GT(q(outer, 0.5), 0.0);
+}
+
 // The sentence's groups with the widest opening, one nearest half of it and
 // the one with the lips most nearly shut (p b m), over its first 2.6 s.
 void PickGroups(const sim::Performance& speaking, sim::RigSimulator* sim, int* wide, int* half, int* closed) {
@@ -272,6 +329,7 @@ TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
     EXPECT_GE(s.teeth_tongue, 500) << name;  // a mouth's worth to score on
     EXPECT_GE(s.Precision(), 0.95) << name;
     EXPECT_GE(s.Recall(), 0.95) << name;
+    if (group == wide) FillTheMouth(rig.sim()->calibration().camera_matrix, &f, r);
   }
   {
     RigFrame f;
