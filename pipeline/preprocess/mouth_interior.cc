@@ -62,10 +62,6 @@ bool MouthInteriorOptions::IsValid(std::string* error) const {
     *error = "mouth interior: min_piece_mm2 must be at least 0, got " + std::to_string(min_piece_mm2);
     return false;
   }
-  if (!(dark_fraction >= 0 && dark_fraction < 1)) {
-    *error = "mouth interior: dark_fraction must be in [0, 1), got " + std::to_string(dark_fraction);
-    return false;
-  }
   return true;
 }
 
@@ -77,19 +73,13 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
   const cv::Size size = depth->points_mm.size();
   if (depth->valid.size() != size)
     return Status::Error("mouth interior: the depth field's valid mask and points differ in size");
-  const bool has_texture = !depth->texture.empty();
-  if (has_texture && depth->texture.size() != size)
-    return Status::Error("mouth interior: the depth field's texture and points differ in size");
   result->removed = cv::Mat1b(size, uint8_t{0});
   result->removed_pixels = 0;
   const cv::Rect r = mouth & cv::Rect(0, 0, size.width, size.height);
   if (r.width < 3 || r.height < 3) return Status::Ok();
 
-  // In each column, the frontmost valid pixel above a pixel (in the
-  // rectangle) and the frontmost below it; a pixel behind both by more than
-  // the parameter lies between the lips.
-  // The fronts are taken from a 3x3 median of the valid depths, so that
-  // one stray pixel in front (a mixed pixel at an edge) is no front.
+  // The fronts are taken from a 3x3 median of the valid depths, so that a
+  // stray pixel in front (misdecoded, or mixed at an edge) is no front.
   cv::Mat1f zm(r.size(), FLT_MAX);
   for (int y = 0; y < r.height; ++y)
     for (int x = 0; x < r.width; ++x)
@@ -185,28 +175,6 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
         if (straddles || stray) ring(y, x) = 128;
       }
     behind.setTo(255, ring == 128);
-  }
-
-  // The cavity's dark pixels that touch the removal go with it.
-  if (has_texture && options.dark_fraction > 0 && cv::countNonZero(behind) > 0) {
-    std::vector<double> grey;
-    for (int y = r.y; y < r.y + r.height; ++y)
-      for (int x = r.x; x < r.x + r.width; ++x)
-        if (depth->valid(y, x) && !behind(y - r.y, x - r.x)) grey.push_back(depth->texture(y, x));
-    const double dark = options.dark_fraction * Median(&grey);
-    cv::Mat1b candidate(r.size(), uint8_t{0});
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x)
-        if (behind(y, x) || (depth->valid(r.y + y, r.x + x) && depth->texture(r.y + y, r.x + x) < dark))
-          candidate(y, x) = 255;
-    const int m = cv::connectedComponents(candidate, labels, 8, CV_32S);
-    std::vector<uint8_t> touches(static_cast<size_t>(m), 0);
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x)
-        if (behind(y, x)) touches[static_cast<size_t>(labels(y, x))] = 1;
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x)
-        if (candidate(y, x) && touches[static_cast<size_t>(labels(y, x))]) behind(y, x) = 255;
   }
 
   for (int y = 0; y < r.height; ++y)

@@ -1,33 +1,43 @@
 // Teeth and tongue removal (issue 5, DESIGN.md roadmap step 3): inside a
-// rectangle around the mouth, which the caller moves with the face (from the
-// lip markers), whatever lies behind the lips' inner edges (teeth, tongue,
-// the dark cavity) is removed from the depth field, so the hole filler
-// (hole_fill.h) can close the mouth with a smooth surface spanning the lips.
+// rectangle around the mouth, which the caller moves with the face (the
+// lip markers' bounding box and a few mm), whatever lies behind the lips'
+// inner edges (teeth, tongue, the dark cavity) is removed from the depth
+// field, so that the hole filler (hole_fill.h) closes the mouth with a
+// surface spanning the lips.
 //
-// Method. The lips are the front of the mouth region: every point of the
-// interior has, within a mouth's height of it, lip or skin in front of it.
-// So the lips' front surface is the grey-scale opening of depth z (largest
-// = furthest) by a flat square window as large as the rectangle's shorter
-// side: at each pixel, the largest over all windows containing it of the
-// frontmost z in the window. The opening reproduces z exactly wherever z is
-// linear or convex within a window (the face's cheeks and chin curving
-// away, the lips bulging forward) and cuts every valley narrower than the
-// window, which is what the open mouth is in depth: a region deeper than its
-// surroundings and narrower than the rectangle that encloses it. A pixel is
-// removed when it lies more than `min_depth_behind_mm` behind that front
-// surface. The lip edge is a step (lip to teeth several mm), so the
-// threshold does not depend on how wide the mouth opens, which is why one
-// value holds over a whole session: opening the mouth wider moves the
-// tongue further back, not closer to the lips.
-// Then come two clean-ups, each with a fixed constant that does not need
-// tuning (see MouthInteriorOptions): pieces of the removal too small to be
-// part of a mouth (isolated noisy pixels on the lips) are kept; valid pixels
-// much darker than the lips that touch the removal (the cavity, where the
-// codec's weak signal makes the depth unreliable: albedo 0.06 against the
-// lips' ~0.4) are removed with it.
-// Invalid pixels are ignored throughout (in the opening they take part in no
-// window's minimum), and are left as they are.
-// Morphology and connected components are OpenCV's.
+// Method. Seen by the camera the open mouth is a valley in depth between
+// two ridges, the upper and the lower lip, and it is the only such valley
+// in a column of the rectangle: above the upper lip and below the lower one
+// the skin curves away (the nose and the chin, which would be ridges too,
+// lie outside). So, column by column, a pixel is in the mouth when it lies
+// more than `min_depth_behind_mm` behind both the frontmost pixel above it
+// and the frontmost below it (fronts from a 3x3 median, so that one stray
+// pixel is no front). Because the lips' inner edge is a step to the teeth,
+// not a slope, the threshold holds however wide the mouth opens: a wider
+// opening puts the tongue further back, not closer to the lips. Around
+// that core, in turn:
+//  - pieces smaller than min_piece_mm2 stay (noise on the lips, a few
+//    misdecoded pixels of a marker);
+//  - it grows into connected pixels behind the chord from the front above to
+//    the front below by the parameter, and behind both by half of it: where
+//    the lower lip recedes (the jaw carries it back), the teeth next to the
+//    upper lip are behind it by the full step and behind the lower one by
+//    less;
+//  - pixels touching it that lie behind both fronts by half the parameter
+//    (the pixels straddling the edge, with a depth between lip and tooth),
+//    or off the 5x5 median of their neighbours by more than the parameter
+//    (misdecoded, tens of mm off), go too, so that the fill starts from
+//    clean lip edges.
+// Invalid pixels take no part (the codec already rejects most of the dark
+// cavity, albedo 0.06) and stay as they are. The texture is not used: a
+// rule taking bright pixels (teeth reflect twice what lips do) also took
+// the painted markers, and one taking dark pixels changed nothing on the
+// virtual rig, where the cavity is invalid. Measured on the virtual rig
+// (tests/preprocess/mouth_interior_test.cc): precision and recall 97-100%
+// wide and half open; over a spoken sentence both stay above 95% (pooled)
+// for any threshold from 1.5 to 4 mm, and for any margin from 4 to 24 px
+// around the lip markers.
+// Connected components and morphology are OpenCV's.
 #pragma once
 
 #include <string>
@@ -41,29 +51,25 @@ namespace articula::preprocess {
 
 struct MouthInteriorOptions {
   // The one parameter: how far (mm, along the camera's z) a pixel must lie
-  // behind the lips' front surface to count as mouth interior. The upper
-  // incisors, the nearest of the interior, sit 5 mm behind the lips' inner
-  // edge on the virtual rig's head (pipeline/sim/head_model.cc; on a real
-  // face they are further back still: the lips are 10-15 mm thick); the lip
-  // surface itself is measured to ~0.45 mm (1 sigma) at the rig's 500 mm. Half
-  // the step, 2.5 mm, is over 5 sigma from the lips and over 5 sigma from
-  // the teeth, and splits the pixels straddling the edge at its middle. The
-  // lower teeth and the tongue are further back (the jaw carries them back
-  // as it opens), so the value holds from a slightly parted mouth to a wide
-  // open one.
+  // behind the lips' front to count as mouth interior. The upper incisors,
+  // the nearest of the interior, sit 5 mm behind the lips' inner edge on the
+  // virtual rig's head (pipeline/sim/head_model.cc; on a real face more:
+  // lips are 10-15 mm thick front to back); the lips are measured to
+  // under 0.45 mm (1 sigma) at the rig's 500 mm. Half the step, 2.5 mm, is over
+  // 5 sigma from both the lips and the teeth and splits the pixels
+  // straddling the edge at its middle. The lower teeth and the tongue are
+  // further back (the jaw carries them back as it opens), so one value holds
+  // from slightly parted lips to a wide open mouth. Measured: 1.5 to 4 mm
+  // all keep a spoken sentence's precision and recall above 95%.
   double min_depth_behind_mm = 2.5;
 
-  // Fixed constants, not for tuning:
-  // A connected piece of the removal smaller than this (mm^2, on the lips'
-  // surface) is noise, not mouth: a 1 mm x 2 mm sliver of the interior is
-  // already 12 pixels at the rig's 0.42 mm per pixel; a 5-sigma noise
-  // outlier is one or two.
+  // A fixed constant, not for tuning: a connected piece of the core smaller
+  // than this (mm^2 on the surface) is noise, not mouth. 1 mm^2 is 6 pixels
+  // at the rig's 0.42 mm pitch: a 5-sigma noise outlier is one or two, a
+  // real sliver of mouth interior (1 mm by several) is more. (Measured
+  // without it: 13 pixels taken from a silent face, and the half-open
+  // mouth's precision down from 97% to 96%.)
   double min_piece_mm2 = 1.0;
-  // Valid pixels touching the removal whose texture is below this fraction
-  // of the rectangle's median (the lips' and skin's grey level) are cavity:
-  // its albedo is 0.06 against the lips' 0.42, a seventh; teeth (0.8) and
-  // tongue (0.45) are not darker than the lips, so this never reaches them.
-  double dark_fraction = 0.35;
 
   bool IsValid(std::string* error) const;  // names the field and what was expected
 };
@@ -76,11 +82,12 @@ struct MouthInteriorResult {
 // Removes the mouth interior (teeth, tongue, the dark cavity) inside `mouth`
 // (pixel rectangle on the field's grid, clipped to it) from *depth: valid
 // set to 0, points to NaN there. Pixels outside the rectangle are never
-// changed (those around it are read, as context for the lips' surface). The
-// lips themselves stay. A rectangle that lies off the field, or is empty once
-// clipped, or is smaller than 3x3 pixels, is a no-op (Ok, nothing removed): a
-// mouth out of view has nothing to remove. Errors: invalid options, a null
-// field or result, a field whose valid mask or texture (when present) does
+// changed; the lips themselves stay. Only pixels inside the rectangle are
+// read, so it should hold the lips and little more (the nose's base or the
+// chin's front inside it would be fronts too). A rectangle that lies off the field, or
+// is under 3x3 pixels once clipped, is a no-op (Ok, nothing removed): a
+// mouth out of view has nothing to remove. Errors (nothing changed):
+// invalid options, a null field or result, a field whose valid mask does
 // not match its points in size.
 Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& options, DepthField* depth,
                            MouthInteriorResult* result);

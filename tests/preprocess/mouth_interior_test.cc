@@ -5,11 +5,11 @@
 // hole filler then closes the mouth behind the lips.
 #include "pipeline/preprocess/mouth_interior.h"
 
-#include <memory>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -87,10 +87,12 @@ TEST(MouthInterior, BadInputIsNamedOrANoOp) {
   ASSERT_FALSE(s);
   EXPECT_NE(s.message().find("min_depth_behind_mm"), std::string::npos) << s.message();
   o = MouthInteriorOptions();
-  o.dark_fraction = 1.5;
+  o.min_piece_mm2 = -1;
   s = RemoveMouthInterior(cv::Rect(110, 85, 100, 50), o, &d, &r);
   ASSERT_FALSE(s);
-  EXPECT_NE(s.message().find("dark_fraction"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("min_piece_mm2"), std::string::npos) << s.message();
+  EXPECT_EQ(d.CountValid(), 240 * 320);  // nothing done on an error
+  EXPECT_FALSE(RemoveMouthInterior(cv::Rect(110, 85, 100, 50), MouthInteriorOptions(), nullptr, &r));
   // A mismatched mask.
   DepthField bad = Plane(cv::Rect(), 0);
   bad.valid = cv::Mat1b(10, 10, uint8_t{255});
@@ -353,16 +355,18 @@ TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
 
 // Over the whole sentence, every 6th group (0.15 s apart) whose lips are at
 // least 3 mm apart (narrower, the slit is under 7 px tall and mostly the
-// pixels straddling its edges). With each group frozen at its reference
-// instant, the ground truth and the measurement show the same scene, and
-// every frame must reach 95%. With the head and lips moving within the
+// pixels straddling its edges: at 2.55 mm recall was 89%). With each group
+// frozen at its reference instant, the ground truth and the measurement
+// show the same scene, and every frame must reach 95% (measured: precision
+// 98.3-99.6%, recall 97.7-100%). With the head and lips moving within the
 // group, as filmed, the truth (at the reference instant) and the
 // measurement (over the group's 25 ms) disagree at the lips' edges: the
-// lips move up to ~1 mm within the group (tests/sim), 2 px here, and at
-// those pixels depth and texture both show lip where the truth has teeth
-// (measured: the misses are the teeth's first two rows at the lower lip).
-// So each frame there must reach 92% (the worst measured 93.9%), and the
-// sentence as a whole 95%.
+// lips move up to ~1 mm within a group (tests/sim), 2 px here, and there
+// depth and texture both show lip where the truth has teeth (seen: the
+// misses are the teeth's first two rows at the lower lip, measured a lip's
+// depth and grey). So each moving frame must reach 92% (measured: worst
+// precision 97.4%, worst recall 95.2%; every 3rd group instead, the worst
+// recall was 93.9%), and the sentence as a whole 95%.
 TEST(MouthInterior, OverASentenceOneParameterHolds) {
   const sim::Performance speaking(speech::Coarticulation(Phones(), speech::CoarticulationOptions()),
                                   sim::HeadMotionOptions(), 3);
