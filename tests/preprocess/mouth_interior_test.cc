@@ -365,8 +365,9 @@ TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
 // depth and texture both show lip where the truth has teeth (seen: the
 // misses are the teeth's first two rows at the lower lip, measured a lip's
 // depth and grey). So each moving frame must reach 92% (measured: worst
-// precision 97.4%, worst recall 95.2%; every 3rd group instead, the worst
-// recall was 93.9%), and the sentence as a whole 95%.
+// precision 97.4%, worst recall 95.2%; taking every 3rd group instead,
+// 29 frames, worst precision 94.5% and recall 94.9%, pooled 98.6% and
+// 98.4%; frozen, worst 97.9% and 97.1%), and the sentence as a whole 95%.
 TEST(MouthInterior, OverASentenceOneParameterHolds) {
   const sim::Performance speaking(speech::Coarticulation(Phones(), speech::CoarticulationOptions()),
                                   sim::HeadMotionOptions(), 3);
