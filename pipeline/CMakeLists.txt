@@ -39,8 +39,10 @@ target_link_libraries(articula_preprocess PUBLIC articula_core OpenCV::imgproc)
 
 # Registration of depth fields to a reference face (issue 5).
 add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/marker_roles.cc
-  register/cylinder_map.cc register/marker_match.cc)
-target_link_libraries(articula_register PUBLIC articula_core OpenCV::imgproc TBB::tbb)
+  register/cylinder_map.cc register/marker_match.cc register/optical_flow.cc register/registration.cc)
+target_link_libraries(articula_register PUBLIC articula_core articula_preprocess OpenCV::imgproc TBB::tbb)
+add_library(articula_register_io STATIC register/registration_proto.cc)
+target_link_libraries(articula_register_io PUBLIC articula_register articula_proto)
 # GCC 12 warns (-Warray-bounds) inside Eigen's AVX-vectorised umeyama, at an
 # unaligned load it cannot prove in bounds (reported in avxintrin.h, where a
 # pragma cannot reach); the code is Eigen's and correct.

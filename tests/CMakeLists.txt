@@ -27,8 +27,8 @@ articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(preprocess_test SOURCES preprocess/hole_fill_test.cc preprocess/mouth_interior_test.cc
   LIBS articula_preprocess articula_sim articula_codec articula_triangulate)
 articula_test(register_test SOURCES register/rigid_align_test.cc register/markers_test.cc register/cylinder_map_test.cc
-  register/marker_match_test.cc
-  LIBS articula_register articula_sim articula_codec articula_triangulate)
+  register/marker_match_test.cc register/registration_test.cc
+  LIBS articula_register articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc io/depth_encoding_test.cc
   LIBS articula_io articula_sim articula_triangulate)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)

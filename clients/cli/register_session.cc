@@ -40,7 +40,7 @@ Status SameRig(const std::string& path, const io::RigDescription& rig, const std
 }
 
 template <typename Proto>
-Expected<uint16_t> AddChannel(mcap::Writer* w, const char* topic) {
+Expected<uint16_t> AddChannel(io::mcap::Writer* w, const char* topic) {
   const google::protobuf::Descriptor* d = Proto::descriptor();
   auto schema = w->AddSchema(d->full_name(), "protobuf", io::FileDescriptorSetOf(d));
   if (!schema) return schema.status();
@@ -106,7 +106,7 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
 
   // The output appears whole or not at all.
   io::AtomicFile out_file(job.output);
-  auto writer = mcap::Writer::Open(out_file.temp_path(), io::SessionWriterOptions());
+  auto writer = io::mcap::Writer::Open(out_file.temp_path(), io::SessionWriterOptions());
   if (!writer) return Status::Error(job.output + ": " + writer.message());
   auto ch_ref = AddChannel<proto::RegistrationReference>(writer->get(), "/registration/reference");
   auto ch_frame = AddChannel<proto::RegisteredFrame>(writer->get(), "/registration/frame");
@@ -161,8 +161,8 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
           const auto acquire = [&]() -> Status {
             auto start = reg::AcquireMarkers(ref, depth, job.options);
             if (!start) return start.status();
-            if (!registrar) registrar = std::make_unique<reg::Registrar>(ref, job.options, std::move(*start), depth.texture.clone());
-            else registrar->Restart(std::move(*start), depth.texture.clone());
+            if (!registrar) registrar = std::make_unique<reg::Registrar>(ref, job.options, std::move(*start));
+            else registrar->Restart(std::move(*start));
             return Status::Ok();
           };
           Status s = Status::Ok();

@@ -21,7 +21,7 @@
 namespace articula::reg {
 
 struct MarkerRoleOptions {
-  double rigid_fraction = 0.5;
+  double rigid_fraction = 0.4;
   double centre_band_mm = 30;   // half width of the centre line's band: the mouth is 50 mm wide
   // The lips' corners sit 25-28 mm from the centre; the nose wings about 30.
   double mouth_radius_mm = 28.5;

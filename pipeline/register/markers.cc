@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
 
 namespace articula::reg {
@@ -109,42 +110,68 @@ double Vertex(double a, double b, double c) {
 
 }  // namespace
 
+namespace {
+
+// One marker: the template of `source` around `p` searched for in `next`
+// around `centre` (a window of search_px). Lost (found false) as
+// MarkerTrackOptions says.
+TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::Mat1b& next, const cv::Point2d& centre,
+                       const MarkerTrackOptions& options, const cv::Mat1b* next_valid, cv::Mat1f* score) {
+  TrackedMarker out;
+  const int t = options.template_px, s = options.search_px;
+  // The template's top-left, whole pixels; the marker sits at p - tl in it.
+  const cv::Point tl(static_cast<int>(std::lround(p.x - 0.5 * t)), static_cast<int>(std::lround(p.y - 0.5 * t)));
+  const cv::Point shift(static_cast<int>(std::lround(centre.x - p.x)), static_cast<int>(std::lround(centre.y - p.y)));
+  const cv::Rect tr(tl.x, tl.y, t, t);
+  const cv::Rect sr(tl.x + shift.x - (s - t) / 2, tl.y + shift.y - (s - t) / 2, s, s);
+  if ((tr & cv::Rect(0, 0, source.cols, source.rows)) != tr || (sr & cv::Rect(0, 0, next.cols, next.rows)) != sr)
+    return out;  // too near the edge: lost
+  cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF);
+  double min_value = 0;
+  cv::Point at;
+  cv::minMaxLoc(*score, &min_value, nullptr, &at, nullptr);
+  // On the window's edge the true minimum may lie beyond it.
+  if (at.x == 0 || at.y == 0 || at.x == score->cols - 1 || at.y == score->rows - 1) return out;
+  const double mean = min_value / (t * t);
+  out.mean_sqdiff = mean;
+  if (mean > options.max_mean_sqdiff) return out;
+  const cv::Mat1f& sc = *score;
+  const double dx = Vertex(sc(at.y, at.x - 1), sc(at.y, at.x), sc(at.y, at.x + 1));
+  const double dy = Vertex(sc(at.y - 1, at.x), sc(at.y, at.x), sc(at.y + 1, at.x));
+  out.pixel = cv::Point2d(sr.x + at.x + dx + (p.x - tl.x), sr.y + at.y + dy + (p.y - tl.y));
+  if (next_valid && next_valid->size() == next.size()) {
+    const cv::Rect window(sr.x + at.x, sr.y + at.y, t, t);
+    const int invalid = t * t - cv::countNonZero((*next_valid)(window));
+    if (invalid * 10 > t * t) return out;
+  }
+  out.found = true;
+  return out;
+}
+
+}  // namespace
+
 std::vector<TrackedMarker> TrackMarkers(const cv::Mat1b& previous, const std::vector<TrackedMarker>& markers,
                                         const cv::Mat1b& next, const MarkerTrackOptions& options,
                                         const cv::Mat1b* next_valid) {
   std::vector<TrackedMarker> out(markers.size());
   std::string error;
   if (!options.IsValid(&error) || previous.size() != next.size()) return out;  // all lost
-  const int t = options.template_px, s = options.search_px;
-  const cv::Rect image(0, 0, next.cols, next.rows);
   cv::Mat1f score;
-  for (size_t i = 0; i < markers.size(); ++i) {
-    if (!markers[i].found) continue;
-    const cv::Point2d p = markers[i].pixel;
-    // The template's top-left, whole pixels; the marker sits at p - tl in it.
-    const cv::Point tl(static_cast<int>(std::lround(p.x - 0.5 * t)), static_cast<int>(std::lround(p.y - 0.5 * t)));
-    const cv::Rect tr(tl.x, tl.y, t, t);
-    const cv::Rect sr(tl.x - (s - t) / 2, tl.y - (s - t) / 2, s, s);
-    if ((tr & image) != tr || (sr & image) != sr) continue;  // too near the edge: lost
-    cv::matchTemplate(next(sr), previous(tr), score, cv::TM_SQDIFF);
-    double min_value = 0;
-    cv::Point at;
-    cv::minMaxLoc(score, &min_value, nullptr, &at, nullptr);
-    // On the window's edge the true minimum may lie beyond it.
-    if (at.x == 0 || at.y == 0 || at.x == score.cols - 1 || at.y == score.rows - 1) continue;
-    const double mean = min_value / (t * t);
-    out[i].mean_sqdiff = mean;
-    if (mean > options.max_mean_sqdiff) continue;
-    const double dx = Vertex(score(at.y, at.x - 1), score(at.y, at.x), score(at.y, at.x + 1));
-    const double dy = Vertex(score(at.y - 1, at.x), score(at.y, at.x), score(at.y + 1, at.x));
-    out[i].pixel = cv::Point2d(sr.x + at.x + dx + (p.x - tl.x), sr.y + at.y + dy + (p.y - tl.y));
-    if (next_valid && next_valid->size() == next.size()) {
-      const cv::Rect window(sr.x + at.x, sr.y + at.y, t, t);
-      const int invalid = t * t - cv::countNonZero((*next_valid)(window));
-      if (invalid * 10 > t * t) continue;
-    }
-    out[i].found = true;
-  }
+  for (size_t i = 0; i < markers.size(); ++i)
+    if (markers[i].found) out[i] = MatchOne(previous, markers[i].pixel, next, markers[i].pixel, options, next_valid, &score);
+  return out;
+}
+
+std::vector<TrackedMarker> TrackMarkersFrom(const cv::Mat1b& source, const std::vector<cv::Point2d>& source_pixels,
+                                            const cv::Mat1b& next, const std::vector<cv::Point2d>& predicted,
+                                            const MarkerTrackOptions& options, const cv::Mat1b* next_valid) {
+  std::vector<TrackedMarker> out(source_pixels.size());
+  std::string error;
+  if (!options.IsValid(&error) || predicted.size() != source_pixels.size()) return out;  // all lost
+  cv::Mat1f score;
+  for (size_t i = 0; i < source_pixels.size(); ++i)
+    if (std::isfinite(predicted[i].x) && std::isfinite(predicted[i].y))
+      out[i] = MatchOne(source, source_pixels[i], next, predicted[i], options, next_valid, &score);
   return out;
 }
 
@@ -160,6 +187,40 @@ bool MarkerPoint(const DepthField& depth, const cv::Point2d& pixel, Eigen::Vecto
       sum += (i ? ax : 1 - ax) * (j ? ay : 1 - ay) * Eigen::Vector3d(q[0], q[1], q[2]);
     }
   *point = sum;
+  return true;
+}
+
+}  // namespace articula::reg
+
+namespace articula::reg {
+
+bool MarkerPointFitted(const DepthField& depth, const cv::Point2d& pixel, int radius, Eigen::Vector3d* point) {
+  Eigen::Vector3d near;
+  if (!MarkerPoint(depth, pixel, &near)) return false;
+  const int cx = static_cast<int>(std::lround(pixel.x)), cy = static_cast<int>(std::lround(pixel.y));
+  // Least squares p(u, v) = a + b u + c v per coordinate, (u, v) the offset
+  // from the marker's pixel, over the window's valid pixels.
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d atb = Eigen::Matrix3d::Zero();
+  int used = 0;
+  for (int y = cy - radius; y <= cy + radius; ++y)
+    for (int x = cx - radius; x <= cx + radius; ++x) {
+      if (x < 0 || y < 0 || x >= depth.width() || y >= depth.height() || !depth.valid(y, x)) continue;
+      const cv::Vec3f q = depth.points_mm(y, x);
+      // A pixel off the marker's surface (an edge behind it) is not used.
+      if (std::abs(q[2] - near.z()) > 3.0) continue;
+      const Eigen::Vector3d row(1, x - pixel.x, y - pixel.y);
+      ata += row * row.transpose();
+      atb += row * Eigen::RowVector3d(q[0], q[1], q[2]);
+      ++used;
+    }
+  const int side = 2 * radius + 1;
+  if (used * 10 < side * side * 6) {  // under 60% of the window: the near estimate
+    *point = near;
+    return true;
+  }
+  const Eigen::Matrix3d coef = ata.ldlt().solve(atb);  // rows: a, b, c; columns: x, y, z
+  *point = coef.row(0).transpose();
   return true;
 }
 

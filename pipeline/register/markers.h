@@ -65,8 +65,26 @@ std::vector<TrackedMarker> TrackMarkers(const cv::Mat1b& previous, const std::ve
                                         const cv::Mat1b& next, const MarkerTrackOptions& options,
                                         const cv::Mat1b* next_valid = nullptr);
 
+// The same with fixed templates: each marker's template cut from `source`
+// (a reference frame's texture) at source_pixels[i] and searched for in
+// `next` around predicted[i] (where the marker should be: its place in the
+// previous frame, or the pose's projection of a marker lost there; NaN:
+// not searched). Templates from one frame do not drift as templates taken
+// from each previous match do (their errors add up frame after frame).
+std::vector<TrackedMarker> TrackMarkersFrom(const cv::Mat1b& source, const std::vector<cv::Point2d>& source_pixels,
+                                            const cv::Mat1b& next, const std::vector<cv::Point2d>& predicted,
+                                            const MarkerTrackOptions& options, const cv::Mat1b* next_valid = nullptr);
+
 // The marker's 3D point: the depth field's points bilinearly interpolated at
 // the pixel; false when any of the four neighbours is not valid.
 bool MarkerPoint(const DepthField& depth, const cv::Point2d& pixel, Eigen::Vector3d* point);
+
+// The same, less noisy: a plane fitted (least squares, per coordinate, over
+// pixel offsets) to the valid points within `radius` pixels that lie within
+// 3 mm of the bilinear point, evaluated at the pixel. Over a 7x7 window
+// (3 mm) a face departs from its tangent plane by hundredths of a mm while
+// the depth noise of one pixel (~0.2 mm) is averaged over ~49. With under
+// 60% of the window usable, the bilinear point.
+bool MarkerPointFitted(const DepthField& depth, const cv::Point2d& pixel, int radius, Eigen::Vector3d* point);
 
 }  // namespace articula::reg

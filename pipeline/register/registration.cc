@@ -3,13 +3,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+
+#include <opencv2/imgproc.hpp>
 
 namespace articula::reg {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr int kMarkerFitRadius = 4;  // markers' 3D points: a plane over 9x9 pixels (markers.h)
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 DepthField Clone(const DepthField& d) {
@@ -38,6 +42,67 @@ cv::Rect MouthRect(const std::vector<cv::Point2d>& pixels, int margin, cv::Size 
   const cv::Rect r(cv::Point(static_cast<int>(std::floor(x0)) - margin, static_cast<int>(std::floor(y0)) - margin),
                    cv::Point(static_cast<int>(std::ceil(x1)) + margin + 1, static_cast<int>(std::ceil(y1)) + margin + 1));
   return r & cv::Rect(cv::Point(0, 0), size);
+}
+
+// The face: the surface connected to the rigid markers without a depth
+// step over max_jump_mm between neighbouring pixels (cv::floodFill in its
+// floating-range mode), so the wall or anything else behind is not face.
+void KeepFace(const std::vector<cv::Point2d>& seeds, double max_jump_mm, DepthField* depth) {
+  cv::Mat1f z(depth->valid.size());
+  for (int y = 0; y < z.rows; ++y)
+    for (int x = 0; x < z.cols; ++x) z(y, x) = depth->valid(y, x) ? depth->points_mm(y, x)[2] : 1e9f;
+  cv::Mat1b mask = cv::Mat1b::zeros(z.rows + 2, z.cols + 2);
+  const float d = static_cast<float>(max_jump_mm);
+  for (const auto& s : seeds) {
+    const cv::Point p(static_cast<int>(std::lround(s.x)), static_cast<int>(std::lround(s.y)));
+    if (p.x < 0 || p.y < 0 || p.x >= z.cols || p.y >= z.rows || !depth->valid(p) || mask(p.y + 1, p.x + 1)) continue;
+    cv::floodFill(z, mask, p, 0, nullptr, d, d, 4 | cv::FLOODFILL_MASK_ONLY | (255 << 8));
+  }
+  const cv::Mat1b face = mask(cv::Rect(1, 1, z.cols, z.rows));
+  const cv::Vec3f nan(NAN, NAN, NAN);
+  for (int y = 0; y < z.rows; ++y)
+    for (int x = 0; x < z.cols; ++x)
+      if (depth->valid(y, x) && !face(y, x)) {
+        depth->valid(y, x) = 0;
+        depth->points_mm(y, x) = nan;
+      }
+}
+
+// A first guess of the flow from the markers: each followed marker's move
+// on the grid (its reference cell to where the frame's point lands, after
+// the rigid alignment), spread by Gaussian-weighted averaging (normalised
+// convolution) at an eighth of the grid's resolution, 0 far from every
+// marker. The markers follow the jaw and lips by template matching, which
+// does not care how far they moved; the flow then only refines.
+void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame, const DepthField& depth,
+                const std::vector<TrackedMarker>& markers, double sigma_mm, cv::Mat2f* out) {
+  constexpr int kScale = 8;
+  const cv::Size small((ref.grid.cols + kScale - 1) / kScale, (ref.grid.rows + kScale - 1) / kScale);
+  cv::Mat3f acc(small, cv::Vec3f(0, 0, 0));  // weight * dx, weight * dy, weight
+  for (size_t i = 0; i < markers.size(); ++i) {
+    Eigen::Vector3d p;
+    if (!markers[i].found || !MarkerPoint(depth, markers[i].pixel, &p)) continue;
+    double r0 = 0, r1 = 0;
+    const cv::Point2d a = ref.grid.CellOf(ref.marker_points[i], &r0);
+    const cv::Point2d b =
+        ref.grid.CellOf(reference_from_frame.rotation * p + reference_from_frame.translation, &r1);
+    const int x = static_cast<int>(a.x / kScale), y = static_cast<int>(a.y / kScale);
+    if (x < 0 || y < 0 || x >= small.width || y >= small.height) continue;
+    acc(y, x) += cv::Vec3f(static_cast<float>(b.x - a.x), static_cast<float>(b.y - a.y), 1.0f);
+  }
+  const double sigma = sigma_mm / ref.grid.height_step_mm / kScale;
+  cv::GaussianBlur(acc, acc, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+  // Far from markers the weight fades: there the guess fades to 0, the
+  // rigidly aligned head standing still.
+  const float floor = static_cast<float>(0.05 / (2 * M_PI * sigma * sigma));
+  cv::Mat2f flow(small);
+  for (int y = 0; y < small.height; ++y)
+    for (int x = 0; x < small.width; ++x) {
+      const cv::Vec3f v = acc(y, x);
+      const float w = v[2] + floor;
+      flow(y, x) = cv::Vec2f(v[0] / w, v[1] / w);
+    }
+  cv::resize(flow, *out, ref.grid.size(), 0, 0, cv::INTER_LINEAR);
 }
 
 Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, const cv::Rect& mouth, DepthField* depth,
@@ -77,12 +142,23 @@ bool RegistrationOptions::IsValid(std::string* error) const {
 void FlowImage(const CylinderImage& image, double radius_weight, cv::Mat2f* out) {
   out->create(image.radius.size());
   const float w = static_cast<float>(radius_weight);
+  // The grey channel high-passed (less its valid-weighted local mean), so
+  // the slow shading change a turned head sees does not look like motion.
+  cv::Mat1f grey, mean, weight;
+  image.valid.convertTo(weight, CV_32F, 1.0 / 255);
+  cv::multiply(image.grey, weight, grey);
+  const double sigma = 4;  // cells: 2 mm, below the skin texture's 3 mm period... its mean over it
+  cv::GaussianBlur(grey, mean, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+  cv::GaussianBlur(weight, weight, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
   for (int r = 0; r < image.radius.rows; ++r) {
     const float* rad = image.radius[r];
-    const float* grey = image.grey[r];
+    const float* g = image.grey[r];
+    const float* m = mean[r];
+    const float* wt = weight[r];
     const uint8_t* ok = image.valid[r];
     cv::Vec2f* o = (*out)[r];
-    for (int c = 0; c < image.radius.cols; ++c) o[c] = ok[c] ? cv::Vec2f(w * rad[c], grey[c]) : cv::Vec2f(0, 0);
+    for (int c = 0; c < image.radius.cols; ++c)
+      o[c] = ok[c] ? cv::Vec2f(w * rad[c], std::getenv("REG_HP") ? 128 + g[c] - m[c] / std::max(wt[c], 1e-3f) : g[c]) : cv::Vec2f(0, 0);
   }
 }
 
@@ -124,7 +200,7 @@ Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d
   // Markers without surface under them cannot anchor anything.
   for (const auto& m : *found) {
     Eigen::Vector3d p;
-    if (!MarkerPoint(ref.depth, m.pixel, &p)) continue;
+    if (!MarkerPointFitted(ref.depth, m.pixel, kMarkerFitRadius, &p)) continue;
     ref.markers.push_back(m);
     ref.marker_points.push_back(p);
   }
@@ -136,6 +212,10 @@ Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d
   std::vector<cv::Point2d> mouth;
   for (size_t i = 0; i < ref.markers.size(); ++i)
     if (ref.roles.mouth[i]) mouth.push_back(ref.markers[i].pixel);
+  std::vector<cv::Point2d> seeds;
+  for (size_t i = 0; i < ref.markers.size(); ++i)
+    if (ref.roles.rigid[i]) seeds.push_back(ref.markers[i].pixel);
+  KeepFace(seeds, options.map.max_depth_jump_mm, &ref.depth);
   preprocess::MouthInteriorResult mouth_result;
   preprocess::HoleFillResult fill_result;
   if (Status s = Preprocess(camera_matrix, options, MouthRect(mouth, options.mouth_margin_px, ref.depth.valid.size()),
@@ -166,7 +246,7 @@ Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& referen
   std::vector<cv::Point2d> pixels;
   for (const auto& m : *found) {
     Eigen::Vector3d p;
-    if (!MarkerPoint(depth, m.pixel, &p)) continue;
+    if (!MarkerPointFitted(depth, m.pixel, kMarkerFitRadius, &p)) continue;
     points.push_back(p);
     pixels.push_back(m.pixel);
   }
@@ -183,9 +263,9 @@ Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& referen
   return markers;
 }
 
-void Registrar::Restart(std::vector<TrackedMarker> markers, cv::Mat1b texture) {
+void Registrar::Restart(std::vector<TrackedMarker> markers) {
   markers_ = std::move(markers);
-  previous_texture_ = std::move(texture);
+  have_pose_ = false;
 }
 
 int Registrar::rigid_markers_followed() const {
@@ -195,8 +275,8 @@ int Registrar::rigid_markers_followed() const {
 }
 
 Registrar::Registrar(const ReferenceFace& reference, const RegistrationOptions& options,
-                     std::vector<TrackedMarker> start, cv::Mat1b start_texture)
-    : reference_(reference), options_(options), markers_(std::move(start)), previous_texture_(std::move(start_texture)) {}
+                     std::vector<TrackedMarker> start)
+    : reference_(reference), options_(options), markers_(std::move(start)) {}
 
 Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   const auto t0 = Clock::now();
@@ -205,22 +285,33 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
     return Status::Error("registration: the frame is " + std::to_string(depth.width()) + "x" +
                          std::to_string(depth.height()) + " but the reference " + std::to_string(ref.depth.width()) +
                          "x" + std::to_string(ref.depth.height()));
-  // 1. Markers, followed from the previous frame.
-  markers_ = TrackMarkers(previous_texture_, markers_, depth.texture, options_.track, &depth.valid);
-  previous_texture_ = depth.texture.clone();
+  // 1. Markers: the reference's templates, searched for where each was.
+  const size_t n = ref.markers.size();
+  predicted_.assign(n, cv::Point2d(NAN, NAN));
+  std::vector<cv::Point2d> source(n);
+  for (size_t i = 0; i < n; ++i) {
+    source[i] = ref.markers[i].pixel;
+    if (markers_[i].found)
+      predicted_[i] = markers_[i].pixel;
+    else if (have_pose_)
+      predicted_[i] =
+          Project(ref.camera_matrix, last_pose_.rotation * ref.marker_points[i] + last_pose_.translation);
+  }
+  markers_ = TrackMarkersFrom(ref.depth.texture, source, depth.texture, predicted_, options_.track, &depth.valid);
   out->markers = markers_;
   const auto t1 = Clock::now();
 
   // 2. The head pose from the rigid markers on surface.
-  const size_t n = ref.markers.size();
   std::vector<Eigen::Vector3d> points(n, Eigen::Vector3d::Zero());
   std::vector<bool> usable(n, false);
   for (size_t i = 0; i < n; ++i)
-    usable[i] = ref.roles.rigid[i] && markers_[i].found && MarkerPoint(depth, markers_[i].pixel, &points[i]);
+    usable[i] = ref.roles.rigid[i] && markers_[i].found && MarkerPointFitted(depth, markers_[i].pixel, kMarkerFitRadius, &points[i]);
   auto rigid = AlignRigid(ref.marker_points, points, &usable, options_.rigid);
   if (!rigid) return Status::Error("registration: head pose: " + rigid.message());
   out->rigid = *rigid;
   out->pose = rigid->pose;
+  last_pose_ = rigid->pose;
+  have_pose_ = true;
   const auto t2 = Clock::now();
 
   // 3. Mouth interior out, holes filled.
@@ -243,12 +334,12 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   FlowImage(out->image, options_.radius_weight, &out->flow_image);
   const auto t4 = Clock::now();
 
-  // 5. Flow from the reference to the frame.
+  // 5. Flow from the reference to the frame, started from the markers'.
+  MarkerFlow(ref, Inverse(out->pose), depth, markers_, options_.marker_flow_sigma_mm, &initial_flow_);
   if (Status s = ComputeFlow(ref.flow_image, ref.image.valid, out->flow_image, out->image.valid,
-                             previous_flow_.empty() ? nullptr : &previous_flow_, options_.flow, &out->flow);
+                             std::getenv("REG_COLD") ? nullptr : &initial_flow_, options_.flow, &out->flow);
       !s)
     return Status::Error("registration: flow: " + s.message());
-  previous_flow_ = out->flow.flow.clone();
   const auto t5 = Clock::now();
 
   // 6. The reference's vertices on the frame's surface.

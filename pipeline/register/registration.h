@@ -41,7 +41,14 @@ struct RegistrationOptions {
   MarkerDetectOptions detect;
   MarkerTrackOptions track;
   MarkerRoleOptions roles;
-  RigidAlignOptions rigid;
+  // Markers' 3D points are good to ~0.1-0.2 mm (markers.h): one 0.6 mm
+  // off moves with something other than the head (an eye's white under a
+  // closing lid, a brow).
+  RigidAlignOptions rigid = [] {
+    RigidAlignOptions o;
+    o.outlier_mm = 0.6;
+    return o;
+  }();
   MarkerMatchOptions match;
   preprocess::MouthInteriorOptions mouth;
   preprocess::HoleFillOptions fill;
@@ -57,6 +64,9 @@ struct RegistrationOptions {
   // by a few mm over the same distance.
   double radius_weight = 10;
   int vertex_step = 2;  // reference mesh: a vertex every this many cells
+  // The flow starts from the markers' moves spread over this distance
+  // (mm): about the spacing of the markers around the mouth.
+  double marker_flow_sigma_mm = 8;
   // Fewer rigid markers than this still followed: find them afresh by
   // matching the reference's constellation (a pose from fewer is weak).
   int min_rigid_followed = 8;
@@ -110,18 +120,18 @@ struct FrameRegistration {
 // Registers the frames of one session in order.
 class Registrar {
  public:
-  // `start`: the reference markers located in the session's first frame
-  // (TrackedMarker per reference marker), and that frame's texture; for the
-  // reference's own session starting at the reference frame, the
-  // reference's markers and texture.
-  Registrar(const ReferenceFace& reference, const RegistrationOptions& options, std::vector<TrackedMarker> start,
-            cv::Mat1b start_texture);
+  // `start`: where the reference markers are in the session's first frame
+  // (AcquireMarkers; ReferenceMarkers when that frame is the reference).
+  // Markers are followed with the reference frame's templates, each
+  // searched for where it was in the previous frame or, once lost, where
+  // the previous pose puts it.
+  Registrar(const ReferenceFace& reference, const RegistrationOptions& options, std::vector<TrackedMarker> start);
   // The depth field is copied (preprocessing changes the copy). Fails when
   // the pose cannot be found (too few rigid markers followed).
   Status Register(const DepthField& depth, FrameRegistration* out);
   // Markers found afresh (AcquireMarkers) in the frame about to be
-  // registered, whose texture this is; the flow's warm start is kept.
-  void Restart(std::vector<TrackedMarker> markers, cv::Mat1b texture);
+  // registered; the flow's warm start is kept.
+  void Restart(std::vector<TrackedMarker> markers);
   // Rigid markers followed into the last frame (or given at the start).
   int rigid_markers_followed() const;
 
@@ -129,8 +139,10 @@ class Registrar {
   const ReferenceFace& reference_;
   RegistrationOptions options_;
   std::vector<TrackedMarker> markers_;
-  cv::Mat1b previous_texture_;
-  cv::Mat2f previous_flow_;
+  std::vector<cv::Point2d> predicted_;
+  bool have_pose_ = false;
+  RigidPose last_pose_;
+  cv::Mat2f initial_flow_;
 };
 
 // The reference's markers where they are in the reference frame itself.

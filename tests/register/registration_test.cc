@@ -24,6 +24,7 @@
 #include <cstdio>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tests/support/virtual_rig.h"
@@ -75,8 +76,11 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
+const CylinderGrid* ref_grid = nullptr;
+const std::vector<cv::Point>* ref_vertex_cells = nullptr;
+
 struct Evaluated {
-  std::vector<double> errors_mm;
+  std::vector<double> errors_mm, floor_mm, flow_err;
   int vertices = 0, placed = 0;
 };
 
@@ -116,6 +120,19 @@ Evaluated Score(const Scorable& s, const sim::HeadModel& head, const sim::GroupT
     const Eigen::Vector3d placed = reg.pose.rotation * shape + reg.pose.translation;
     const Eigen::Vector3d truth_point = CamFromHead(truth, head.SkinToHead(s.material[j], truth.pose.head));
     e.errors_mm.push_back((placed - truth_point).norm());
+    if (std::getenv("REG_DEBUG")) {
+      // The floor: the vertex placed where the truth says, on the measured surface.
+      const RigidPose inv = Inverse(reg.pose);
+      double radius = 0, grey = 0;
+      const cv::Point2d cell = ref_grid->CellOf(inv.rotation * truth_point + inv.translation, &radius);
+      if (SampleCylinder(reg.image, cell.x, cell.y, &radius, &grey)) {
+        const Eigen::Vector3d q = reg.pose.rotation * ref_grid->PointAt(cell.x, cell.y, radius) + reg.pose.translation;
+        e.floor_mm.push_back((q - truth_point).norm());
+        const cv::Point c = ref_vertex_cells->at(i);
+        const cv::Vec2f f = reg.flow.flow(c);
+        e.flow_err.push_back(std::hypot(c.x + f[0] - cell.x, c.y + f[1] - cell.y));
+      }
+    }
   }
   return e;
 }
@@ -132,13 +149,28 @@ TEST(Registration, ASpeakingHeadAgainstGroundTruth) {
   std::printf("reference: %zu markers (%d rigid, %d mouth), grid %dx%d, %zu vertices, %zu faces\n", ref->markers.size(),
               ref->roles.rigid_count, ref->roles.mouth_count, ref->grid.cols, ref->grid.rows, ref->vertex_cells.size(),
               ref->mesh.faces.size());
+  if (std::getenv("REG_DEBUG"))
+    for (size_t i = 0; i < ref->markers.size(); ++i) {
+      double best = 1e9;
+      size_t bj = 0;
+      for (size_t j = 0; j < t0.markers.size(); ++j) {
+        const double e = cv::norm(t0.markers[j].pixel - ref->markers[i].pixel);
+        if (e < best) best = e, bj = j;
+      }
+      const cv::Vec3d tp = t0.markers[bj].point_mm;
+      std::printf("marker %zu (truth %zu) rigid %d: pixel error %.2f, 3D error %.3f mm (dz %.3f)\n", i, bj,
+                  int(ref->roles.rigid[i]), best, (ref->marker_points[i] - Eigen::Vector3d(tp[0], tp[1], tp[2])).norm(),
+                  ref->marker_points[i].z() - tp[2]);
+    }
   const Scorable scorable = ScorableVertices(*ref, t0);
+  ref_grid = &ref->grid;
+  ref_vertex_cells = &ref->vertex_cells;
   ASSERT_GT(scorable.index.size(), ref->vertex_cells.size() / 2);
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const auto& p : ref->marker_points) centre += p;
   centre /= static_cast<double>(ref->marker_points.size());
 
-  Registrar registrar(*ref, options, ReferenceMarkers(*ref), d0.texture);
+  Registrar registrar(*ref, options, ReferenceMarkers(*ref));
   // 2.2 s: the blink at 0.6 s, "aa" at 1.24 s and "ae" at 2.0 s.
   const int frames = 88;
   std::vector<double> all, open, blink, medians;
@@ -153,6 +185,10 @@ TEST(Registration, ASpeakingHeadAgainstGroundTruth) {
     ASSERT_TRUE(s) << "3D frame " << g << ": " << s.message();
     const RigidPose truth = TruePose(t0, t);
     worst_rot = std::max(worst_rot, RotationAngleDeg(truth.rotation, reg.pose.rotation));
+    if (std::getenv("REG_DEBUG") && RotationAngleDeg(truth.rotation, reg.pose.rotation) > 0.15)
+      std::printf("frame %d rotation error %.3f deg, %d inliers, rms %.3f, blink %.2f\n", g,
+                  RotationAngleDeg(truth.rotation, reg.pose.rotation), reg.rigid.inliers, reg.rigid.rms_mm,
+                  t.pose.head.blink);
     worst_trans = std::max(worst_trans, ((reg.pose.rotation * centre + reg.pose.translation) -
                                          (truth.rotation * centre + truth.translation)).norm());
     const Evaluated e = Score(scorable, rig.sim().head(), t, reg);
@@ -161,9 +197,30 @@ TEST(Registration, ASpeakingHeadAgainstGroundTruth) {
     if (aperture > 8) open.insert(open.end(), e.errors_mm.begin(), e.errors_mm.end());
     if (t.pose.head.blink > 0.3) blink.insert(blink.end(), e.errors_mm.begin(), e.errors_mm.end());
     medians.push_back(Percentile(e.errors_mm, 0.5));
+    if (std::getenv("REG_DEBUG") && (g % 8 == 0 || aperture > 10))
+      std::printf("frame %d floor median %.3f p95 %.3f mm; flow error median %.2f p95 %.2f cells\n", g,
+                  Percentile(e.floor_mm, 0.5), Percentile(e.floor_mm, 0.95), Percentile(e.flow_err, 0.5),
+                  Percentile(e.flow_err, 0.95));
     const StepTimes& st = reg.times;
     sum = {sum.track_ms + st.track_ms, sum.rigid_ms + st.rigid_ms, sum.preprocess_ms + st.preprocess_ms,
            sum.map_ms + st.map_ms, sum.flow_ms + st.flow_ms, sum.sample_ms + st.sample_ms};
+    if (std::getenv("REG_DEBUG") && g % 16 == 0) {
+      cv::Mat1b img(ref->grid.rows, ref->grid.cols, uint8_t{0});
+      size_t q = 0;
+      for (size_t j = 0; j < scorable.index.size(); ++j) {
+        const size_t i = static_cast<size_t>(scorable.index[j]);
+        if (!reg.vertex_valid[i]) continue;
+        const double err = e.errors_mm[q++];
+        cv::rectangle(img, cv::Rect(ref->vertex_cells[i].x, ref->vertex_cells[i].y, 2, 2),
+                      cv::Scalar(std::min(255.0, 20 + err * 50)), cv::FILLED);
+      }
+      cv::imwrite("/tmp/reg_err_" + std::to_string(g) + ".png", img);
+      cv::Mat1b grey;
+      reg.image.grey.convertTo(grey, CV_8U);
+      cv::imwrite("/tmp/reg_grey_" + std::to_string(g) + ".png", grey);
+      std::printf("frame %d pose error %.3f deg, %d rigid inliers rms %.3f\n", g,
+                  RotationAngleDeg(truth.rotation, reg.pose.rotation), reg.rigid.inliers, reg.rigid.rms_mm);
+    }
     if (g % 8 == 0 || aperture > 8)
       std::printf("frame %2d: aperture %5.1f mm blink %.2f: %d of %d scored vertices placed, median %.3f p95 %.3f mm\n",
                   g, aperture, t.pose.head.blink, e.placed, e.vertices, Percentile(e.errors_mm, 0.5),

@@ -1,0 +1,109 @@
+// Dense correspondence between a frame and the reference face (issue 5,
+// DESIGN.md roadmap step 3): coarse-to-fine optical flow on the two-channel
+// cylindrical map (channel 0 the radius from the head's vertical axis,
+// weighted into grey-level-comparable units; channel 1 the grey texture),
+// giving for every reference cell where it is in the frame.
+//
+// Method. A Gaussian pyramid of both images (cv::pyrDown; validity carried
+// along as a weight, so invalid cells neither darken nor pull in the levels
+// above). At each level, coarsest first, a few iterations of windowed
+// Lucas-Kanade on both channels jointly: the frame is warped onto the
+// reference by the current flow (cv::remap), and each cell's update is the
+// least-squares solution over its window_px x window_px window (boxFilter
+// sums) of the linearised residual of both channels, with the reference's
+// gradients (inverse-compositional in spirit: the gradients and their
+// products are computed once per level, not per iteration). Cells invalid in
+// the reference or whose match falls on invalid frame cells contribute
+// nothing to the window sums. The flow found at one level, as a correction
+// to the starting flow, is upsampled (cv::pyrUp, x2) to start the next.
+//
+// Why: the motion after rigid alignment is smooth speech deformation up to
+// 20-30 cells at the jaw, far beyond the linearisation's reach (about a
+// quarter of the skin texture's 6-cell period at full resolution, which
+// aliases beyond half of it); four halvings bring 30 cells to under 2, where
+// the radius channel and the large features (eyebrows, markers, lips' edges)
+// still carry contrast, and each finer level refines by under a cell. Two
+// channels because neither suffices alone: the lips have no texture but have
+// shape; the cheeks have little shape but have skin texture. A 5x5 window is
+// the smallest that spans most of one texture period and keeps the flow's
+// resolution near the lips' scale.
+//
+// Low contrast. Where the window's 2x2 structure tensor has its smaller
+// eigenvalue below min_eigen (uniform lips, the aperture problem along a
+// plain slope, invalid cells) the solve is noise, so it is not used: those
+// cells take their flow by relaxation, repeated normalised averaging over
+// the window weighted by confidence (confident cells weight 1 and keep their
+// solved flow; the others are relaxed towards their neighbours, so flow
+// diffuses in from the confident boundary, as a membrane). At coarse levels a
+// lip is a few cells wide and fills in a few passes; finer levels start from
+// that and only refine near the boundary.
+//
+// Warm start. Frames come in order at 40 Hz, so the previous frame's flow is
+// within a few cells of this one's. With `initial`, the pyramid computes a
+// correction to it from warm_levels levels (fewer than a cold start: the
+// frame-to-frame change is small), keeping the initial flow's fine detail.
+//
+// Hand-written only where no library fits: the joint two-channel windowed
+// solve with validity weights and the confidence-weighted relaxation
+// (OpenCV's calcOpticalFlowPyrLK is sparse and one-channel; its dense
+// DIS/Farneback flows take one 8-bit or float channel without masks).
+#pragma once
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/core/status.h"
+
+namespace articula::reg {
+
+struct FlowOptions {
+  // Pyramid levels, the full resolution included: 5 is four halvings, 30
+  // cells at the jaw become 1.9 at the coarsest.
+  int levels = 5;
+  // Levels used when warm-started: 3 (two halvings) takes a frame-to-frame
+  // change of up to about 6 cells (15 mm/s... 120 mm/s of lip speed at 40 Hz)
+  // down to 1.5 cells at its coarsest level.
+  int warm_levels = 3;
+  int window_px = 5;  // the windowed cost's window (odd)
+  // Iterations (warp, solve, update) per level, and at the finest level,
+  // which costs four times all the others together: it starts within a
+  // fraction of a cell (the level above converged at half the resolution),
+  // where the linearisation is good, and two iterations do there what four
+  // do (the tests' errors agree to 0.001 cells).
+  int iterations = 4;
+  int finest_iterations = 2;
+  // A cell is "low contrast" when its window's structure tensor (summed over
+  // both channels), divided by the window's cell count, has its smaller
+  // eigenvalue below this, in (grey levels per cell)^2 at the level's scale:
+  // 4 is a gradient of 2 grey levels per cell in the weakest direction, about
+  // twice the Scharr gradient's noise from 2 grey levels of image noise. The
+  // skin's albedo texture is several times above it, the lips far below.
+  double min_eigen = 4;
+  // Relaxation passes after each level's iterations (each carries flow
+  // window_px / 2 cells further into low-contrast areas).
+  int relax_iterations = 6;
+  // Weight of a low-contrast cell's own neighbours against confident ones
+  // during relaxation (0 < w < 1): below 1 the confident boundary dominates.
+  double relax_low_weight = 0.2;
+  // The largest update of one iteration, in cells at the level's scale: the
+  // linearisation is no good beyond it; a bigger step is clamped.
+  double max_step_px = 1;
+  bool IsValid(std::string* error) const;  // names the field and what was expected
+};
+
+struct FlowResult {
+  cv::Mat2f flow;        // per reference cell (x, y) in cells: the frame's matching point is cell + flow
+  cv::Mat1b confident;   // 255 where the windowed cost determined the flow (not relaxation)
+  int confident_cells = 0;
+};
+
+// Flow from `reference` to `frame` (both CV_32FC2, same size; channel 0 the
+// weighted radius, channel 1 the grey texture) with validity masks (8-bit,
+// non-zero valid, same size); `initial` (optional, same size, CV_32FC2)
+// warm-starts it. Cells invalid in the reference get flow by relaxation only.
+Status ComputeFlow(const cv::Mat2f& reference, const cv::Mat1b& reference_valid, const cv::Mat2f& frame,
+                   const cv::Mat1b& frame_valid, const cv::Mat2f* initial, const FlowOptions& options,
+                   FlowResult* result);
+
+}  // namespace articula::reg
