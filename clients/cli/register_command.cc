@@ -21,7 +21,7 @@ constexpr const char* kHelp =
     "  -o OUT.mcap             the registered sequence (written whole or not at all)\n"
     "  --preview DIR           pictures to check it by eye: the reference texture mapped onto frames,\n"
     "                          flow fields, marker tracks, the common crop\n"
-    "  --preview-pictures N    frames pictured per session (default 6)\n"
+    "  --preview-every N       a picture every N 3D frames (default 40: one a second)\n"
     "  --vertex-step N         a reference vertex every N cells of 0.5 mm (default 2)\n"
     "  --quiet                 no progress lines\n";
 
@@ -33,7 +33,7 @@ int Fail(const std::string& message) {
 }  // namespace
 
 int RegisterCommand(int argc, char** argv) {
-  auto args = ParseArgs(argc, argv, 1, {"--reference", "-o", "--preview", "--preview-pictures", "--vertex-step"},
+  auto args = ParseArgs(argc, argv, 1, {"--reference", "-o", "--preview", "--preview-every", "--vertex-step"},
                         {"--help", "-h", "--quiet"}, {});
   if (!args) return Fail(args.message() + " (see articula register --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -61,10 +61,10 @@ int RegisterCommand(int argc, char** argv) {
       return Fail("--reference " + r + ": the frame must be a whole number");
     }
   }
-  auto pictures = args->GetInt("--preview-pictures", job.preview_pictures);
+  auto pictures = args->GetInt("--preview-every", job.preview_every);
   if (!pictures) return Fail(pictures.message());
-  job.preview_pictures = *pictures;
-  if (job.preview_pictures < 1) return Fail("--preview-pictures: expected a positive number");
+  job.preview_every = *pictures;
+  if (job.preview_every < 1) return Fail("--preview-every: expected a positive number");
   auto step = args->GetInt("--vertex-step", job.options.vertex_step);
   if (!step) return Fail(step.message());
   job.options.vertex_step = *step;

@@ -140,15 +140,6 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
     const std::string& path = job.sessions[si];
     SessionRegistered done;
     done.session = path;
-    // An estimate of the session's length for progress and previews.
-    auto header = io::ReadSessionHeader(path);
-    uint64_t camera_frames = 0;
-    if (header)
-      for (const auto& c : header->channels)
-        if (c.topic == "/camera/image") camera_frames = c.messages;
-    const uint64_t expected = camera_frames / static_cast<uint64_t>(std::max(1, PatternCount(rigs[si])));
-    const uint64_t preview_every =
-        std::max<uint64_t>(1, expected / static_cast<uint64_t>(std::max(1, job.preview_pictures)));
     std::unique_ptr<reg::Registrar> registrar;
     const auto t_session = Clock::now();
     auto stats = ForEachDepthField(
@@ -199,16 +190,16 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
           if (Status w = (*writer)->WriteMessage(*ch_frame, sequence++, t, t, bytes); !w) return w;
           if (preview) {
             preview->Track(si, reg);
-            if (f.index % preview_every == 0)
+            if (f.index % static_cast<uint64_t>(job.preview_every) == 0)
               if (Status p = preview->Frame(si, f.index, depth, reg); !p) return p;
           }
           if (!job.quiet && done.registered % 25 == 0) {
             const double s_elapsed = std::chrono::duration<double>(Clock::now() - t_session).count();
             std::fprintf(stderr,
-                         "articula register: session %zu/%zu, 3D frame %llu of ~%llu, %.1f frames/s, %d of %zu vertices "
+                         "articula register: session %zu/%zu, 3D frame %llu, %.1f frames/s, %d of %zu vertices "
                          "placed, %llu failed\n",
                          si + 1, job.sessions.size(), static_cast<unsigned long long>(f.index),
-                         static_cast<unsigned long long>(expected), static_cast<double>(done.frames) / s_elapsed,
+                         static_cast<double>(done.frames) / s_elapsed,
                          reg.valid_vertices, summary.vertices, static_cast<unsigned long long>(done.failed));
           }
           return Status::Ok();

@@ -18,7 +18,7 @@ struct RegisterJob {
   int64_t reference_frame = 0;       // its 3D frame index
   std::string output;                // .mcap
   std::string preview_dir;           // empty: no pictures
-  int preview_pictures = 6;          // per session, spread over it
+  int preview_every = 40;            // a picture every this many 3D frames (1 s at 40 Hz)
   reg::RegistrationOptions options;
   bool quiet = false;                // no progress lines
 };

@@ -15,13 +15,6 @@ Expected<io::RigDescription> ReadRig(const std::string& path) {
   return info->rig;
 }
 
-int PatternCount(const io::RigDescription& rig) {
-  codec::CodecOptions options = rig.codec;
-  options.projector_size = rig.calibration.projector_size;
-  auto codec = codec::CreateCodec(options);
-  return codec ? (*codec)->PatternCount() : 0;
-}
-
 namespace {
 
 class Reader final : public io::SessionVisitor {

@@ -20,9 +20,6 @@ namespace articula::cli {
 // decoder exists before the first frame wherever the metadata sits.
 Expected<io::RigDescription> ReadRig(const std::string& path);
 
-// Camera frames per 3D frame under the rig's codec (0 for an unknown codec).
-int PatternCount(const io::RigDescription& rig);
-
 struct DepthFrame {
   uint64_t index = 0;      // 3D frame: (first camera sequence - the session's first) / patterns
   int64_t time_ns = 0;     // the group's first camera frame, camera clock

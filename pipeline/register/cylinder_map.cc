@@ -30,6 +30,10 @@ bool CylinderGridOptions::IsValid(std::string* error) const {
     *error = "cylinder grid: axis_depth_mm must exceed 10 mm, got " + std::to_string(axis_depth_mm);
     return false;
   }
+  if (!(chin_margin_mm >= 0 && chin_margin_mm <= 100)) {
+    *error = "cylinder grid: chin_margin_mm must be in 0..100 mm, got " + std::to_string(chin_margin_mm);
+    return false;
+  }
   if (margin_cells < 0) {
     *error = "cylinder grid: margin_cells must not be negative, got " + std::to_string(margin_cells);
     return false;
@@ -97,7 +101,8 @@ Expected<CylinderGrid> MakeCylinderGrid(const DepthField& reference, const Cylin
   g.angle0_rad = a_min - options.margin_cells * g.angle_step_rad;
   g.height0_mm = h_min - options.margin_cells * g.height_step_mm;
   g.cols = static_cast<int>(std::ceil((a_max - a_min) / g.angle_step_rad)) + 2 * options.margin_cells + 1;
-  g.rows = static_cast<int>(std::ceil((h_max - h_min) / g.height_step_mm)) + 2 * options.margin_cells + 1;
+  g.rows = static_cast<int>(std::ceil((h_max - h_min + options.chin_margin_mm) / g.height_step_mm)) +
+           2 * options.margin_cells + 1;
   return g;
 }
 
@@ -148,8 +153,16 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
   out->projected.create(h, w);
   out->row_min.assign(static_cast<size_t>(h), std::numeric_limits<float>::infinity());
   out->row_max.assign(static_cast<size_t>(h), -std::numeric_limits<float>::infinity());
-  const Eigen::Matrix3d& R = reference_from_frame.rotation;
-  const Eigen::Vector3d& t = reference_from_frame.translation;
+  // Single precision: cells are 0.5 mm and radii ~100 mm, far above float's
+  // 1e-5 mm at that scale.
+  const Eigen::Matrix3f Rf = reference_from_frame.rotation.cast<float>();
+  const Eigen::Vector3f tf = reference_from_frame.translation.cast<float>();
+  const float ax = static_cast<float>(grid.axis_x_mm), az = static_cast<float>(grid.axis_z_mm);
+  const float a0 = static_cast<float>(grid.angle0_rad), inv_da = static_cast<float>(1 / grid.angle_step_rad);
+  const float h0 = static_cast<float>(grid.height0_mm), inv_dh = static_cast<float>(1 / grid.height_step_mm);
+  const float cols = static_cast<float>(grid.cols), rows = static_cast<float>(grid.rows);
+  out->on_grid.create(h, w);
+  cv::Mat1b& on_grid = out->on_grid;
   cv::Mat4f& proj = out->projected;
   std::vector<float>& rmin = out->row_min;
   std::vector<float>& rmax = out->row_max;
@@ -160,14 +173,19 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
       const uint8_t* g = depth.texture[y];
       cv::Vec4f* o = proj[y];
       float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+      uint8_t* use = on_grid[y];
       for (int x = 0; x < w; ++x) {
+        use[x] = 0;
         if (!v[x]) continue;
-        const Eigen::Vector3d q = R * Eigen::Vector3d(p[x][0], p[x][1], p[x][2]) + t;
-        double radius = 0;
-        const cv::Point2d c = grid.CellOf(q, &radius);
-        o[x] = cv::Vec4f(static_cast<float>(c.x), static_cast<float>(c.y), static_cast<float>(radius), g[x]);
-        lo = std::min(lo, o[x][1]);
-        hi = std::max(hi, o[x][1]);
+        const Eigen::Vector3f q = Rf * Eigen::Vector3f(p[x][0], p[x][1], p[x][2]) + tf;
+        const float dx = q.x() - ax, dz = az - q.z();
+        const float col = (std::atan2(dx, dz) - a0) * inv_da, row = (q.y() - h0) * inv_dh;
+        // Off the grid (the wall behind the head, beyond the axis): not rasterised.
+        if (!(col > -2 && col < cols + 1 && row > -2 && row < rows + 1)) continue;
+        use[x] = 255;
+        o[x] = cv::Vec4f(col, row, std::sqrt(dx * dx + dz * dz), g[x]);
+        lo = std::min(lo, row);
+        hi = std::max(hi, row);
       }
       rmin[static_cast<size_t>(y)] = lo;
       rmax[static_cast<size_t>(y)] = hi;
@@ -183,8 +201,8 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
         const float lo = std::min(rmin[static_cast<size_t>(y)], rmin[static_cast<size_t>(y + 1)]);
         const float hi = std::max(rmax[static_cast<size_t>(y)], rmax[static_cast<size_t>(y + 1)]);
         if (hi < static_cast<float>(row0) - 1 || lo > static_cast<float>(row1)) continue;
-        const uint8_t* v0 = depth.valid[y];
-        const uint8_t* v1 = depth.valid[y + 1];
+        const uint8_t* v0 = on_grid[y];
+        const uint8_t* v1 = on_grid[y + 1];
         const cv::Vec3f* p0 = depth.points_mm[y];
         const cv::Vec3f* p1 = depth.points_mm[y + 1];
         const cv::Vec4f* o0 = proj[y];

@@ -42,6 +42,9 @@ struct CylinderGridOptions {
   double cell_mm = 0.5;         // cell spacing on the face (at its median radius): the camera's ~0.45 mm per pixel
   double axis_depth_mm = 90;    // behind the face's median depth: about the head's half depth
   int margin_cells = 4;         // around the reference's surface
+  // Below it too: the jaw opens by up to ~20 mm and carries the chin down,
+  // out of the reference's extent; the grid must still hold it.
+  double chin_margin_mm = 20;
   bool IsValid(std::string* error) const;
 };
 
@@ -55,9 +58,10 @@ struct CylinderImage {
   cv::Mat1f grey;    // grey levels; 0 where not valid
   cv::Mat1b valid;   // 255 where a surface covers the cell
   // Scratch of MapToCylinder, kept so that mapping every frame allocates
-  // nothing once sized: each depth pixel's (col, row, radius, grey), and
-  // each depth row's range of grid rows.
+  // nothing once sized: each depth pixel's (col, row, radius, grey) and
+  // whether it lands on the grid, and each depth row's range of grid rows.
   cv::Mat4f projected;
+  cv::Mat1b on_grid;
   std::vector<float> row_min, row_max;
 };
 

@@ -142,23 +142,12 @@ bool RegistrationOptions::IsValid(std::string* error) const {
 void FlowImage(const CylinderImage& image, double radius_weight, cv::Mat2f* out) {
   out->create(image.radius.size());
   const float w = static_cast<float>(radius_weight);
-  // The grey channel high-passed (less its valid-weighted local mean), so
-  // the slow shading change a turned head sees does not look like motion.
-  cv::Mat1f grey, mean, weight;
-  image.valid.convertTo(weight, CV_32F, 1.0 / 255);
-  cv::multiply(image.grey, weight, grey);
-  const double sigma = 4;  // cells: 2 mm, below the skin texture's 3 mm period... its mean over it
-  cv::GaussianBlur(grey, mean, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
-  cv::GaussianBlur(weight, weight, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
   for (int r = 0; r < image.radius.rows; ++r) {
     const float* rad = image.radius[r];
-    const float* g = image.grey[r];
-    const float* m = mean[r];
-    const float* wt = weight[r];
+    const float* grey = image.grey[r];
     const uint8_t* ok = image.valid[r];
     cv::Vec2f* o = (*out)[r];
-    for (int c = 0; c < image.radius.cols; ++c)
-      o[c] = ok[c] ? cv::Vec2f(w * rad[c], std::getenv("REG_HP") ? 128 + g[c] - m[c] / std::max(wt[c], 1e-3f) : g[c]) : cv::Vec2f(0, 0);
+    for (int c = 0; c < image.radius.cols; ++c) o[c] = ok[c] ? cv::Vec2f(w * rad[c], grey[c]) : cv::Vec2f(0, 0);
   }
 }
 

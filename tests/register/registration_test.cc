@@ -131,6 +131,9 @@ Evaluated Score(const Scorable& s, const sim::HeadModel& head, const sim::GroupT
         const cv::Point c = ref_vertex_cells->at(i);
         const cv::Vec2f f = reg.flow.flow(c);
         e.flow_err.push_back(std::hypot(c.x + f[0] - cell.x, c.y + f[1] - cell.y));
+        if (std::getenv("REG_CHIN") && c.y > 330 && c.x % 40 == 0 && c.y % 10 == 0)
+          std::printf("  chin cell %d,%d: true move %.1f,%.1f estimated %.1f,%.1f confident %d valid %d\n", c.x, c.y,
+                      cell.x - c.x, cell.y - c.y, f[0], f[1], int(reg.flow.confident(c)), int(reg.image.valid(c)));
       }
     }
   }
@@ -204,7 +207,7 @@ TEST(Registration, ASpeakingHeadAgainstGroundTruth) {
     const StepTimes& st = reg.times;
     sum = {sum.track_ms + st.track_ms, sum.rigid_ms + st.rigid_ms, sum.preprocess_ms + st.preprocess_ms,
            sum.map_ms + st.map_ms, sum.flow_ms + st.flow_ms, sum.sample_ms + st.sample_ms};
-    if (std::getenv("REG_DEBUG") && g % 16 == 0) {
+    if (std::getenv("REG_DEBUG") && (g % 16 == 0 || g == 49)) {
       cv::Mat1b img(ref->grid.rows, ref->grid.cols, uint8_t{0});
       size_t q = 0;
       for (size_t j = 0; j < scorable.index.size(); ++j) {
