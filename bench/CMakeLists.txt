@@ -18,3 +18,7 @@ add_executable(articula_bench_daemon bench_daemon.cc)
 target_link_libraries(articula_bench_daemon PRIVATE articula_stream_client articula_proto PkgConfig::ZMQ)
 target_include_directories(articula_bench_daemon PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(articula_bench_daemon articulad articula)
+
+add_executable(articula_bench_register bench_register.cc)
+target_link_libraries(articula_bench_register PRIVATE articula_register benchmark::benchmark)
+target_include_directories(articula_bench_register PRIVATE ${PROJECT_SOURCE_DIR})

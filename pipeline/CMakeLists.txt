@@ -38,8 +38,9 @@ add_library(articula_preprocess STATIC preprocess/hole_fill.cc)
 target_link_libraries(articula_preprocess PUBLIC articula_core)
 
 # Registration of depth fields to a reference face (issue 5).
-add_library(articula_register STATIC register/rigid_align.cc register/markers.cc)
-target_link_libraries(articula_register PUBLIC articula_core OpenCV::imgproc)
+add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/optical_flow.cc)
+target_link_libraries(articula_register PUBLIC articula_core OpenCV::imgproc TBB::tbb)
+target_compile_options(articula_register PRIVATE ${ARTICULA_HOT_FLAGS})
 # GCC 12 warns (-Warray-bounds) inside Eigen's AVX-vectorised umeyama, at an
 # unaligned load it cannot prove in bounds (reported in avxintrin.h, where a
 # pragma cannot reach); the code is Eigen's and correct.

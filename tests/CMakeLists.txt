@@ -25,7 +25,7 @@ articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.c
   sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(preprocess_test SOURCES preprocess/hole_fill_test.cc LIBS articula_preprocess)
-articula_test(register_test SOURCES register/rigid_align_test.cc register/markers_test.cc
+articula_test(register_test SOURCES register/rigid_align_test.cc register/markers_test.cc register/optical_flow_test.cc
   LIBS articula_register articula_sim articula_codec articula_triangulate)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc io/depth_encoding_test.cc
   LIBS articula_io articula_sim articula_triangulate)
