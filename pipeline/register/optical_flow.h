@@ -52,8 +52,9 @@
 // Cost. The finest level costs three times all the coarser ones together,
 // so it gets fewer iterations and relaxation passes (finest_*): it starts
 // within a fraction of a cell of its answer, and the large low-contrast
-// areas were already filled above. On 2 cores a 320x400 pair takes a few ms
-// (bench/bench_register.cc, BM_Flow).
+// areas were already filled above. A 320x400 pair takes about 8 ms of CPU
+// time on one thread, and 1.6x less on two (bench/bench_register.cc,
+// BM_Flow; docs/PERFORMANCE.md).
 //
 // No library flow fits: OpenCV's calcOpticalFlowPyrLK is sparse, and its
 // dense flows (Farneback, DIS; the video module, not linked here) take one
