@@ -41,6 +41,7 @@ target_link_libraries(articula_preprocess PUBLIC articula_core OpenCV::imgproc)
 add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/marker_roles.cc
   register/cylinder_map.cc register/marker_match.cc register/optical_flow.cc register/registration.cc)
 target_link_libraries(articula_register PUBLIC articula_core articula_preprocess OpenCV::imgproc TBB::tbb)
+target_compile_options(articula_register PRIVATE ${ARTICULA_HOT_FLAGS})
 add_library(articula_register_io STATIC register/registration_proto.cc)
 target_link_libraries(articula_register_io PUBLIC articula_register articula_proto)
 # GCC 12 warns (-Warray-bounds) inside Eigen's AVX-vectorised umeyama, at an
