@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
@@ -13,7 +12,7 @@ namespace articula::reg {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr int kMarkerFitRadius = 4;  // markers' 3D points: a plane over 9x9 pixels (markers.h)
+constexpr int kMarkerFitRadius = 5;  // markers' 3D points: a plane over 11x11 pixels (markers.h)
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 DepthField Clone(const DepthField& d) {
@@ -90,15 +89,18 @@ void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame,
     if (x < 0 || y < 0 || x >= small.width || y >= small.height) continue;
     acc(y, x) += cv::Vec3f(static_cast<float>(b.x - a.x), static_cast<float>(b.y - a.y), 1.0f);
   }
+  // Two scales: near markers their own moves; further away (the chin
+  // below the lowest lip markers, the cheeks) the broad average of the
+  // markers around, which the rigid upper face's markers hold at 0.
   const double sigma = sigma_mm / ref.grid.height_step_mm / kScale;
-  cv::GaussianBlur(acc, acc, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
-  // Far from markers the weight fades: there the guess fades to 0, the
-  // rigidly aligned head standing still.
-  const float floor = static_cast<float>(0.05 / (2 * M_PI * sigma * sigma));
+  cv::Mat3f near, far;
+  cv::GaussianBlur(acc, near, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+  cv::GaussianBlur(acc, far, cv::Size(), 3 * sigma, 3 * sigma, cv::BORDER_CONSTANT);
+  const float floor = static_cast<float>(1e-3 / (2 * M_PI * 9 * sigma * sigma));
   cv::Mat2f flow(small);
   for (int y = 0; y < small.height; ++y)
     for (int x = 0; x < small.width; ++x) {
-      const cv::Vec3f v = acc(y, x);
+      const cv::Vec3f v = near(y, x) + 0.1f * far(y, x);
       const float w = v[2] + floor;
       flow(y, x) = cv::Vec2f(v[0] / w, v[1] / w);
     }
@@ -139,15 +141,30 @@ bool RegistrationOptions::IsValid(std::string* error) const {
   return true;
 }
 
-void FlowImage(const CylinderImage& image, double radius_weight, cv::Mat2f* out) {
+void FlowImage(const CylinderImage& image, double radius_weight, double shading_sigma, cv::Mat2f* out) {
   out->create(image.radius.size());
   const float w = static_cast<float>(radius_weight);
+  // The grey channel divided by its valid-weighted local mean (times 128):
+  // the projector's shading of the face changes as the head moves, by a
+  // factor that varies slowly over it; the texture's contrast stays.
+  const double sigma = shading_sigma;
+  cv::Mat1f mean, weight;
+  if (sigma > 0) {
+    image.valid.convertTo(weight, CV_32F, 1.0 / 255);
+    cv::multiply(image.grey, weight, mean);
+    cv::GaussianBlur(mean, mean, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+    cv::GaussianBlur(weight, weight, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+  }
   for (int r = 0; r < image.radius.rows; ++r) {
     const float* rad = image.radius[r];
     const float* grey = image.grey[r];
     const uint8_t* ok = image.valid[r];
     cv::Vec2f* o = (*out)[r];
-    for (int c = 0; c < image.radius.cols; ++c) o[c] = ok[c] ? cv::Vec2f(w * rad[c], grey[c]) : cv::Vec2f(0, 0);
+    for (int c = 0; c < image.radius.cols; ++c) {
+      float g = grey[c];
+      if (sigma > 0) g = 128 * g * weight(r, c) / std::max(mean(r, c), 1.0f);
+      o[c] = ok[c] ? cv::Vec2f(w * rad[c], g) : cv::Vec2f(0, 0);
+    }
   }
 }
 
@@ -215,7 +232,7 @@ Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d
   if (!grid) return Status::Error("reference frame: " + grid.message());
   ref.grid = *grid;
   MapToCylinder(ref.depth, RigidPose(), ref.grid, options.map, &ref.image);
-  FlowImage(ref.image, options.radius_weight, &ref.flow_image);
+  FlowImage(ref.image, options.radius_weight, options.shading_sigma_cells, &ref.flow_image);
   ref.crop = ref.image.valid.clone();
   ref.BuildMesh(options.vertex_step);
   return ref;
@@ -320,13 +337,13 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
 
   // 4. Onto the reference grid, in the reference head frame.
   MapToCylinder(out->depth, Inverse(out->pose), ref.grid, options_.map, &out->image);
-  FlowImage(out->image, options_.radius_weight, &out->flow_image);
+  FlowImage(out->image, options_.radius_weight, options_.shading_sigma_cells, &out->flow_image);
   const auto t4 = Clock::now();
 
   // 5. Flow from the reference to the frame, started from the markers'.
   MarkerFlow(ref, Inverse(out->pose), depth, markers_, options_.marker_flow_sigma_mm, &initial_flow_);
   if (Status s = ComputeFlow(ref.flow_image, ref.image.valid, out->flow_image, out->image.valid,
-                             std::getenv("REG_COLD") ? nullptr : &initial_flow_, options_.flow, &out->flow);
+                             &initial_flow_, options_.flow, &out->flow);
       !s)
     return Status::Error("registration: flow: " + s.message());
   const auto t5 = Clock::now();

@@ -59,10 +59,19 @@ struct RegistrationOptions {
   // every side (pixels; ~4 mm: the lips reach past the markers on them).
   int mouth_margin_px = 10;
   // The flow's first channel is the radius times this (grey levels per
-  // mm), so that shape and texture weigh alike in its cost: the skin's
-  // texture varies by ~20 levels over its 3 mm period, the face's relief
-  // by a few mm over the same distance.
-  double radius_weight = 10;
+  // mm). The grey texture carries the skin's fine detail, the radius the
+  // shape where there is none (the lips); weighed more, the radius's
+  // measurement noise and the slopes' resampling pull the flow. Measured on
+  // the virtual rig's sentence (95th percentile of the correspondence
+  // error): 1.33 mm at 2, 1.44 at 3, 1.61 at 5, 3.06 at 20; with the mouth
+  // wide open 4.35, 4.16, 4.08, 4.97.
+  double radius_weight = 3;
+  // The grey channel is divided by its local mean over this Gaussian
+  // (cells; 4 mm): the projector's shading of the face changes slowly over
+  // it as the head moves, the skin's 3 mm texture does not average out.
+  // Measured on the virtual rig: the median error of a second session with
+  // the head placed 12-15 mm elsewhere falls from 0.81 to 0.28 mm.
+  double shading_sigma_cells = 8;
   int vertex_step = 2;  // reference mesh: a vertex every this many cells
   // The flow starts from the markers' moves spread over this distance
   // (mm): about the spacing of the markers around the mouth.
@@ -81,7 +90,7 @@ struct ReferenceFace {
   MarkerRoles roles;
   CylinderGrid grid;
   CylinderImage image;
-  cv::Mat2f flow_image;                  // (radius * radius_weight, grey)
+  cv::Mat2f flow_image;                  // FlowImage of image
   cv::Mat1b crop;                        // the common crop (cells)
   std::vector<cv::Point> vertex_cells;   // the mesh's vertices, row-major in the crop
   Mesh mesh;                             // vertices (reference head frame), grey, faces
@@ -155,8 +164,9 @@ std::vector<TrackedMarker> ReferenceMarkers(const ReferenceFace& reference);
 Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& reference, const DepthField& depth,
                                                     const RegistrationOptions& options);
 
-// The two-channel image the flow compares: (radius * weight, grey), zero
-// where not valid.
-void FlowImage(const CylinderImage& image, double radius_weight, cv::Mat2f* out);
+// The two-channel image the flow compares: (radius * weight, grey over its
+// local mean * 128; shading_sigma 0: the grey as it is), zero where not
+// valid.
+void FlowImage(const CylinderImage& image, double radius_weight, double shading_sigma, cv::Mat2f* out);
 
 }  // namespace articula::reg
