@@ -20,5 +20,6 @@ target_include_directories(articula_bench_daemon PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(articula_bench_daemon articulad articula)
 
 add_executable(articula_bench_register bench_register.cc)
-target_link_libraries(articula_bench_register PRIVATE articula_register benchmark::benchmark)
+target_link_libraries(articula_bench_register PRIVATE articula_register articula_sim articula_codec articula_triangulate
+  benchmark::benchmark)
 target_include_directories(articula_bench_register PRIVATE ${PROJECT_SOURCE_DIR})

@@ -4,14 +4,21 @@
 // BM_Flow: optical flow on a 320x400 cylindrical map pair (0.5 mm cells),
 // synthetic: skin-like sinusoidal texture, markers, a smooth radius surface,
 // the jaw moved by up to 12 cells. Second argument 0: cold start; 1: warm
-// start from the previous frame's flow (the normal case).
+// start from the previous frame's flow.
 #include <cmath>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include "pipeline/codec/codec_factory.h"
 #include "pipeline/register/optical_flow.h"
+#include "pipeline/register/registration.h"
+#include "pipeline/sim/performance.h"
+#include "pipeline/sim/rig_simulator.h"
+#include "pipeline/triangulate/triangulator.h"
 
 namespace articula::reg {
 namespace {
@@ -77,6 +84,99 @@ void BM_Flow(benchmark::State& state) {
   state.counters["confident"] = result.confident_cells;
 }
 BENCHMARK(BM_Flow)->ArgsProduct({{1, 2}, {0, 1}})->ArgNames({"threads", "warm"})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// BM_RegisterFrame: the whole registration of one 640x480 3D frame (marker
+// tracking, pose, teeth and tongue removal, hole filling, the cylinder map,
+// flow, sampling) of the virtual rig's speaking head, frames of a 1 s
+// sequence in order against its first. Decoding is not included (it is the
+// daemon's other stage). Counters: the mean of each step, ms.
+struct Sequence {
+  std::vector<DepthField> frames;
+  cv::Matx33d camera_matrix;
+};
+
+const Sequence& SpeakingHead() {
+  static const Sequence seq = [] {
+    Sequence s;
+    std::vector<speech::Phone> phones;
+    const std::pair<const char*, double> ends[] = {{"pau", 0.1}, {"b", 0.2}, {"aa", 0.45}, {"m", 0.55},
+                                                   {"ae", 0.8},  {"s", 0.9}, {"pau", 1.2}};
+    double t = 0;
+    for (const auto& [name, end] : ends) {
+      phones.push_back({name, t, end});
+      t = end;
+    }
+    static const sim::Performance performance(speech::Coarticulation(phones, speech::CoarticulationOptions()),
+                                              sim::HeadMotionOptions(), 11);
+    auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &performance);
+    if (!rig) return s;
+    auto codec = codec::CreateCodec((*rig)->codec());
+    auto tri = Triangulator::Create((*rig)->calibration());
+    if (!codec || !tri) return s;
+    s.camera_matrix = (*rig)->calibration().camera_matrix;
+    const int n = (*rig)->pattern_count();
+    for (int g = 0; g <= 40; ++g) {
+      std::vector<cv::Mat> images;
+      for (int j = 0; j < n; ++j) {
+        CameraFrame f;
+        (*rig)->RenderFrame(static_cast<uint64_t>(g * n + j), &f);
+        images.push_back(f.image.clone());
+      }
+      codec::DecodedGroup decoded;
+      DepthField d;
+      if (!(*codec)->Decode(images, &decoded) || !tri->Triangulate(&decoded, &d)) return Sequence();
+      s.frames.push_back({d.points_mm.clone(), d.texture.clone(), d.valid.clone(), cv::Mat1f(), cv::Mat1f()});
+    }
+    return s;
+  }();
+  return seq;
+}
+
+void BM_RegisterFrame(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const Sequence& seq = SpeakingHead();
+  if (seq.frames.size() < 2) {
+    state.SkipWithError("the virtual rig did not render");
+    return;
+  }
+  const RegistrationOptions options;
+  auto ref = MakeReference(seq.frames[0], seq.camera_matrix, options);
+  if (!ref) {
+    state.SkipWithError(ref.message().c_str());
+    return;
+  }
+  std::unique_ptr<Registrar> registrar;
+  FrameRegistration out;
+  StepTimes sum;
+  size_t next = 1;
+  int64_t frames = 0;
+  for (auto _ : state) {
+    if (!registrar || next == seq.frames.size()) {
+      state.PauseTiming();
+      registrar = std::make_unique<Registrar>(*ref, options, ReferenceMarkers(*ref));
+      next = 1;
+      state.ResumeTiming();
+    }
+    const Status s = registrar->Register(seq.frames[next++], &out);
+    if (!s.ok()) {
+      state.SkipWithError(s.message().c_str());
+      return;
+    }
+    const StepTimes& t = out.times;
+    sum = {sum.track_ms + t.track_ms, sum.rigid_ms + t.rigid_ms, sum.preprocess_ms + t.preprocess_ms,
+           sum.map_ms + t.map_ms, sum.flow_ms + t.flow_ms, sum.sample_ms + t.sample_ms};
+    ++frames;
+  }
+  const double n = static_cast<double>(std::max<int64_t>(1, frames));
+  state.counters["track_ms"] = sum.track_ms / n;
+  state.counters["pose_ms"] = sum.rigid_ms / n;
+  state.counters["preprocess_ms"] = sum.preprocess_ms / n;
+  state.counters["map_ms"] = sum.map_ms / n;
+  state.counters["flow_ms"] = sum.flow_ms / n;
+  state.counters["sample_ms"] = sum.sample_ms / n;
+  state.counters["vertices"] = static_cast<double>(ref->vertex_cells.size());
+}
+BENCHMARK(BM_RegisterFrame)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace articula::reg

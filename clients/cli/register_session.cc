@@ -30,13 +30,13 @@ Status SameRig(const std::string& path, const io::RigDescription& rig, const std
   const Calibration& a = rig.calibration;
   const Calibration& b = ref.calibration;
   std::string what;
-  if (rig.rig_id != ref.rig_id) what = "rig id '" + rig.rig_id + "' vs '" + ref.rig_id + "'";
-  else if (a.camera_size != b.camera_size) what = "camera size";
-  else if (cv::norm(a.camera_matrix - b.camera_matrix) > 1e-9) what = "camera matrix";
-  else if (a.camera_distortion != b.camera_distortion) what = "camera distortion";
+  if (rig.rig_id != ref.rig_id) what = "rig id '" + rig.rig_id + "', the reference's '" + ref.rig_id + "'";
+  else if (a.camera_size != b.camera_size) what = "its camera size differs";
+  else if (cv::norm(a.camera_matrix - b.camera_matrix) > 1e-9) what = "its camera matrix differs";
+  else if (a.camera_distortion != b.camera_distortion) what = "its camera distortion differs";
   if (what.empty()) return Status::Ok();
   return Status::Error(path + ": recorded on another rig than the reference session " + ref_path + " (" + what +
-                       " differ); registration needs the reference's rig");
+                       "); registration needs one rig");
 }
 
 template <typename Proto>

@@ -146,14 +146,20 @@ void FlowImage(const CylinderImage& image, double radius_weight, double shading_
   const float w = static_cast<float>(radius_weight);
   // The grey channel divided by its valid-weighted local mean (times 128):
   // the projector's shading of the face changes as the head moves, by a
-  // factor that varies slowly over it; the texture's contrast stays.
-  const double sigma = shading_sigma;
-  cv::Mat1f mean, weight;
-  if (sigma > 0) {
-    image.valid.convertTo(weight, CV_32F, 1.0 / 255);
-    cv::multiply(image.grey, weight, mean);
-    cv::GaussianBlur(mean, mean, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
-    cv::GaussianBlur(weight, weight, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+  // factor that varies slowly over it; the texture's contrast stays. The
+  // mean is two passes of a box filter (variance (k^2 - 1) / 6, the
+  // Gaussian's for k = sqrt(6 sigma^2 + 1)): its cost does not grow with
+  // sigma as a Gaussian kernel's does.
+  cv::Mat2f sums;  // (grey * valid, valid)
+  if (shading_sigma > 0) {
+    sums.create(image.radius.size());
+    for (int r = 0; r < sums.rows; ++r)
+      for (int c = 0; c < sums.cols; ++c)
+        sums(r, c) = image.valid(r, c) ? cv::Vec2f(image.grey(r, c), 1.0f) : cv::Vec2f(0, 0);
+    int k = static_cast<int>(std::lround(std::sqrt(6 * shading_sigma * shading_sigma + 1)));
+    k += 1 - k % 2;
+    for (int pass = 0; pass < 2; ++pass)
+      cv::boxFilter(sums, sums, -1, cv::Size(k, k), cv::Point(-1, -1), true, cv::BORDER_CONSTANT);
   }
   for (int r = 0; r < image.radius.rows; ++r) {
     const float* rad = image.radius[r];
@@ -161,9 +167,13 @@ void FlowImage(const CylinderImage& image, double radius_weight, double shading_
     const uint8_t* ok = image.valid[r];
     cv::Vec2f* o = (*out)[r];
     for (int c = 0; c < image.radius.cols; ++c) {
+      if (!ok[c]) {
+        o[c] = cv::Vec2f(0, 0);
+        continue;
+      }
       float g = grey[c];
-      if (sigma > 0) g = 128 * g * weight(r, c) / std::max(mean(r, c), 1.0f);
-      o[c] = ok[c] ? cv::Vec2f(w * rad[c], g) : cv::Vec2f(0, 0);
+      if (!sums.empty()) g = 128 * g * sums(r, c)[1] / std::max(sums(r, c)[0], 1e-3f);
+      o[c] = cv::Vec2f(w * rad[c], g);
     }
   }
 }
