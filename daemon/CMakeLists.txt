@@ -12,10 +12,16 @@ target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_i
 add_library(articula_daemon_config STATIC config.cc)
 target_link_libraries(articula_daemon_config PUBLIC articula_core OpenCV::core)
 
-# The daemon assembled (sources, sockets, recorder), used by main and tests.
+# The optional live registration stage (issue 5): its own thread, fed from
+# the output thread.
+add_library(articula_daemon_registration STATIC registration_stage.cc)
+target_link_libraries(articula_daemon_registration PUBLIC articula_daemon_core articula_register)
+
+# The daemon assembled (sources, sockets, recorder, registration), used by
+# main and tests.
 add_library(articula_daemon STATIC daemon.cc)
 target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_driver_sim
-  articula_driver_replay)
+  articula_driver_replay articula_daemon_registration articula_replay_depth articula_register_io)
 
 # Running under systemd: readiness, status and watchdog over sd_notify
 # (PkgConfig::SYSTEMD, found in the top CMakeLists), and the liveness test

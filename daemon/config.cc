@@ -106,6 +106,8 @@ const std::map<std::string, Field>& Fields() {
       {"lossless", Flag(&Config::lossless)},
       {"status_interval_s", Number(&Config::status_interval_s)},
       {"log_interval_s", Number(&Config::log_interval_s)},
+      {"registration_reference", Text(&Config::registration_reference)},
+      {"registration_frame", Number(&Config::registration_frame)},
   };
   return fields;
 }
@@ -136,6 +138,8 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--lossless", "lossless"},
       {"--status-interval", "status_interval_s"},
       {"--log-interval", "log_interval_s"},
+      {"--registration-reference", "registration_reference"},
+      {"--registration-frame", "registration_frame"},
   };
   return flags;
 }
@@ -231,6 +235,13 @@ Status Validate(const Config& c) {
       !s)
     return s;
   if (Status s = Expect(!c.rig_id.empty(), "rig_id", "a name"); !s) return s;
+  if (!c.registration_reference.empty())
+    if (Status s = Expect(std::filesystem::is_regular_file(c.registration_reference),
+                          "registration_reference '" + c.registration_reference + "'",
+                          "an existing session file (.mcap), or empty for no registration");
+        !s)
+      return s;
+  if (Status s = Expect(c.registration_frame >= 0, "registration_frame", "a 3D frame index >= 0"); !s) return s;
   return Status::Ok();
 }
 
@@ -268,6 +279,8 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("lossless", a.lossless != b.lossless);
   cmp("status_interval_s", a.status_interval_s != b.status_interval_s);
   cmp("log_interval_s", a.log_interval_s != b.log_interval_s);
+  cmp("registration_reference", a.registration_reference != b.registration_reference);
+  cmp("registration_frame", a.registration_frame != b.registration_frame);
   return changed;
 }
 

@@ -50,6 +50,13 @@ struct Config {
   bool lossless = false;         // every group processed, the source waiting (replay only)
   double status_interval_s = 1;  // the status topic and systemd's STATUS this often
   double log_interval_s = 10;    // a status line to the log this often
+  // Live registration (daemon/registration_stage.h): a session (.mcap)
+  // whose 3D frame registration_frame is the reference face, registered
+  // against in every 3D frame and published on the "registration" topic.
+  // Empty: the stage is off. The session must come from the same rig (its
+  // camera) as the source.
+  std::string registration_reference;
+  int registration_frame = 0;
 };
 
 // The file's fields over the defaults. Errors name the file and the field.

@@ -4,10 +4,13 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
+#include "drivers/replay/session_depth.h"
 #include "drivers/replay/session_source.h"
 #include "drivers/sim/sim_frame_source.h"
 #include "pipeline/io/proto_schema.h"
+#include "pipeline/register/registration_proto.h"
 #include "pipeline/sim/performance.h"
 #include "pipeline/sim/rig_simulator.h"
 
@@ -21,6 +24,34 @@ Clock::duration Seconds(double s) { return std::chrono::duration_cast<Clock::dur
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+// The registration reference the config names: its session's 3D frame,
+// reconstructed with that session's rig description and made a reference
+// face. Errors name the config field at fault.
+Expected<reg::ReferenceFace> LoadReference(const Config& config, const io::RigDescription& source_rig,
+                                           const reg::RegistrationOptions& options) {
+  const std::string& path = config.registration_reference;
+  auto rig = drivers::ReadRig(path);
+  if (!rig) return Status::Error("registration_reference: " + rig.message());
+  // Markers and depth grid must be the source's: the registrar follows the
+  // reference's markers in the live frames' pixels.
+  const Calibration& a = rig->calibration;
+  const Calibration& b = source_rig.calibration;
+  std::string differs;
+  if (a.camera_size != b.camera_size) differs = "camera size";
+  else if (cv::norm(a.camera_matrix - b.camera_matrix) > 1e-9) differs = "camera matrix";
+  if (!differs.empty())
+    return Status::Error("registration_reference: " + path + " was recorded on another rig than the source (" +
+                         differs + " differ); the reference must come from the source's camera");
+  auto depth = drivers::ReadDepthFrame(path, *rig, Triangulator::Options(),
+                                       static_cast<uint64_t>(config.registration_frame));
+  if (!depth) return Status::Error("registration_frame: " + depth.message());
+  auto reference = reg::MakeReference(*depth, a.camera_matrix, options);
+  if (!reference)
+    return Status::Error("registration_reference: " + path + " 3D frame " + std::to_string(config.registration_frame) +
+                         ": not usable as a reference: " + reference.message());
+  return reference;
 }
 
 }  // namespace
@@ -113,8 +144,25 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
       return Status::Error("record_path: cannot write " + config.record_path + ": " + dir.string() +
                            " is not a writable directory");
   }
-  // --check-config stops here: the config is valid and the source opens;
-  // the sockets are not bound (a running daemon may hold them).
+  RegistrationStageOptions registration_options;
+  std::string reference_bytes;
+  std::optional<reg::ReferenceFace> reference;
+  if (!config.registration_reference.empty()) {
+    if (!registration_options.IsValid(&error)) return Status::Error("registration: " + error);
+    auto ref = LoadReference(config, d->rig_, registration_options.registration);
+    if (!ref) return ref.status();
+    reference_bytes = reg::ReferenceToProto(*ref, registration_options.registration, config.registration_reference,
+                                            static_cast<uint64_t>(config.registration_frame))
+                          .SerializeAsString();
+    d->Log("registration: reference " + config.registration_reference + " 3D frame " +
+           std::to_string(config.registration_frame) + ": " + std::to_string(ref->markers.size()) + " markers (" +
+           std::to_string(ref->roles.rigid_count) + " rigid, " + std::to_string(ref->roles.mouth_count) +
+           " around the mouth), " + std::to_string(ref->vertex_cells.size()) + " vertices");
+    reference.emplace(std::move(*ref));
+  }
+  // --check-config stops here: the config is valid, the source opens and
+  // the reference is usable; the sockets are not bound (a running daemon
+  // may hold them).
   if (check_only) return d;
 
   PublisherOptions publish;
@@ -130,12 +178,30 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   if (!control) return control.status();
   d->control_ = std::move(*control);
 
-
   Daemon* self = d.get();
+  if (reference) {
+    auto stage = RegistrationStage::Create(
+        std::move(*reference), registration_options, d->rig_.calibration.camera_size,
+        [self](const RegisteredItem& r) {
+          const RegistrationStage& stage = *self->registration_;
+          proto::RegisteredFrame m = reg::FrameToProto(stage.reference(), *r.registration, 0, r.frame_index,
+                                                       r.time_ns, /*compact=*/true);
+          m.set_last_frame_arrival_ns(r.last_frame_arrival_ns);
+          if (Status s = self->publisher_->PublishRegistration(&m); !s && self->publish_errors_.fetch_add(1) == 0)
+            self->Log(s.message());
+        });
+    if (!stage) return Status::Error("registration: " + stage.message());
+    d->registration_ = std::move(*stage);
+    d->publisher_->SetRegistrationReference(std::move(reference_bytes));
+  }
+
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
       [self](const DepthItem& item, const OutputTiming&) {
         const uint64_t index = item.first_sequence / static_cast<uint64_t>(self->pattern_count_);
+        // First, so that registration starts while depth and mesh are
+        // encoded and sent; it only copies the field (or counts a drop).
+        if (self->registration_) self->registration_->Offer(item, index);
         Status s = self->publisher_->PublishDepth(item, index);
         if (s && self->publisher_->mesh_enabled() && self->publisher_->streaming())
           s = self->publisher_->PublishMesh(self->mesh_->Build(item.depth), item, index, self->mesh_->step());
@@ -180,9 +246,13 @@ void Daemon::Start() {
 void Daemon::StartFlow() {
   waiting_ = false;
   flow_started_ = true;
+  if (registration_) registration_->Start();
   flow_->Start();
   waiter_ = std::thread([this] {
     end_ = flow_->Wait();
+    // The last frames offered are registered and published before the
+    // daemon counts as finished.
+    if (registration_) registration_->Finish();
     finished_ = true;
   });
 }
@@ -281,7 +351,16 @@ std::string Daemon::StatusLine() {
                 static_cast<unsigned long long>(s.groups_dropped_behind + s.decode_skipped_behind +
                                                 s.decode_dropped_no_output),
                 s.latency_p50_ms, s.latency_p99_ms, recorder_->status().active ? "; recording" : "");
-  return line;
+  std::string out = line;
+  if (registration_) {
+    const RegistrationStatus r = registration_->status();
+    std::snprintf(line, sizeof line,
+                  "; registered %llu, dropped %llu (behind), failed %llu; registration latency p50 %.1f ms p99 %.1f ms",
+                  static_cast<unsigned long long>(r.registered), static_cast<unsigned long long>(r.dropped_behind),
+                  static_cast<unsigned long long>(r.failed), r.latency_p50_ms, r.latency_p99_ms);
+    out += line;
+  }
+  return out;
 }
 
 proto::DaemonStatus Daemon::Report() {
@@ -331,6 +410,22 @@ proto::DaemonStatus Daemon::Report() {
   p.set_recorded_frames(r.frames);
   p.set_recording_dropped(r.dropped);
   p.set_recording_error(r.error.empty() ? startup_recording_error_ : r.error);
+  if (registration_) {
+    const RegistrationStatus g = registration_->status();
+    p.set_registration(true);
+    p.set_registered(g.registered);
+    p.set_registration_dropped_behind(g.dropped_behind);
+    p.set_registration_failed(g.failed);
+    p.set_registration_error(g.last_error);
+    p.set_registration_reacquired(g.reacquired);
+    p.set_registration_in_stage(static_cast<uint32_t>(g.in_stage));
+    p.set_registration_latency_p50_ms(g.latency_p50_ms);
+    p.set_registration_latency_p99_ms(g.latency_p99_ms);
+    p.set_registration_latency_max_ms(g.latency_max_ms);
+    p.set_registration_compute_p50_ms(g.compute_p50_ms);
+    p.set_registration_compute_p99_ms(g.compute_p99_ms);
+    p.set_registration_published(publisher_->registrations_published());
+  }
   return p;
 }
 

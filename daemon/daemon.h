@@ -1,11 +1,13 @@
 // articulad assembled: the frame source the config names (the virtual rig
 // or a replayed session), the dataflow over it, the mesh stage and the PUB
-// socket on its output thread, the recorder at the ingest boundary, the
-// control socket and the status. The process (main.cc) owns signals and
-// systemd; this class owns everything else, so tests can run it in-process.
+// socket on its output thread, the optional registration stage fed from
+// that thread, the recorder at the ingest boundary, the control socket and
+// the status. The process (main.cc) owns signals and systemd; this class
+// owns everything else, so tests can run it in-process.
 //
-// Threads: the dataflow's three, the recorder's, the replay reader's; the
-// caller's thread runs Tick (control requests, status, log lines).
+// Threads: the dataflow's three, the registration stage's, the recorder's,
+// the replay reader's; the caller's thread runs Tick (control requests,
+// subscriptions and the registration reference, status, log lines).
 #pragma once
 
 #include <chrono>
@@ -21,6 +23,7 @@
 #include "daemon/mesh_stage.h"
 #include "daemon/publisher.h"
 #include "daemon/recorder.h"
+#include "daemon/registration_stage.h"
 #include "drivers/frame_source.h"
 #include "pipeline/io/session.h"
 
@@ -53,7 +56,7 @@ class Daemon {
   // Serves control requests for up to timeout_ms, then publishes the status
   // and writes a log line when they are due.
   void Tick(int timeout_ms);
-  // The source ended and everything in flight is out.
+  // The source ended and everything in flight is out (registered too).
   bool finished() const { return finished_.load(); }
   // Stops capture, lets what is in flight out, closes a recording. The
   // source's final status (Ok when stopped, its end otherwise).
@@ -90,6 +93,9 @@ class Daemon {
   std::unique_ptr<Publisher> publisher_;
   std::unique_ptr<ControlServer> control_;
   std::unique_ptr<MeshStage> mesh_;
+  // Before flow_: the output thread offers to it, so it outlives the flow;
+  // after publisher_, which its thread publishes on.
+  std::unique_ptr<RegistrationStage> registration_;
   std::unique_ptr<Dataflow> flow_;
   std::unique_ptr<Recorder> recorder_;
   int pattern_count_ = 5;

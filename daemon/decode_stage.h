@@ -29,6 +29,7 @@ namespace articula::daemon {
 struct DepthItem {
   DepthField depth;
   uint64_t first_sequence = 0;    // of the group's first camera frame
+  int64_t first_sensor_time_ns = 0;  // its exposure, camera clock
   int64_t last_host_time_ns = 0;  // when the group's last frame arrived
 };
 using DepthPool = SlotPool<DepthItem>;

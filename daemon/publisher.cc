@@ -7,6 +7,7 @@
 
 #include <zmq.h>
 
+#include "articula/registration.pb.h"
 #include "articula/stream.pb.h"
 
 namespace articula::daemon {
@@ -16,6 +17,11 @@ namespace {
 constexpr char kDepthTopic[] = "depth";
 constexpr char kMeshTopic[] = "mesh";
 constexpr char kStatusTopic[] = "status";
+constexpr char kRegistrationTopic[] = "registration";
+constexpr char kReferenceTopic[] = "registration_reference";
+
+// A subscription to `prefix` receives `topic` (ZeroMQ matches by prefix).
+bool Receives(const std::string& prefix, const char* topic) { return std::string(topic).rfind(prefix, 0) == 0; }
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
@@ -132,11 +138,37 @@ int Publisher::PollSubscriptions() {
     // not a subscription and is ignored.
     if (n < 1 || buf[0] != 1) continue;
     const std::string topic(buf + 1, static_cast<size_t>(std::min(n, static_cast<int>(sizeof buf)) - 1));
-    const bool data = topic.empty() || std::string(kDepthTopic).rfind(topic, 0) == 0 ||
-                      std::string(kMeshTopic).rfind(topic, 0) == 0;
+    const bool registration = !reference_bytes_.empty();
+    const bool data = Receives(topic, kDepthTopic) || Receives(topic, kMeshTopic) ||
+                      (registration && Receives(topic, kRegistrationTopic));
     if (data) ++subscriptions_;
+    // Sent at once: ZeroMQ has installed the subscriber's filter when its
+    // subscription reaches us, so this reaches it (and any other subscriber
+    // to it again, which is harmless: the reference never changes).
+    if (registration && Receives(topic, kReferenceTopic)) {
+      if (Status s = Send(kReferenceTopic, sizeof kReferenceTopic - 1, true); !s) continue;
+      if (Status s = Send(reference_bytes_.data(), reference_bytes_.size(), false); !s) continue;
+      ++references_sent_;
+    }
   }
   return subscriptions_;
+}
+
+void Publisher::SetRegistrationReference(std::string bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  reference_bytes_ = std::move(bytes);
+}
+
+Status Publisher::PublishRegistration(proto::RegisteredFrame* frame) {
+  if (!streaming_.load()) return Status::Ok();
+  std::lock_guard<std::mutex> lock(mu_);
+  frame->set_publish_sequence(registration_sequence_.load());
+  frame->set_published_ns(NowNs());
+  frame->SerializeToString(&registration_bytes_);
+  if (Status s = Send(kRegistrationTopic, sizeof kRegistrationTopic - 1, true); !s) return s;
+  if (Status s = Send(registration_bytes_.data(), registration_bytes_.size(), false); !s) return s;
+  ++registration_sequence_;
+  return Status::Ok();
 }
 
 Status Publisher::PublishStatus(proto::DaemonStatus* status) {

@@ -1,9 +1,17 @@
-// articulad's PUB socket (ZeroMQ), three topics of multipart messages
-// (proto/articula/stream.proto, docs/FORMATS.md):
+// articulad's PUB socket (ZeroMQ), topics of multipart messages
+// (proto/articula/stream.proto, registration.proto, docs/FORMATS.md):
 //   depth   [topic, DepthFieldHeader, depth payload, texture payload if
 //           enabled], the wire form of pipeline/io/depth_encoding.h;
 //   mesh    [topic, MeshHeader, vertices, grey if enabled, faces];
-//   status  [topic, DaemonStatus].
+//   status  [topic, DaemonStatus];
+// and with the registration stage on:
+//   registration            [topic, RegisteredFrame] (compact: displacements);
+//   registration_reference  [topic, RegistrationReference], sent whenever a
+//           subscription that receives it arrives ("registration_reference",
+//           "registration", "" ...), so a subscriber joining late gets the
+//           reference mesh first. ZeroMQ matches topics by prefix: a
+//           subscriber to "registration" gets both and tells them apart by
+//           the exact topic (the first part).
 // Sends never block: a PUB socket drops a message for a subscriber whose
 // queue (send_hwm messages) is full, so a slow or dead subscriber never
 // slows the pipeline, and it sees the gap in publish_sequence (per topic).
@@ -29,6 +37,7 @@
 
 namespace articula::proto {
 class DaemonStatus;
+class RegisteredFrame;
 }
 
 namespace articula::daemon {
@@ -60,17 +69,28 @@ class Publisher {
   Status PublishMesh(const Mesh& mesh, const DepthItem& item, uint64_t frame_index, int step);
   // Sets the status's publish_sequence and sends it (whether streaming or not).
   Status PublishStatus(proto::DaemonStatus* status);
+  // Sets publish_sequence and published_ns and sends it. Nothing is sent
+  // (Ok) while streaming is off.
+  Status PublishRegistration(proto::RegisteredFrame* frame);
+  // The serialized RegistrationReference that PollSubscriptions sends for
+  // each subscription that receives it; until set, none is sent, and
+  // subscriptions to "registration" do not count as data subscriptions.
+  void SetRegistrationReference(std::string bytes);
 
   void set_streaming(bool on) { streaming_.store(on); }
   void set_texture(bool on) { texture_.store(on); }
   void set_mesh(bool on) { mesh_.store(on); }
   bool mesh_enabled() const { return mesh_.load(); }
   bool streaming() const { return streaming_.load(); }
-  // Reads the subscriptions that arrived (never blocks); returns how many
-  // subscriptions to the depth or mesh topic have arrived so far.
+  // Reads the subscriptions that arrived (never blocks), sending the
+  // registration reference to those that receive it; returns how many
+  // subscriptions to the depth, mesh (or, with a reference set,
+  // registration) topic have arrived so far.
   int PollSubscriptions();
   uint64_t published() const { return depth_sequence_.load(); }
   uint64_t meshes_published() const { return mesh_sequence_.load(); }
+  uint64_t registrations_published() const { return registration_sequence_.load(); }
+  uint64_t references_sent() const { return references_sent_; }  // the polling thread only
 
  private:
   Publisher() = default;
@@ -80,12 +100,13 @@ class Publisher {
   io::DepthEncoding encoding_;
   io::DepthEncoder encoder_;
   std::vector<uint8_t> depth_payload_, texture_payload_;
-  std::string header_bytes_, mesh_header_bytes_, status_bytes_;
+  std::string header_bytes_, mesh_header_bytes_, status_bytes_, registration_bytes_, reference_bytes_;
   std::vector<uint32_t> faces_;  // the mesh's faces as uint32 (Eigen stores int)
   std::mutex mu_;                // the socket
   std::unique_ptr<BoundSocket> bound_;
   void* socket_ = nullptr;  // bound_'s
-  std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0};
+  std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0}, registration_sequence_{0};
+  uint64_t references_sent_ = 0;
   std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true};
   int subscriptions_ = 0;
 };

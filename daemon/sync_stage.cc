@@ -70,7 +70,10 @@ void SyncStage::Place(int slot, int pattern) {
     pool_->Release(slot);
     return;
   }
-  if (partial_.count == 0) partial_.first_sequence = frame.sequence;
+  if (partial_.count == 0) {
+    partial_.first_sequence = frame.sequence;
+    partial_.first_sensor_time_ns = frame.sensor_time_ns;
+  }
   partial_.slots[static_cast<size_t>(partial_.count++)] = slot;
   if (r.step != sync::GroupTracker::Step::kCompleted) return;
   partial_.last_host_time_ns = frame.host_time_ns;

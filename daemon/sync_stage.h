@@ -32,6 +32,7 @@ struct SlotGroup {
   std::array<int, kMaxPatterns> slots{};
   int count = 0;
   uint64_t first_sequence = 0;
+  int64_t first_sensor_time_ns = 0;  // its first frame's exposure, camera clock
   int64_t last_host_time_ns = 0;  // when its last frame arrived (latency is measured from here)
 };
 

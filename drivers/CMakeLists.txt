@@ -9,3 +9,10 @@ target_link_libraries(articula_driver_sim PUBLIC articula_drivers articula_sim a
 
 add_library(articula_driver_replay STATIC replay/session_source.cc)
 target_link_libraries(articula_driver_replay PUBLIC articula_drivers articula_io Threads::Threads)
+
+# A recorded session as 3D frames (decoded and triangulated with its own rig
+# description): the offline tools' input and articulad's registration
+# reference.
+add_library(articula_replay_depth STATIC replay/session_depth.cc)
+target_link_libraries(articula_replay_depth PUBLIC articula_drivers articula_io articula_codec articula_triangulate
+  articula_sync)

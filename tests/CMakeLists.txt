@@ -46,6 +46,10 @@ articula_test(articulad_test SOURCES daemon/articulad_test.cc daemon/articulad_r
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_test articulad articula)
+articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.cc LIBS articula_daemon
+  articula_stream_client PkgConfig::ZMQ)
+target_compile_definitions(daemon_registration_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>")
+add_dependencies(daemon_registration_test articulad articula)
 articula_test(service_test SOURCES daemon/service_notify_test.cc daemon/liveness_test.cc LIBS articula_daemon_service)
 
 # The deploy files (deploy/): shell checks run by ctest, not GoogleTest; exit

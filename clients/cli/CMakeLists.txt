@@ -1,8 +1,8 @@
-add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc reconstruct_session.cc session_depth.cc festival.cc speech_script.cc
+add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc reconstruct_session.cc festival.cc speech_script.cc
   ground_truth_writer.cc simulate_job.cc background_writer.cc
   register_session.cc register_preview.cc)
 target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulate articula_mesh articula_io articula_sync articula_speech articula_sim
-  articula_driver_sim articula_register_io)
+  articula_driver_sim articula_replay_depth articula_register_io)
 
 add_executable(articula main.cc reconstruct_command.cc demo_command.cc inspect_command.cc simulate_command.cc
   subscribe_command.cc ctl_command.cc register_command.cc)

@@ -50,6 +50,16 @@ void PrintStatus(const proto::DaemonStatus& s) {
     std::printf("record  %s: %" PRIu64 " frames, %" PRIu64 " dropped\n", s.recording_path().c_str(),
                 s.recorded_frames(), s.recording_dropped());
   if (!s.recording_error().empty()) std::printf("record  error: %s\n", s.recording_error().c_str());
+  if (s.registration()) {
+    std::printf("register %" PRIu64 " registered (%" PRIu64 " published), %" PRIu64 " dropped behind, %" PRIu64
+                " failed, %u in stage, %" PRIu64 " reacquired; latency p50 %.1f ms, p99 %.1f ms, max %.1f ms;"
+                " compute p50 %.1f ms, p99 %.1f ms\n",
+                s.registered(), s.registration_published(), s.registration_dropped_behind(), s.registration_failed(),
+                s.registration_in_stage(), s.registration_reacquired(), s.registration_latency_p50_ms(),
+                s.registration_latency_p99_ms(), s.registration_latency_max_ms(), s.registration_compute_p50_ms(),
+                s.registration_compute_p99_ms());
+    if (!s.registration_error().empty()) std::printf("register error: %s\n", s.registration_error().c_str());
+  }
 }
 
 }  // namespace

@@ -8,7 +8,7 @@
 
 #include "clients/cli/reconstruct_session.h"
 #include "clients/cli/json_string.h"
-#include "clients/cli/session_depth.h"
+#include "drivers/replay/session_depth.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/output_files.h"
 #include "pipeline/io/session.h"
@@ -24,7 +24,7 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   if (job.every < 1) return Status::Error("--every: expected a positive integer");
   for (const auto& f : job.formats)
     if (f != "pcd" && f != "ply" && f != "png") return Status::Error("--format: unknown format '" + f + "' (expected pcd, ply, png)");
-  auto rig = ReadRig(job.session);
+  auto rig = drivers::ReadRig(job.session);
   if (!rig) return rig.status();
   std::error_code ec;
   fs::create_directories(job.output_dir, ec);
@@ -33,9 +33,9 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
   double valid_sum = 0;
   uint64_t written = 0;
-  auto stats = ForEachDepthField(
+  auto stats = drivers::ForEachDepthField(
       job.session, *rig, job.triangulator, [&](uint64_t index) { return index % static_cast<uint64_t>(job.every) == 0; },
-      [&](const DepthFrame& frame, bool*) -> Status {
+      [&](const drivers::DepthFrame& frame, bool*) -> Status {
         const DepthField& depth = *frame.depth;
         char stem[32];
         std::snprintf(stem, sizeof stem, "%06llu", static_cast<unsigned long long>(frame.index));

@@ -8,7 +8,7 @@
 #include <optional>
 
 #include "clients/cli/register_preview.h"
-#include "clients/cli/session_depth.h"
+#include "drivers/replay/session_depth.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/mcap_writer.h"
 #include "pipeline/io/proto_schema.h"
@@ -49,27 +49,9 @@ Expected<uint16_t> AddChannel(io::mcap::Writer* w, const char* topic) {
 
 // The reference frame of its session, reconstructed.
 Expected<DepthField> ReadFrame(const std::string& path, const io::RigDescription& rig, int64_t frame) {
-  std::optional<DepthField> found;
-  uint64_t last = 0;
-  bool any = false;
-  auto stats = ForEachDepthField(
-      path, rig, Triangulator::Options(), [&](uint64_t index) {
-        last = index;
-        any = true;
-        return index == static_cast<uint64_t>(frame);
-      },
-      [&](const DepthFrame& f, bool* stop) -> Status {
-        found = DepthField{f.depth->points_mm.clone(), f.depth->texture.clone(), f.depth->valid.clone(),
-                           f.depth->proj_column.clone(), f.depth->quality.clone()};
-        *stop = true;
-        return Status::Ok();
-      });
-  if (!stats) return stats.status();
-  if (!found)
-    return Status::Error("--reference: " + path + " has " + (any ? std::to_string(last + 1) : std::string("no")) +
-                         " 3D frames" + (any ? " (0.." + std::to_string(last) + ")" : std::string()) + ", not frame " +
-                         std::to_string(frame));
-  return std::move(*found);
+  auto depth = drivers::ReadDepthFrame(path, rig, Triangulator::Options(), static_cast<uint64_t>(frame));
+  if (!depth) return Status::Error("--reference: " + depth.message());
+  return depth;
 }
 
 }  // namespace
@@ -82,11 +64,11 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
   std::string error;
   if (!job.options.IsValid(&error)) return Status::Error(error);
   const std::string ref_path = job.reference_session.empty() ? job.sessions.front() : job.reference_session;
-  auto ref_rig = ReadRig(ref_path);
+  auto ref_rig = drivers::ReadRig(ref_path);
   if (!ref_rig) return ref_rig.status();
   std::vector<io::RigDescription> rigs;
   for (const auto& s : job.sessions) {
-    auto rig = ReadRig(s);
+    auto rig = drivers::ReadRig(s);
     if (!rig) return rig.status();
     if (Status st = SameRig(s, *rig, ref_path, *ref_rig); !st) return st;
     rigs.push_back(std::move(*rig));
@@ -146,13 +128,13 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
     if (header)
       for (const auto& c : header->channels)
         if (c.topic == "/camera/image") camera_frames = c.messages;
-    const uint64_t expected = camera_frames / static_cast<uint64_t>(std::max(1, PatternCount(rigs[si])));
+    const uint64_t expected = camera_frames / static_cast<uint64_t>(std::max(1, drivers::PatternCount(rigs[si])));
     const uint64_t preview_every =
         std::max<uint64_t>(1, expected / static_cast<uint64_t>(std::max(1, job.preview_pictures)));
     std::unique_ptr<reg::Registrar> registrar;
     const auto t_session = Clock::now();
-    auto stats = ForEachDepthField(
-        path, rigs[si], Triangulator::Options(), nullptr, [&](const DepthFrame& f, bool*) -> Status {
+    auto stats = drivers::ForEachDepthField(
+        path, rigs[si], Triangulator::Options(), nullptr, [&](const drivers::DepthFrame& f, bool*) -> Status {
           ++done.frames;
           const DepthField& depth = *f.depth;
           // Markers: located by matching the reference's constellation in

@@ -1,7 +1,8 @@
 // A recorded session as a stream of depth fields: its camera frames
 // assembled into pattern groups and reconstructed with the session's own
 // rig description (calibration and codec), for the offline tools that work
-// per 3D frame (`articula reconstruct SESSION`, `articula register`).
+// per 3D frame (`articula reconstruct SESSION`, `articula register`) and for
+// articulad's registration reference (one 3D frame of a session).
 #pragma once
 
 #include <atomic>
@@ -14,7 +15,7 @@
 #include "pipeline/sync/group_assembler.h"
 #include "pipeline/triangulate/triangulator.h"
 
-namespace articula::cli {
+namespace articula::drivers {
 
 // The rig's description, read in a pass that skips the chunks, so the
 // decoder exists before the first frame wherever the metadata sits.
@@ -44,4 +45,10 @@ Expected<SessionDepthStats> ForEachDepthField(const std::string& path, const io:
                                               const Triangulator::Options& triangulator,
                                               const std::function<bool(uint64_t)>& want, const DepthCallback& on_frame);
 
-}  // namespace articula::cli
+// One 3D frame of a session, reconstructed (the others are not decoded).
+// Fails, naming the session and its range of 3D frames, when it has no
+// frame `index`.
+Expected<DepthField> ReadDepthFrame(const std::string& path, const io::RigDescription& rig,
+                                    const Triangulator::Options& triangulator, uint64_t index);
+
+}  // namespace articula::drivers

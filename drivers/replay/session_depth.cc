@@ -1,10 +1,11 @@
-#include "clients/cli/session_depth.h"
+#include "drivers/replay/session_depth.h"
 
 #include <chrono>
+#include <optional>
 
 #include "pipeline/codec/codec_factory.h"
 
-namespace articula::cli {
+namespace articula::drivers {
 
 Expected<io::RigDescription> ReadRig(const std::string& path) {
   auto info = io::ReadSessionHeader(path);
@@ -110,4 +111,30 @@ Expected<SessionDepthStats> ForEachDepthField(const std::string& path, const io:
   return stats;
 }
 
-}  // namespace articula::cli
+Expected<DepthField> ReadDepthFrame(const std::string& path, const io::RigDescription& rig,
+                                    const Triangulator::Options& triangulator, uint64_t index) {
+  std::optional<DepthField> found;
+  uint64_t last = 0;
+  bool any = false;
+  auto stats = ForEachDepthField(
+      path, rig, triangulator,
+      [&](uint64_t i) {
+        last = i;
+        any = true;
+        return i == index;
+      },
+      [&](const DepthFrame& f, bool* stop) -> Status {
+        found = DepthField{f.depth->points_mm.clone(), f.depth->texture.clone(), f.depth->valid.clone(),
+                           f.depth->proj_column.clone(), f.depth->quality.clone()};
+        *stop = true;
+        return Status::Ok();
+      });
+  if (!stats) return stats.status();
+  if (!found)
+    return Status::Error(path + " has " + (any ? std::to_string(last + 1) : std::string("no")) + " 3D frames" +
+                         (any ? " (0.." + std::to_string(last) + ")" : std::string()) + ", not frame " +
+                         std::to_string(index));
+  return std::move(*found);
+}
+
+}  // namespace articula::drivers

@@ -1,0 +1,209 @@
+#include "daemon/registration_stage.h"
+
+#include <algorithm>
+#include <chrono>
+
+namespace articula::daemon {
+
+namespace {
+
+// How long the stage's thread sleeps when nothing waits: small next to the
+// 25 ms between 3D frames, and no busy loop on a 2-core machine.
+constexpr auto kIdle = std::chrono::microseconds(500);
+constexpr size_t kWindow = 4096;
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// Into the slot's buffers (allocated at construction): no allocation while
+// the daemon runs.
+void CopyInto(const DepthField& from, DepthField* to) {
+  from.points_mm.copyTo(to->points_mm);
+  from.texture.copyTo(to->texture);
+  from.valid.copyTo(to->valid);
+  from.proj_column.copyTo(to->proj_column);
+  from.quality.copyTo(to->quality);
+}
+
+}  // namespace
+
+bool RegistrationStageOptions::IsValid(std::string* error) const {
+  if (slots < 2 || slots > 16) {
+    *error = "registration stage: slots must be 2..16 (one registering, one waiting at least), got " +
+             std::to_string(slots);
+    return false;
+  }
+  return registration.IsValid(error);
+}
+
+Expected<std::unique_ptr<RegistrationStage>> RegistrationStage::Create(reg::ReferenceFace reference,
+                                                                       const RegistrationStageOptions& options,
+                                                                       cv::Size size, RegistrationSink sink) {
+  std::string error;
+  if (!options.IsValid(&error)) return Status::Error(error);
+  if (size.width <= 0 || size.height <= 0) return Status::Error("registration stage: no camera size");
+  return std::unique_ptr<RegistrationStage>(new RegistrationStage(std::move(reference), options, size, std::move(sink)));
+}
+
+RegistrationStage::RegistrationStage(reg::ReferenceFace reference, const RegistrationStageOptions& options,
+                                     cv::Size size, RegistrationSink sink)
+    : reference_(std::move(reference)),
+      options_(options),
+      sink_(std::move(sink)),
+      jobs_(options.slots,
+            [size](Job& j) {
+              j.item.depth.points_mm.create(size);
+              j.item.depth.texture.create(size);
+              j.item.depth.valid.create(size);
+              j.item.depth.proj_column.create(size);
+              j.item.depth.quality.create(size);
+            }),
+      // Holds every slot, so a push after an acquire never fails.
+      waiting_(static_cast<size_t>(options.slots)) {
+  latencies_ms_.reserve(kWindow);
+  compute_ms_.reserve(kWindow);
+}
+
+RegistrationStage::~RegistrationStage() { Finish(); }
+
+void RegistrationStage::Start() {
+  if (started_) return;
+  started_ = true;
+  thread_ = std::thread([this] { Run(); });
+}
+
+void RegistrationStage::Offer(const DepthItem& item, uint64_t frame_index) {
+  offered_.fetch_add(1, std::memory_order_relaxed);
+  const int slot = jobs_.TryAcquire();
+  if (slot < 0) {
+    dropped_behind_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  Job& job = jobs_.item(slot);
+  CopyInto(item.depth, &job.item.depth);
+  job.item.first_sequence = item.first_sequence;
+  job.item.first_sensor_time_ns = item.first_sensor_time_ns;
+  job.item.last_host_time_ns = item.last_host_time_ns;
+  job.frame_index = frame_index;
+  waiting_.TryPush(slot);
+}
+
+void RegistrationStage::Finish() {
+  if (!started_ || joined_) return;
+  finishing_ = true;
+  thread_.join();
+  joined_ = true;
+}
+
+void RegistrationStage::Run() {
+  for (;;) {
+    if (Step()) continue;
+    if (finishing_.load() && waiting_.size() == 0) break;
+    std::this_thread::sleep_for(kIdle);
+  }
+}
+
+bool RegistrationStage::Step() {
+  int slot = -1, newer = -1;
+  if (!waiting_.TryPop(&slot)) return false;
+  // Newest wins: what waited behind a slow registration is stale.
+  while (waiting_.TryPop(&newer)) {
+    jobs_.Release(slot);
+    dropped_behind_.fetch_add(1, std::memory_order_relaxed);
+    slot = newer;
+  }
+  const Job& job = jobs_.item(slot);
+  const DepthField& depth = job.item.depth;
+  const auto t0 = std::chrono::steady_clock::now();
+  Status s = Status::Ok();
+  if (!registrar_) {
+    s = Acquire(depth);
+  } else if (registrar_->rigid_markers_followed() < options_.registration.min_rigid_followed) {
+    s = Acquire(depth);
+    if (s) reacquired_.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (s) s = registrar_->Register(depth, &result_);
+  if (!s && registrar_) {
+    // Lost: find the markers afresh in this frame and try once more.
+    if (Acquire(depth)) {
+      reacquired_.fetch_add(1, std::memory_order_relaxed);
+      s = registrar_->Register(depth, &result_);
+    }
+  }
+  const double compute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const RegisteredItem out{&result_, job.frame_index, job.item.first_sensor_time_ns, job.item.last_host_time_ns};
+  // The copy is no longer needed (Register copied what it changes): free
+  // the slot before publishing.
+  jobs_.Release(slot);
+  if (!s) {
+    Fail(s);
+    return true;
+  }
+  if (sink_) sink_(out);
+  const double latency_ms = static_cast<double>(NowNs() - out.last_frame_arrival_ns) * 1e-6;
+  registered_.fetch_add(1, std::memory_order_relaxed);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (latencies_ms_.size() < kWindow) {
+    latencies_ms_.push_back(latency_ms);
+    compute_ms_.push_back(compute_ms);
+  } else {
+    latencies_ms_[next_] = latency_ms;
+    compute_ms_[next_] = compute_ms;
+    next_ = (next_ + 1) % kWindow;
+  }
+  return true;
+}
+
+Status RegistrationStage::Acquire(const DepthField& depth) {
+  auto markers = reg::AcquireMarkers(reference_, depth, options_.registration);
+  if (!markers) return Status::Error("markers not found afresh: " + markers.message());
+  if (!registrar_)
+    registrar_ = std::make_unique<reg::Registrar>(reference_, options_.registration, std::move(*markers));
+  else
+    registrar_->Restart(std::move(*markers));
+  return Status::Ok();
+}
+
+void RegistrationStage::Fail(const Status& s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    last_error_ = s.message();
+  }
+  failed_.fetch_add(1, std::memory_order_relaxed);
+}
+
+RegistrationStatus RegistrationStage::status() const {
+  RegistrationStatus r;
+  // The outcomes before the offers: offered only grows, so in_stage >= 0.
+  r.registered = registered_.load();
+  r.dropped_behind = dropped_behind_.load();
+  r.failed = failed_.load();
+  r.reacquired = reacquired_.load();
+  r.offered = offered_.load();
+  const uint64_t done = r.registered + r.dropped_behind + r.failed;
+  r.in_stage = r.offered > done ? r.offered - done : 0;
+  std::vector<double> latency, compute;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    r.last_error = last_error_;
+    latency = latencies_ms_;
+    compute = compute_ms_;
+  }
+  r.latency_p50_ms = Percentile(latency, 0.5);
+  r.latency_p99_ms = Percentile(latency, 0.99);
+  r.latency_max_ms = latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end());
+  r.compute_p50_ms = Percentile(compute, 0.5);
+  r.compute_p99_ms = Percentile(compute, 0.99);
+  return r;
+}
+
+}  // namespace articula::daemon

@@ -1,0 +1,121 @@
+// articulad's optional live registration stage (issue 5): the 3D frames the
+// output thread hands over are registered to one reference face
+// (pipeline/register/registration.h) on the stage's own thread, and each
+// result goes to a sink (the daemon publishes it on the "registration"
+// topic).
+//
+// Rate adaptation, as in decode (a flow limiter of its own, not logic in
+// the output thread): registration costs 20-40 ms per 3D frame, about the
+// 25 ms between them, so it may fall behind. Offer copies the depth field
+// into a free slot of a small preallocated pool and pushes the slot's
+// index on an SPSC ring; it never waits, so depth and mesh publishing never
+// slow down for registration. The stage takes the newest waiting frame and
+// hands the older ones back unregistered, counted (dropped_behind); a frame
+// that finds every slot in use is counted the same way. Every 3D frame
+// offered is registered, dropped or failed, or still in the stage.
+//
+// Markers: found by matching the reference's constellation in the first
+// frame (reg::AcquireMarkers), and again whenever tracking follows fewer
+// rigid markers than options.min_rigid_followed, or a frame's registration
+// fails (then that frame is tried once more). A frame that still fails is
+// counted, with the last reason; the next may register.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "daemon/decode_stage.h"
+#include "daemon/slot_pool.h"
+#include "daemon/spsc_ring.h"
+#include "pipeline/register/registration.h"
+
+namespace articula::daemon {
+
+struct RegistrationStageOptions {
+  reg::RegistrationOptions registration;
+  // Depth copies: one being registered, the others waiting. With 3, a
+  // frame finds no free slot only when one registration takes longer than
+  // two 3D frame periods (50 ms).
+  int slots = 3;
+  bool IsValid(std::string* error) const;
+};
+
+// One registered 3D frame, valid during the sink's call.
+struct RegisteredItem {
+  const reg::FrameRegistration* registration = nullptr;
+  uint64_t frame_index = 0;
+  int64_t time_ns = 0;                // the group's first camera frame, camera clock
+  int64_t last_frame_arrival_ns = 0;  // host monotonic clock
+};
+// Called on the stage's thread for each registered 3D frame, in order. The
+// latency recorded is from the group's last camera frame to its return.
+using RegistrationSink = std::function<void(const RegisteredItem&)>;
+
+struct RegistrationStatus {
+  uint64_t offered = 0, registered = 0, dropped_behind = 0, failed = 0, reacquired = 0;
+  uint64_t in_stage = 0;   // offered - the others: waiting or being registered
+  std::string last_error;  // why the last failed frame failed
+  // Over the last 4096 registered frames.
+  double latency_p50_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;
+  double compute_p50_ms = 0, compute_p99_ms = 0;  // markers, pose, flow: the registration itself
+};
+
+class RegistrationStage {
+ public:
+  // The stage owns the reference. `size`: the depth fields' (camera) size,
+  // so that the copies are allocated here, once.
+  static Expected<std::unique_ptr<RegistrationStage>> Create(reg::ReferenceFace reference,
+                                                             const RegistrationStageOptions& options, cv::Size size,
+                                                             RegistrationSink sink);
+  ~RegistrationStage();  // Finish
+  RegistrationStage(const RegistrationStage&) = delete;
+  RegistrationStage& operator=(const RegistrationStage&) = delete;
+
+  const reg::ReferenceFace& reference() const { return reference_; }
+  const reg::RegistrationOptions& registration_options() const { return options_.registration; }
+
+  void Start();
+  // The output thread only; never waits: the field is copied into a free
+  // slot, or counted dropped when every slot is in use.
+  void Offer(const DepthItem& item, uint64_t frame_index);
+  // After the last Offer: the newest waiting frame is registered (older ones
+  // dropped, counted), then the thread ends. Idempotent.
+  void Finish();
+  RegistrationStatus status() const;
+
+ private:
+  struct Job {
+    DepthItem item;
+    uint64_t frame_index = 0;
+  };
+  RegistrationStage(reg::ReferenceFace reference, const RegistrationStageOptions& options, cv::Size size,
+                    RegistrationSink sink);
+  void Run();
+  bool Step();  // false when nothing was waiting
+  Status Acquire(const DepthField& depth);
+  void Fail(const Status& s);
+
+  reg::ReferenceFace reference_;  // the Registrar keeps a reference to it: the stage never moves
+  RegistrationStageOptions options_;
+  RegistrationSink sink_;
+  SlotPool<Job> jobs_;
+  SpscRing<int> waiting_;
+  std::unique_ptr<reg::Registrar> registrar_;
+  reg::FrameRegistration result_;  // reused: its buffers grow once
+  std::thread thread_;
+  std::atomic<bool> finishing_{false};
+  bool started_ = false, joined_ = false;
+  std::atomic<uint64_t> offered_{0}, registered_{0}, dropped_behind_{0}, failed_{0}, reacquired_{0};
+  mutable std::mutex mu_;  // the stage thread and status readers only, never the output thread
+  std::string last_error_;
+  std::vector<double> latencies_ms_, compute_ms_;  // rings of the last kWindow
+  size_t next_ = 0;
+};
+
+}  // namespace articula::daemon
