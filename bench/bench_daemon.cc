@@ -8,9 +8,14 @@
 //      peak memory (from wait4), what the recording holds;
 //   2. lossless: the same session as fast as the pipeline goes, every group
 //      processed, the subscriber attached: the sustained 3D frames per second.
+// With --registration the real-time run has the live registration stage on
+// (reference: the session's 3D frame 0) and reports it too: 3D frames
+// registered, dropped behind and failed of those out, registration latency
+// p50 / p99 (last camera frame of a group in -> its registration
+// published), the registration's own compute time, what the subscriber got.
 //
 //   articula_bench_daemon [--session S.mcap | --simulate-seconds 10] [--seconds 60] [--lossless-seconds 20]
-//                         [--articulad PATH] [--articula PATH] [--keep DIR]
+//                         [--registration] [--articulad PATH] [--articula PATH] [--keep DIR]
 //
 // Without --session it first makes one with `articula simulate`.
 #include <fcntl.h>
@@ -32,6 +37,7 @@
 #include <zmq.h>
 
 #include "articula/control.pb.h"
+#include "articula/registration.pb.h"
 #include "clients/stream/control_client.h"
 #include "clients/stream/depth_stream.h"
 
@@ -61,6 +67,7 @@ pid_t Spawn(const std::vector<std::string>& args, const fs::path& log) {
 struct Subscriber {
   std::atomic<bool> stop{false};
   std::atomic<uint64_t> depth{0}, mesh{0}, status{0}, gaps{0}, bytes{0};
+  std::atomic<uint64_t> registration{0}, registration_gaps{0}, references{0};
   std::thread thread;
   explicit Subscriber(const std::string& endpoint) {
     thread = std::thread([this, endpoint] {
@@ -70,8 +77,8 @@ struct Subscriber {
       zmq_setsockopt(sub, ZMQ_RCVHWM, &hwm, sizeof hwm);
       zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0);
       zmq_connect(sub, endpoint.c_str());
-      uint64_t last_depth = 0;
-      bool any = false;
+      uint64_t last_depth = 0, last_registration = 0;
+      bool any = false, any_registration = false;
       while (!stop.load()) {
         const auto parts = articula::stream::ReceiveMessage(sub, 100);
         if (parts.empty()) continue;
@@ -88,6 +95,17 @@ struct Subscriber {
           ++mesh;
         } else if (parts[0] == "status") {
           ++status;
+        } else if (parts[0] == "registration") {
+          articula::proto::RegisteredFrame f;
+          if (parts.size() > 1 && f.ParseFromString(parts[1])) {
+            if (any_registration && f.publish_sequence() != last_registration + 1)
+              registration_gaps += f.publish_sequence() - last_registration - 1;
+            any_registration = true;
+            last_registration = f.publish_sequence();
+          }
+          ++registration;
+        } else if (parts[0] == "registration_reference") {
+          ++references;
         }
       }
       const int linger = 0;
@@ -109,7 +127,8 @@ struct Result {
   long long frames_at_stop = -1, recorded_at_stop = -1;
   double wall_s = 0, cpu_s = 0, peak_mb = 0;
   int exit_code = -1;
-  uint64_t sub_depth = 0, sub_mesh = 0, sub_gaps = 0;
+  uint64_t sub_depth = 0, sub_mesh = 0, sub_gaps = 0, sub_registration = 0, sub_registration_gaps = 0,
+           sub_references = 0;
   double sub_mb_per_s = 0;
 };
 
@@ -152,6 +171,9 @@ bool RunDaemon(const std::string& articulad, const std::vector<std::string>& ext
   r->sub_depth = sub.depth;
   r->sub_mesh = sub.mesh;
   r->sub_gaps = sub.gaps;
+  r->sub_registration = sub.registration;
+  r->sub_registration_gaps = sub.registration_gaps;
+  r->sub_references = sub.references;
   r->sub_mb_per_s = static_cast<double>(sub.bytes) / 1e6 / r->wall_s;
   kill(pid, SIGTERM);
   int wstatus = 0;
@@ -180,6 +202,12 @@ std::string Arg(int argc, char** argv, const std::string& name, const std::strin
   return fallback;
 }
 
+bool Has(int argc, char** argv, const std::string& name) {
+  for (int i = 1; i < argc; ++i)
+    if (argv[i] == name) return true;
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -189,6 +217,7 @@ int main(int argc, char** argv) {
   const double seconds = std::stod(Arg(argc, argv, "--seconds", "60"));
   const double lossless_seconds = std::stod(Arg(argc, argv, "--lossless-seconds", "20"));
   const std::string keep = Arg(argc, argv, "--keep", "");
+  const bool registration = Has(argc, argv, "--registration");
   const fs::path dir = keep.empty() ? fs::temp_directory_path() / ("articula_bench_daemon_" + std::to_string(getpid()))
                                     : fs::path(keep);
   fs::create_directories(dir);
@@ -209,12 +238,15 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::fprintf(stderr, "bench: real time, %.0f s, subscriber attached, recording on\n", seconds);
+  std::fprintf(stderr, "bench: real time, %.0f s, subscriber attached, recording on%s\n", seconds,
+               registration ? ", registration on" : "");
   Result rt;
   const std::string recording = (dir / "recording.mcap").string();
-  if (!RunDaemon(articulad, {"--source", "replay", "--replay", session, "--loop", "1", "--record", recording}, seconds,
-                 dir, "realtime", &rt))
-    return 1;
+  std::vector<std::string> realtime = {"--source", "replay", "--replay", session, "--loop", "1", "--record", recording};
+  if (registration)
+    for (const char* a : {"--registration-reference", session.c_str(), "--registration-frame", "0"})
+      realtime.push_back(a);
+  if (!RunDaemon(articulad, realtime, seconds, dir, "realtime", &rt)) return 1;
   std::error_code ec;
   const double recording_mb = static_cast<double>(fs::file_size(recording, ec)) / 1e6;
   std::fprintf(stderr, "bench: lossless, %.0f s, subscriber attached\n", lossless_seconds);
@@ -243,9 +275,31 @@ int main(int argc, char** argv) {
               "\"recording_mb\": %.1f,\n",
               rt.frames_at_stop, rt.recorded_at_stop, static_cast<unsigned long long>(s.recording_dropped()),
               recording_mb);
-  std::printf("    \"subscriber\": {\"depth\": %llu, \"mesh\": %llu, \"depth_gaps\": %llu, \"mb_per_s\": %.1f}\n",
+  std::printf("    \"subscriber\": {\"depth\": %llu, \"mesh\": %llu, \"depth_gaps\": %llu, \"mb_per_s\": %.1f}%s\n",
               static_cast<unsigned long long>(rt.sub_depth), static_cast<unsigned long long>(rt.sub_mesh),
-              static_cast<unsigned long long>(rt.sub_gaps), rt.sub_mb_per_s);
+              static_cast<unsigned long long>(rt.sub_gaps), rt.sub_mb_per_s, registration ? "," : "");
+  if (registration) {
+    std::printf("    \"registration\": {\"frames_3d_out\": %llu, \"registered\": %llu, \"dropped_behind\": %llu, "
+                "\"failed\": %llu, \"in_stage\": %u, \"reacquired\": %llu,\n",
+                static_cast<unsigned long long>(s.frames_out()), static_cast<unsigned long long>(s.registered()),
+                static_cast<unsigned long long>(s.registration_dropped_behind()),
+                static_cast<unsigned long long>(s.registration_failed()), s.registration_in_stage(),
+                static_cast<unsigned long long>(s.registration_reacquired()));
+    std::printf("      \"registered_per_s\": %.1f, \"latency_p50_ms\": %.1f, \"latency_p99_ms\": %.1f, "
+                "\"latency_max_ms\": %.1f, \"compute_p50_ms\": %.1f, \"compute_p99_ms\": %.1f,\n",
+                static_cast<double>(s.registered()) / s.uptime_s(), s.registration_latency_p50_ms(),
+                s.registration_latency_p99_ms(), s.registration_latency_max_ms(), s.registration_compute_p50_ms(),
+                s.registration_compute_p99_ms());
+    std::string error = s.registration_error();
+    for (char& c : error)
+      if (c == '"' || c == '\\' || static_cast<unsigned char>(c) < 0x20) c = '\'';  // still a JSON string
+    std::printf("      \"published\": %llu, \"last_error\": \"%s\",\n",
+                static_cast<unsigned long long>(s.registration_published()), error.c_str());
+    std::printf("      \"subscriber\": {\"registration\": %llu, \"registration_gaps\": %llu, \"references\": %llu}}\n",
+                static_cast<unsigned long long>(rt.sub_registration),
+                static_cast<unsigned long long>(rt.sub_registration_gaps),
+                static_cast<unsigned long long>(rt.sub_references));
+  }
   std::printf("  },\n  \"lossless\": {\n");
   const auto& l = ll.status;
   std::printf("    \"seconds\": %.1f, \"frames_3d_out\": %llu, \"frames_3d_per_s\": %.1f, \"camera_frames_per_s\": %.1f,\n",

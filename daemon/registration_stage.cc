@@ -1,7 +1,13 @@
 #include "daemon/registration_stage.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstdio>
+#include <cstring>
 
 namespace articula::daemon {
 
@@ -37,6 +43,11 @@ void CopyInto(const DepthField& from, DepthField* to) {
 }  // namespace
 
 bool RegistrationStageOptions::IsValid(std::string* error) const {
+  if (nice < 0 || nice > 19) {
+    *error = "registration stage: nice must be 0..19 (lowering priority needs no privilege), got " +
+             std::to_string(nice);
+    return false;
+  }
   if (slots < 2 || slots > 16) {
     *error = "registration stage: slots must be 2..16 (one registering, one waiting at least), got " +
              std::to_string(slots);
@@ -71,6 +82,12 @@ RegistrationStage::RegistrationStage(reg::ReferenceFace reference, const Registr
       waiting_(static_cast<size_t>(options.slots)) {
   latencies_ms_.reserve(kWindow);
   compute_ms_.reserve(kWindow);
+  // Warm-up, as decode's: the reference registered to itself allocates the
+  // result's buffers (and pages in the reference's) before the first live
+  // frame, which would otherwise take several times longer. The registrar
+  // is not kept: the first live frame finds its markers afresh.
+  reg::Registrar warm(reference_, options_.registration, reg::ReferenceMarkers(reference_));
+  (void)warm.Register(reference_.depth, &result_);
 }
 
 RegistrationStage::~RegistrationStage() { Finish(); }
@@ -105,6 +122,11 @@ void RegistrationStage::Finish() {
 }
 
 void RegistrationStage::Run() {
+  // Best effort: if the nice value cannot be set (a seccomp filter, say),
+  // registration still runs, at the pipeline's priority; the log says so.
+  if (options_.nice > 0 && setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), options_.nice) != 0)
+    std::fprintf(stderr, "articulad: registration: running at normal priority (setpriority: %s)\n",
+                 std::strerror(errno));
   for (;;) {
     if (Step()) continue;
     if (finishing_.load() && waiting_.size() == 0) break;

@@ -43,6 +43,11 @@ struct RegistrationStageOptions {
   // frame finds no free slot only when one registration takes longer than
   // two 3D frame periods (50 ms).
   int slots = 3;
+  // The stage's thread runs at this nice value (0..19; Linux nices
+  // threads one by one), so that on a busy machine capture, decode and
+  // depth/mesh publishing take the CPU first and registration the rest:
+  // its drops are counted, a late depth field is not.
+  int nice = 10;
   bool IsValid(std::string* error) const;
 };
 
