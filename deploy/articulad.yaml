@@ -33,7 +33,8 @@ sync_tolerance_ms: 1.25 # how far a frame may be from its trigger or its slot (u
 trigger_wait_frames: 2  # a frame waits for a late or conflicting trigger (costs ~5 ms of latency; 0: no wait)
 
 # --- Streaming ----------------------------------------------------------
-# ZeroMQ PUB socket, topics "depth", "mesh" and "status" (docs/FORMATS.md,
+# ZeroMQ PUB socket, topics "depth", "mesh", "status" (and with registration
+# on "registration", "registration_reference") (docs/FORMATS.md,
 # "Meshes, status and control on the wire"). Slow subscribers are dropped per subscriber
 # after publish_hwm messages and never slow the pipeline.
 publish_endpoint: "tcp://127.0.0.1:5555"
@@ -45,6 +46,19 @@ wait_subscribers: 0     # start the source once this many depth/mesh subscribers
 # ZeroMQ REP socket: status, streaming on/off, recording, schemas
 # (proto/articula/control.proto; `articula ctl`).
 control_endpoint: "tcp://127.0.0.1:5556"
+
+# --- Live registration (issue 5) ---------------------------------------
+# Off while registration_reference is empty. Otherwise 3D frame
+# registration_frame of that session (.mcap, recorded on this rig: same
+# camera) is the reference face; every 3D frame is registered to it on a
+# thread of its own (newest wins when it is behind; drops counted in the
+# status) and published on topic "registration" (pose and compact per-vertex
+# displacements), the reference mesh on "registration_reference" whenever a
+# subscriber to it arrives (docs/FORMATS.md). A missing file, a frame out of
+# range or a frame without enough markers stops the daemon at start naming
+# the field (exit 2). Both take effect at the next restart.
+registration_reference: ""
+registration_frame: 0
 
 # --- Recording and logs -------------------------------------------------
 record_path: ""         # non-empty: record every frame and trigger from the start (an existing file is kept: NAME-2.mcap, ...)
