@@ -86,9 +86,13 @@ class Collect final : public io::mcap::Visitor {
     const std::string& topic = topics_[m.channel_id];
     ++r_->counts[topic];
     const std::string data(m.data);
-    if (topic == "/registration/reference") EXPECT_TRUE(r_->reference.ParseFromString(data));
-    if (topic == "/registration/crop") EXPECT_TRUE(r_->crop.ParseFromString(data));
-    if (topic == "/registration/frame") EXPECT_TRUE(r_->frames.emplace_back().ParseFromString(data));
+    if (topic == "/registration/reference") {
+      EXPECT_TRUE(r_->reference.ParseFromString(data));
+    } else if (topic == "/registration/crop") {
+      EXPECT_TRUE(r_->crop.ParseFromString(data));
+    } else if (topic == "/registration/frame") {
+      EXPECT_TRUE(r_->frames.emplace_back().ParseFromString(data));
+    }
   }
 
  private:

@@ -176,7 +176,9 @@ TEST(DaemonRegistration, PublishesPosesAndDisplacementsForEveryFrameItKeepsUp) {
   double worst_rotation_deg = 0, worst_valid = 1, worst_p99_mm = 0;
   for (size_t k = 0; k < got.frames.size(); ++k) {
     const proto::RegisteredFrame& f = got.frames[k];
-    if (k > 0) EXPECT_GT(f.frame_index(), last_index);
+    if (k > 0) {
+      EXPECT_GT(f.frame_index(), last_index);
+    }
     last_index = f.frame_index();
     EXPECT_GE(f.published_ns(), f.last_frame_arrival_ns());
     EXPECT_LT(f.published_ns() - f.last_frame_arrival_ns(), 2'000'000'000);
