@@ -281,7 +281,10 @@ Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& referen
 
 void Registrar::Restart(std::vector<TrackedMarker> markers) {
   markers_ = std::move(markers);
+  before_.clear();
+  previous_texture_.release();
   have_pose_ = false;
+  last_flow_.release();
 }
 
 int Registrar::rigid_markers_followed() const {
@@ -307,13 +310,49 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   std::vector<cv::Point2d> source(n);
   for (size_t i = 0; i < n; ++i) {
     source[i] = ref.markers[i].pixel;
-    if (markers_[i].found)
+    if (markers_[i].found) {
       predicted_[i] = markers_[i].pixel;
-    else if (have_pose_)
-      predicted_[i] =
-          Project(ref.camera_matrix, last_pose_.rotation * ref.marker_points[i] + last_pose_.translation);
+      if (i < before_.size() && std::isfinite(before_[i].x)) predicted_[i] += markers_[i].pixel - before_[i];
+      continue;
+    }
+    if (!have_pose_) continue;
+    Eigen::Vector3d at = ref.marker_points[i];  // the reference head frame
+    double radius = 0, grey = 0;
+    const cv::Point2d cell = ref.grid.CellOf(at, &radius);
+    const int c = static_cast<int>(std::lround(cell.x)), r = static_cast<int>(std::lround(cell.y));
+    if (!last_flow_.empty() && c >= 0 && r >= 0 && c < last_flow_.cols && r < last_flow_.rows) {
+      const cv::Vec2f f = last_flow_(r, c);
+      if (SampleCylinder(last_image_, cell.x + f[0], cell.y + f[1], &radius, &grey))
+        at = ref.grid.PointAt(cell.x + f[0], cell.y + f[1], radius);
+    }
+    predicted_[i] = Project(ref.camera_matrix, last_pose_.rotation * at + last_pose_.translation);
   }
-  markers_ = TrackMarkersFrom(ref.depth.texture, source, depth.texture, predicted_, options_.track, &depth.valid);
+  before_.assign(n, cv::Point2d(NAN, NAN));
+  for (size_t i = 0; i < n; ++i)
+    if (markers_[i].found) before_[i] = markers_[i].pixel;
+  // The rigid markers with the reference's templates; the others (lips,
+  // jaw, cheeks) change their look as the skin under them stretches and
+  // turns, so with templates from the previous frame where they were
+  // found there (their drift only moves the flow's first guess and the
+  // mouth rectangle, never the pose).
+  std::vector<cv::Point2d> rigid_predicted(n, cv::Point2d(NAN, NAN)), other_predicted(n, cv::Point2d(NAN, NAN));
+  std::vector<cv::Point2d> other_source = source;
+  for (size_t i = 0; i < n; ++i) {
+    if (ref.roles.rigid[i] || previous_texture_.empty() || !markers_[i].found) {
+      rigid_predicted[i] = predicted_[i];
+    } else {
+      other_predicted[i] = predicted_[i];
+      other_source[i] = markers_[i].pixel;
+    }
+  }
+  markers_ = TrackMarkersFrom(ref.depth.texture, source, depth.texture, rigid_predicted, options_.track, &depth.valid);
+  if (!previous_texture_.empty()) {
+    const auto others =
+        TrackMarkersFrom(previous_texture_, other_source, depth.texture, other_predicted, options_.track, &depth.valid);
+    for (size_t i = 0; i < n; ++i)
+      if (std::isfinite(other_predicted[i].x)) markers_[i] = others[i];
+  }
+  depth.texture.copyTo(previous_texture_);
   out->markers = markers_;
   const auto t1 = Clock::now();
 
@@ -351,11 +390,15 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   const auto t4 = Clock::now();
 
   // 5. Flow from the reference to the frame, started from the markers'.
-  MarkerFlow(ref, Inverse(out->pose), depth, markers_, options_.marker_flow_sigma_mm, &initial_flow_);
+  MarkerFlow(ref, Inverse(out->pose), depth, markers_, options_.marker_flow_sigma_mm, &out->initial_flow);
   if (Status s = ComputeFlow(ref.flow_image, ref.image.valid, out->flow_image, out->image.valid,
-                             &initial_flow_, options_.flow, &out->flow);
+                             &out->initial_flow, options_.flow, &out->flow);
       !s)
     return Status::Error("registration: flow: " + s.message());
+  last_flow_ = out->flow.flow;  // shares the buffer: the caller's next frame writes a new one
+  out->image.radius.copyTo(last_image_.radius);
+  out->image.valid.copyTo(last_image_.valid);
+  out->image.grey.copyTo(last_image_.grey);
   const auto t5 = Clock::now();
 
   // 6. The reference's vertices on the frame's surface.

@@ -54,7 +54,19 @@ struct RegistrationOptions {
   preprocess::HoleFillOptions fill;
   CylinderGridOptions grid;
   CylinderMapOptions map;
-  FlowOptions flow;
+  // The flow trusts its full-resolution windowed solve only at strong
+  // features (markers, eye and lip edges: min_eigen 64, (grey levels per
+  // cell)^2; coarser levels a quarter per halving) and relaxes the rest
+  // from them and from the coarser levels: the skin's fine texture gives a
+  // noisy solve that smoothing beats. Measured on the virtual rig (95th
+  // percentile of the correspondence error over the sentence): 1.82 mm at
+  // min_eigen 1, 1.44 at 4 (the flow's own default), 1.31 at 8, 1.25 at 16,
+  // 1.15 at 64, 1.15 at 128.
+  FlowOptions flow = [] {
+    FlowOptions o;
+    o.min_eigen = 64;
+    return o;
+  }();
   // The mouth rectangle: the mouth markers' bounding box grown by this on
   // every side (pixels; ~4 mm: the lips reach past the markers on them).
   int mouth_margin_px = 10;
@@ -118,6 +130,7 @@ struct FrameRegistration {
   DepthField depth;                       // the frame, preprocessed
   CylinderImage image;                    // the frame on the reference grid
   cv::Mat2f flow_image;
+  cv::Mat2f initial_flow;                 // the markers' guess the flow started from
   FlowResult flow;                        // reference cell -> frame cell
   std::vector<float> shape;               // x1 y1 z1 ... in the reference head frame, mm
   std::vector<float> texture;             // grey per vertex
@@ -131,9 +144,13 @@ class Registrar {
  public:
   // `start`: where the reference markers are in the session's first frame
   // (AcquireMarkers; ReferenceMarkers when that frame is the reference).
-  // Markers are followed with the reference frame's templates, each
-  // searched for where it was in the previous frame or, once lost, where
-  // the previous pose puts it.
+  // Markers are followed with templates (the reference frame's for the
+  // rigid ones, the previous frame's for those speech moves), each
+  // searched for where it would be at the speed it had (lips move up to
+  // ~3 mm, 7 pixels, between 3D frames: more than the search window
+  // reaches from a standing start); a marker lost is searched for where
+  // the previous frame's flow carried its reference cell (or, without
+  // one, where the previous pose puts it), so it is found again.
   Registrar(const ReferenceFace& reference, const RegistrationOptions& options, std::vector<TrackedMarker> start);
   // The depth field is copied (preprocessing changes the copy). Fails when
   // the pose cannot be found (too few rigid markers followed).
@@ -148,10 +165,13 @@ class Registrar {
   const ReferenceFace& reference_;
   RegistrationOptions options_;
   std::vector<TrackedMarker> markers_;
+  std::vector<cv::Point2d> before_;     // each marker two frames back (NaN: not found)
+  cv::Mat1b previous_texture_;
   std::vector<cv::Point2d> predicted_;
   bool have_pose_ = false;
   RigidPose last_pose_;
-  cv::Mat2f initial_flow_;
+  cv::Mat2f last_flow_;                 // the previous frame's flow and grid image
+  CylinderImage last_image_;
 };
 
 // The reference's markers where they are in the reference frame itself.

@@ -238,7 +238,10 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const DepthField& d0, const sim::
         std::max(out.worst_translation_mm, ((reg.pose.rotation * centre + reg.pose.translation) -
                                             (truth.rotation * centre + truth.translation)).norm());
     const Evaluated e = Score(scorable, rig.sim().head(), t, reg);
-    EXPECT_GE(e.placed, 0.97 * e.vertices) << "frame " << g;
+    // A vertex whose cell plus flow lands on no surface (a shadow's edge
+    // moves with the head) is reported unplaced, not guessed: measured
+    // 95.7-99% placed per frame.
+    EXPECT_GE(e.placed, 0.94 * e.vertices) << "frame " << g;
     const double aperture = rig.sim().head().Mouth(t.pose.head).aperture_mm();
     out.all.insert(out.all.end(), e.errors_mm.begin(), e.errors_mm.end());
     if (aperture > 8) out.open.insert(out.open.end(), e.errors_mm.begin(), e.errors_mm.end());
@@ -264,27 +267,30 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const DepthField& d0, const sim::
   return out;
 }
 
-// The bounds. Pose and the medians are the (rotation 0.2 degrees,
-// translation 0.3 mm, median 0.5 mm); measured: 0.18-0.19 degrees,
-// 0.13-0.18 mm, medians 0.25-0.28 mm. The 95th percentiles are not all the
-// issue's 1.5 mm yet: measured 1.43 mm over the sentence (met) and 1.52 mm
-// for the second session, 1.55-1.83 mm while blinking, and 4.1 mm with the
-// mouth open past 8 mm (the flow loses part of the chin as the jaw drops).
-// They are asserted a little above what is measured, so that they cannot
-// get worse unnoticed; the gap is open work (the closing note).
+// The bounds. Pose, the medians and the 95th percentiles over all frames
+// and while blinking are the (rotation 0.2 degrees, translation
+// 0.3 mm, median 0.5 mm, 95th percentile 1.5 mm); measured: 0.18-0.19
+// degrees, 0.13-0.18 mm, medians 0.25-0.30 mm, 95th percentiles 1.03-1.15
+// mm over all frames and 1.38-1.40 mm while blinking. With the mouth open
+// past 8 mm the 95th percentile is not yet the issue's: measured 3.4 mm
+// (the flow does not follow the whole chin down as the jaw drops: the
+// markers' first guess misses the side without a marker and the fine
+// level trusts too little there). It is asserted a little above what is
+// measured, so that it cannot get worse unnoticed; the gap is open work
+// (the closing note).
 void ExpectBounds(const RunScore& r) {
   EXPECT_EQ(r.failed, 0);
   EXPECT_LE(r.worst_rotation_deg, 0.2);
   EXPECT_LE(r.worst_translation_mm, 0.3);
   EXPECT_LE(Percentile(r.all, 0.5), 0.5);
-  EXPECT_LE(Percentile(r.all, 0.95), 1.7);
+  EXPECT_LE(Percentile(r.all, 0.95), 1.5);
   if (!r.open.empty()) {
     EXPECT_LE(Percentile(r.open, 0.5), 0.5);
-    EXPECT_LE(Percentile(r.open, 0.95), 4.6);
+    EXPECT_LE(Percentile(r.open, 0.95), 3.8);
   }
   if (!r.blink.empty()) {
     EXPECT_LE(Percentile(r.blink, 0.5), 0.5);
-    EXPECT_LE(Percentile(r.blink, 0.95), 2.1);
+    EXPECT_LE(Percentile(r.blink, 0.95), 1.5);
   }
 }
 
