@@ -74,8 +74,9 @@ Status Preview::Frame(size_t session, uint64_t index, const DepthField& raw, con
     const int x = static_cast<int>(std::lround(k(0, 0) * p.x() / p.z() + k(0, 2)));
     const int y = static_cast<int>(std::lround(k(1, 1) * p.y() / p.z() + k(1, 2)));
     const uint8_t g = ref.mesh.grey[i];
-    for (int dy = 0; dy < 2; ++dy)
-      for (int dx = 0; dx < 2; ++dx)
+    // Vertices are 1 mm apart, pixels ~0.45 mm: a 3x3 splat closes the gaps.
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
         if (x + dx >= 0 && y + dy >= 0 && x + dx < b.cols && y + dy < b.rows) b.at<cv::Vec3b>(y + dy, x + dx) = {g, g, g};
   }
   cv::Mat top;
