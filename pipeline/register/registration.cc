@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
 
 namespace articula::reg {
@@ -78,6 +79,14 @@ void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame,
   constexpr int kScale = 8;
   const cv::Size small((ref.grid.cols + kScale - 1) / kScale, (ref.grid.rows + kScale - 1) / kScale);
   cv::Mat3f acc(small, cv::Vec3f(0, 0, 0));  // weight * dx, weight * dy, weight
+  // The jaw: below the mouth's centre the face moves with it, so there an
+  // affine map of the grid fitted to the markers below the mouth fills in
+  // where no marker is near (the chin's sides); above it, 0.
+  double r_mouth = 0;
+  const double mouth_row = ref.grid.CellOf(ref.roles.mouth_centre, &r_mouth).y + 3 / ref.grid.height_step_mm;
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 3, 2> atb = Eigen::Matrix<double, 3, 2>::Zero();
+  int jaw = 0;
   for (size_t i = 0; i < markers.size(); ++i) {
     Eigen::Vector3d p;
     if (!markers[i].found || !MarkerPoint(depth, markers[i].pixel, &p)) continue;
@@ -85,24 +94,33 @@ void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame,
     const cv::Point2d a = ref.grid.CellOf(ref.marker_points[i], &r0);
     const cv::Point2d b =
         ref.grid.CellOf(reference_from_frame.rotation * p + reference_from_frame.translation, &r1);
+    if (a.y > mouth_row) {
+      const Eigen::Vector3d row(1, a.x, a.y);
+      ata += row * row.transpose();
+      atb += row * Eigen::RowVector2d(b.x - a.x, b.y - a.y);
+      ++jaw;
+    }
     const int x = static_cast<int>(a.x / kScale), y = static_cast<int>(a.y / kScale);
     if (x < 0 || y < 0 || x >= small.width || y >= small.height) continue;
     acc(y, x) += cv::Vec3f(static_cast<float>(b.x - a.x), static_cast<float>(b.y - a.y), 1.0f);
   }
-  // Two scales: near markers their own moves; further away (the chin
-  // below the lowest lip markers, the cheeks) the broad average of the
-  // markers around, which the rigid upper face's markers hold at 0.
+  Eigen::Matrix<double, 3, 2> affine = Eigen::Matrix<double, 3, 2>::Zero();
+  if (jaw >= 4) affine = ata.ldlt().solve(atb);
   const double sigma = sigma_mm / ref.grid.height_step_mm / kScale;
-  cv::Mat3f near, far;
+  cv::Mat3f near;
   cv::GaussianBlur(acc, near, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
-  cv::GaussianBlur(acc, far, cv::Size(), 3 * sigma, 3 * sigma, cv::BORDER_CONSTANT);
-  const float floor = static_cast<float>(1e-3 / (2 * M_PI * 9 * sigma * sigma));
+  // Far from every marker (under 20% of one marker's peak weight) the jaw's
+  // or the head's motion takes over.
+  const float floor = static_cast<float>(0.5 / (2 * M_PI * sigma * sigma));
   cv::Mat2f flow(small);
   for (int y = 0; y < small.height; ++y)
     for (int x = 0; x < small.width; ++x) {
-      const cv::Vec3f v = near(y, x) + 0.1f * far(y, x);
+      const double cx = (x + 0.5) * kScale, cy = (y + 0.5) * kScale;
+      Eigen::RowVector2d base = Eigen::RowVector2d::Zero();
+      if (cy > mouth_row) base = Eigen::RowVector3d(1, cx, cy) * affine;
+      const cv::Vec3f v = near(y, x);
       const float w = v[2] + floor;
-      flow(y, x) = cv::Vec2f(v[0] / w, v[1] / w);
+      flow(y, x) = cv::Vec2f(static_cast<float>((v[0] + floor * base[0]) / w), static_cast<float>((v[1] + floor * base[1]) / w));
     }
   cv::resize(flow, *out, ref.grid.size(), 0, 0, cv::INTER_LINEAR);
 }
