@@ -5,6 +5,9 @@
 // synthetic: skin-like sinusoidal texture, markers, a smooth radius surface,
 // the jaw moved by up to 12 cells. Second argument 0: cold start; 1: warm
 // start from the previous frame's flow.
+#include <sys/resource.h>
+
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -178,6 +181,171 @@ void BM_RegisterFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_RegisterFrame)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
 
+
+// The steps of BM_RegisterFrame on their own (cylinder map, preprocess,
+// marker tracking), on the same sequence's registered frames, and the whole
+// registration's process CPU. Counter cpu_ms: the process's CPU time
+// (getrusage: all threads, TBB's workers included) per iteration, which the
+// CPU column (the main thread only) does not show.
+double ProcessCpuMs() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return 1e3 * (static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+                1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec));
+}
+
+// Each frame of the sequence with its registration (pose, mouth rectangle,
+// the preprocessed field, the markers), once.
+struct RegisteredSequence {
+  std::unique_ptr<ReferenceFace> reference;
+  std::vector<FrameRegistration> frames;  // frames[i] registers SpeakingHead().frames[i + 1]
+};
+
+const RegisteredSequence& SpeakingHeadRegistered() {
+  static const RegisteredSequence rs = [] {
+    RegisteredSequence r;
+    const Sequence& seq = SpeakingHead();
+    if (seq.frames.size() < 2) return r;
+    auto ref = MakeReference(seq.frames[0], seq.camera_matrix, RegistrationOptions());
+    if (!ref) return r;
+    r.reference = std::make_unique<ReferenceFace>(std::move(*ref));
+    Registrar registrar(*r.reference, RegistrationOptions(), ReferenceMarkers(*r.reference));
+    for (size_t i = 1; i < seq.frames.size(); ++i) {
+      FrameRegistration out;
+      if (!registrar.Register(seq.frames[i], &out).ok()) return RegisteredSequence();
+      r.frames.push_back(std::move(out));
+    }
+    return r;
+  }();
+  return rs;
+}
+
+void BM_MapToCylinder(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const RegisteredSequence& rs = SpeakingHeadRegistered();
+  if (rs.frames.empty()) {
+    state.SkipWithError("the virtual rig's sequence did not register");
+    return;
+  }
+  const CylinderMapOptions options;
+  CylinderImage image;
+  size_t next = 0;
+  const double cpu0 = ProcessCpuMs();
+  for (auto _ : state) {
+    const FrameRegistration& f = rs.frames[next++ % rs.frames.size()];
+    MapToCylinder(f.depth, Inverse(f.pose), rs.reference->grid, options, &image);
+    benchmark::DoNotOptimize(image.radius.data);
+  }
+  state.counters["cpu_ms"] = (ProcessCpuMs() - cpu0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
+}
+BENCHMARK(BM_MapToCylinder)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Teeth and tongue removal and hole filling of a raw frame (copied into
+// place outside the timing). Counters: each part, ms.
+void BM_Preprocess(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const RegisteredSequence& rs = SpeakingHeadRegistered();
+  const Sequence& seq = SpeakingHead();
+  if (rs.frames.empty()) {
+    state.SkipWithError("the virtual rig's sequence did not register");
+    return;
+  }
+  const RegistrationOptions options;
+  DepthField d;
+  preprocess::MouthInteriorResult mouth;
+  preprocess::HoleFillResult fill;
+  size_t next = 0;
+  double mouth_ms = 0, fill_ms = 0, cpu = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const size_t i = next++ % rs.frames.size();
+    seq.frames[i + 1].points_mm.copyTo(d.points_mm);
+    seq.frames[i + 1].texture.copyTo(d.texture);
+    seq.frames[i + 1].valid.copyTo(d.valid);
+    const double c0 = ProcessCpuMs();
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    Status s = preprocess::RemoveMouthInterior(rs.frames[i].mouth_rect, options.mouth, &d, &mouth);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (s.ok()) s = preprocess::FillHoles(rs.reference->camera_matrix, options.fill, &d, &fill);
+    const auto t2 = std::chrono::steady_clock::now();
+    state.PauseTiming();
+    cpu += ProcessCpuMs() - c0;
+    state.ResumeTiming();
+    if (!s.ok()) {
+      state.SkipWithError(s.message().c_str());
+      return;
+    }
+    mouth_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    fill_ms += std::chrono::duration<double, std::milli>(t2 - t1).count();
+  }
+  const double n = static_cast<double>(std::max<int64_t>(1, state.iterations()));
+  state.counters["mouth_ms"] = mouth_ms / n;
+  state.counters["fill_ms"] = fill_ms / n;
+  state.counters["cpu_ms"] = cpu / n;
+}
+BENCHMARK(BM_Preprocess)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_TrackMarkers(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const RegisteredSequence& rs = SpeakingHeadRegistered();
+  const Sequence& seq = SpeakingHead();
+  if (rs.frames.empty()) {
+    state.SkipWithError("the virtual rig's sequence did not register");
+    return;
+  }
+  const ReferenceFace& ref = *rs.reference;
+  std::vector<cv::Point2d> source, predicted;
+  for (const auto& m : ref.markers) source.push_back(m.pixel);
+  const MarkerTrackOptions options;
+  size_t next = 0;
+  const double cpu0 = ProcessCpuMs();
+  for (auto _ : state) {
+    const size_t i = next++ % rs.frames.size();
+    const std::vector<TrackedMarker>& previous = i == 0 ? ReferenceMarkers(ref) : rs.frames[i - 1].markers;
+    predicted.assign(source.size(), cv::Point2d(NAN, NAN));
+    for (size_t j = 0; j < source.size(); ++j)
+      if (previous[j].found) predicted[j] = previous[j].pixel;
+    auto tracked = TrackMarkersFrom(ref.depth.texture, source, seq.frames[i + 1].texture, predicted, options,
+                                    &seq.frames[i + 1].valid);
+    benchmark::DoNotOptimize(tracked.data());
+  }
+  state.counters["cpu_ms"] = (ProcessCpuMs() - cpu0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
+}
+BENCHMARK(BM_TrackMarkers)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// BM_RegisterFrame's loop with the process's CPU time per frame.
+void BM_RegisterFrameCpu(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const RegisteredSequence& rs = SpeakingHeadRegistered();
+  const Sequence& seq = SpeakingHead();
+  if (rs.frames.empty()) {
+    state.SkipWithError("the virtual rig's sequence did not register");
+    return;
+  }
+  const RegistrationOptions options;
+  std::unique_ptr<Registrar> registrar;
+  FrameRegistration out;
+  size_t next = 1;
+  double cpu = 0;
+  for (auto _ : state) {
+    if (!registrar || next == seq.frames.size()) {
+      state.PauseTiming();
+      registrar = std::make_unique<Registrar>(*rs.reference, options, ReferenceMarkers(*rs.reference));
+      next = 1;
+      state.ResumeTiming();
+    }
+    const double c0 = ProcessCpuMs();
+    const Status s = registrar->Register(seq.frames[next++], &out);
+    cpu += ProcessCpuMs() - c0;
+    if (!s.ok()) {
+      state.SkipWithError(s.message().c_str());
+      return;
+    }
+  }
+  state.counters["cpu_ms"] = cpu / static_cast<double>(std::max<int64_t>(1, state.iterations()));
+}
+BENCHMARK(BM_RegisterFrameCpu)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
 }  // namespace
 }  // namespace articula::reg
 

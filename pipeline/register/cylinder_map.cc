@@ -108,18 +108,41 @@ Expected<CylinderGrid> MakeCylinderGrid(const DepthField& reference, const Cylin
 
 namespace {
 
+// atan2(y, x) in single precision without branches, so that the projection
+// loop vectorises (glibc's atan2f is a call per pixel, half of the
+// projection's time): the octant reduced to |t| <= tan(pi/8), then Cephes'
+// atanf polynomial. Error under 2e-7 rad (float's own rounding at 1 rad is
+// 6e-8), against cells of ~0.005 rad.
+inline float FastAtan2(float y, float x) {
+  constexpr float kPi = 3.14159265358979f;
+  const float ay = std::abs(y), ax = std::abs(x);
+  const float mn = std::min(ay, ax), mx = std::max(ay, ax);
+  // atan(mn / mx) in [0, pi/4]; above tan(pi/8) as pi/4 + atan((mn - mx) / (mn + mx)).
+  const bool upper = mn > 0.414213562f * mx;
+  const float t = (upper ? mn - mx : mn) / std::max(upper ? mn + mx : mx, std::numeric_limits<float>::min());
+  const float z = t * t;
+  float a = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z - 3.33329491539e-1f) * z * t + t;
+  a = upper ? a + 0.25f * kPi : a;
+  a = ay > ax ? 0.5f * kPi - a : a;
+  a = x < 0 ? kPi - a : a;
+  return std::copysign(a, y);
+}
+
 // One triangle into the band [row0, row1) of `out`: cells at integer
 // coordinates inside it get radius and grey interpolated barycentrically,
 // unless a larger radius is already there.
 inline void Raster(const cv::Vec4f& a, const cv::Vec4f& b, const cv::Vec4f& c, int row0, int row1,
                    CylinderImage* out) {
+  // The band and the cells first: most triangles reach no cell of the band.
+  const int r_lo = std::max(row0, static_cast<int>(std::ceil(std::min({a[1], b[1], c[1]}))));
+  const int r_hi = std::min(row1 - 1, static_cast<int>(std::floor(std::max({a[1], b[1], c[1]}))));
+  if (r_lo > r_hi) return;
+  const int c_lo = std::max(0, static_cast<int>(std::ceil(std::min({a[0], b[0], c[0]}))));
+  const int c_hi = std::min(out->radius.cols - 1, static_cast<int>(std::floor(std::max({a[0], b[0], c[0]}))));
+  if (c_lo > c_hi) return;
   const float area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
   if (std::abs(area) < 1e-9f) return;
   const float inv = 1.0f / area;
-  const int r_lo = std::max(row0, static_cast<int>(std::ceil(std::min({a[1], b[1], c[1]}))));
-  const int r_hi = std::min(row1 - 1, static_cast<int>(std::floor(std::max({a[1], b[1], c[1]}))));
-  const int c_lo = std::max(0, static_cast<int>(std::ceil(std::min({a[0], b[0], c[0]}))));
-  const int c_hi = std::min(out->radius.cols - 1, static_cast<int>(std::floor(std::max({a[0], b[0], c[0]}))));
   constexpr float kEdge = -1e-5f;  // cells on a shared edge belong to both triangles (the values agree)
   for (int r = r_lo; r <= r_hi; ++r) {
     float* rad = out->radius[r];
@@ -146,88 +169,137 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
   out->radius.create(grid.rows, grid.cols);
   out->grey.create(grid.rows, grid.cols);
   out->valid.create(grid.rows, grid.cols);
-  out->radius.setTo(-std::numeric_limits<float>::infinity());
-  out->grey.setTo(0);
-  // Each pixel's place on the grid first; then a band of grid rows visits
-  // only the depth rows that reach it.
+  if (w < 2 || h < 2) {
+    out->radius.setTo(std::numeric_limits<float>::quiet_NaN());
+    out->grey.setTo(0);
+    out->valid.setTo(0);
+    return;
+  }
+  // Three passes: each pixel's place on the grid; each quad's whether it is
+  // surface and the grid rows each run of quads reaches; then bands of grid
+  // rows, each visiting only the runs that reach it.
+  constexpr int kRun = CylinderImage::kQuadRun;
+  const int runs = (w - 1 + kRun - 1) / kRun;
   out->projected.create(h, w);
-  out->row_min.assign(static_cast<size_t>(h), std::numeric_limits<float>::infinity());
-  out->row_max.assign(static_cast<size_t>(h), -std::numeric_limits<float>::infinity());
+  out->on_grid.create(h, w);
+  out->quad.create(h - 1, w - 1);
+  out->run_rows.create(h - 1, runs + 1);
   // Single precision: cells are 0.5 mm and radii ~100 mm, far above float's
   // 1e-5 mm at that scale.
   const Eigen::Matrix3f Rf = reference_from_frame.rotation.cast<float>();
   const Eigen::Vector3f tf = reference_from_frame.translation.cast<float>();
+  const float r00 = Rf(0, 0), r01 = Rf(0, 1), r02 = Rf(0, 2), r10 = Rf(1, 0), r11 = Rf(1, 1), r12 = Rf(1, 2),
+              r20 = Rf(2, 0), r21 = Rf(2, 1), r22 = Rf(2, 2), t0 = tf.x(), t1 = tf.y(), t2 = tf.z();
   const float ax = static_cast<float>(grid.axis_x_mm), az = static_cast<float>(grid.axis_z_mm);
   const float a0 = static_cast<float>(grid.angle0_rad), inv_da = static_cast<float>(1 / grid.angle_step_rad);
   const float h0 = static_cast<float>(grid.height0_mm), inv_dh = static_cast<float>(1 / grid.height_step_mm);
   const float cols = static_cast<float>(grid.cols), rows = static_cast<float>(grid.rows);
-  out->on_grid.create(h, w);
   cv::Mat1b& on_grid = out->on_grid;
   cv::Mat4f& proj = out->projected;
-  std::vector<float>& rmin = out->row_min;
-  std::vector<float>& rmax = out->row_max;
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& range) {
+    constexpr int kChunk = 64;  // the vectorised part's results, on the stack
+    float col_s[kChunk], row_s[kChunk], rad_s[kChunk];
     for (int y = range.begin(); y < range.end(); ++y) {
       const cv::Vec3f* p = depth.points_mm[y];
       const uint8_t* v = depth.valid[y];
       const uint8_t* g = depth.texture[y];
       cv::Vec4f* o = proj[y];
-      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
       uint8_t* use = on_grid[y];
-      for (int x = 0; x < w; ++x) {
-        use[x] = 0;
-        if (!v[x]) continue;
-        const Eigen::Vector3f q = Rf * Eigen::Vector3f(p[x][0], p[x][1], p[x][2]) + tf;
-        const float dx = q.x() - ax, dz = az - q.z();
-        const float col = (std::atan2(dx, dz) - a0) * inv_da, row = (q.y() - h0) * inv_dh;
-        // Off the grid (the wall behind the head, beyond the axis): not rasterised.
-        if (!(col > -2 && col < cols + 1 && row > -2 && row < rows + 1)) continue;
-        use[x] = 255;
-        o[x] = cv::Vec4f(col, row, std::sqrt(dx * dx + dz * dz), g[x]);
-        lo = std::min(lo, row);
-        hi = std::max(hi, row);
-      }
-      rmin[static_cast<size_t>(y)] = lo;
-      rmax[static_cast<size_t>(y)] = hi;
-    }
-  });
-  const float jump = static_cast<float>(options.max_depth_jump_mm);
-  constexpr int kBand = 16;
-  const int bands = (grid.rows + kBand - 1) / kBand;
-  tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
-    for (int band = range.begin(); band < range.end(); ++band) {
-      const int row0 = band * kBand, row1 = std::min(grid.rows, row0 + kBand);
-      for (int y = 0; y + 1 < h; ++y) {
-        const float lo = std::min(rmin[static_cast<size_t>(y)], rmin[static_cast<size_t>(y + 1)]);
-        const float hi = std::max(rmax[static_cast<size_t>(y)], rmax[static_cast<size_t>(y + 1)]);
-        if (hi < static_cast<float>(row0) - 1 || lo > static_cast<float>(row1)) continue;
-        const uint8_t* v0 = on_grid[y];
-        const uint8_t* v1 = on_grid[y + 1];
-        const cv::Vec3f* p0 = depth.points_mm[y];
-        const cv::Vec3f* p1 = depth.points_mm[y + 1];
-        const cv::Vec4f* o0 = proj[y];
-        const cv::Vec4f* o1 = proj[y + 1];
-        for (int x = 0; x + 1 < w; ++x) {
-          if (!(v0[x] && v0[x + 1] && v1[x] && v1[x + 1])) continue;
-          const float z_lo = std::min({p0[x][2], p0[x + 1][2], p1[x][2], p1[x + 1][2]});
-          const float z_hi = std::max({p0[x][2], p0[x + 1][2], p1[x][2], p1[x + 1][2]});
-          if (z_hi - z_lo > jump) continue;
-          // The mesh's split (pipeline/mesh/grid_mesh.h): (tl, bl, tr), (tr, bl, br).
-          Raster(o0[x], o1[x], o0[x + 1], row0, row1, out);
-          Raster(o0[x + 1], o1[x], o1[x + 1], row0, row1, out);
+      for (int x0 = 0; x0 < w; x0 += kChunk) {
+        const int n = std::min(kChunk, w - x0);
+        // Every pixel, valid or not (NaN in, NaN out): no branch, so it vectorises.
+        for (int i = 0; i < n; ++i) {
+          const float px = p[x0 + i][0], py = p[x0 + i][1], pz = p[x0 + i][2];
+          const float qx = r00 * px + r01 * py + r02 * pz + t0;
+          const float qy = r10 * px + r11 * py + r12 * pz + t1;
+          const float qz = r20 * px + r21 * py + r22 * pz + t2;
+          const float dx = qx - ax, dz = az - qz;
+          col_s[i] = (FastAtan2(dx, dz) - a0) * inv_da;
+          row_s[i] = (qy - h0) * inv_dh;
+          rad_s[i] = std::sqrt(dx * dx + dz * dz);
+        }
+        for (int i = 0; i < n; ++i) {
+          const int x = x0 + i;
+          const float col = col_s[i], row = row_s[i];
+          // Off the grid (the wall behind the head, beyond the axis): not rasterised.
+          use[x] = v[x] && col > -2 && col < cols + 1 && row > -2 && row < rows + 1 ? 255 : 0;
+          if (use[x]) o[x] = cv::Vec4f(col, row, rad_s[i], g[x]);
         }
       }
     }
   });
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int r = 0; r < grid.rows; ++r) {
-    float* rad = out->radius[r];
-    uint8_t* ok = out->valid[r];
-    for (int c = 0; c < grid.cols; ++c) {
-      ok[c] = std::isfinite(rad[c]) ? 255 : 0;
-      if (!ok[c]) rad[c] = nan;
+  const float jump = static_cast<float>(options.max_depth_jump_mm);
+  const float inf = std::numeric_limits<float>::infinity();
+  tbb::parallel_for(tbb::blocked_range<int>(0, h - 1, 16), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y < range.end(); ++y) {
+      const uint8_t* v0 = on_grid[y];
+      const uint8_t* v1 = on_grid[y + 1];
+      const cv::Vec3f* p0 = depth.points_mm[y];
+      const cv::Vec3f* p1 = depth.points_mm[y + 1];
+      const cv::Vec4f* o0 = proj[y];
+      const cv::Vec4f* o1 = proj[y + 1];
+      uint8_t* q = out->quad[y];
+      cv::Vec2f* rr = out->run_rows[y];
+      float row_lo = inf, row_hi = -inf;
+      for (int k = 0; k < runs; ++k) {
+        float lo = inf, hi = -inf;
+        for (int x = k * kRun; x < std::min(w - 1, (k + 1) * kRun); ++x) {
+          q[x] = 0;
+          if (!(v0[x] && v0[x + 1] && v1[x] && v1[x + 1])) continue;
+          const float z_lo = std::min({p0[x][2], p0[x + 1][2], p1[x][2], p1[x + 1][2]});
+          const float z_hi = std::max({p0[x][2], p0[x + 1][2], p1[x][2], p1[x + 1][2]});
+          if (z_hi - z_lo > jump) continue;
+          q[x] = 255;
+          lo = std::min({lo, o0[x][1], o0[x + 1][1], o1[x][1], o1[x + 1][1]});
+          hi = std::max({hi, o0[x][1], o0[x + 1][1], o1[x][1], o1[x + 1][1]});
+        }
+        rr[k] = cv::Vec2f(lo, hi);
+        row_lo = std::min(row_lo, lo);
+        row_hi = std::max(row_hi, hi);
+      }
+      rr[runs] = cv::Vec2f(row_lo, row_hi);
     }
-  }
+  });
+  constexpr int kBand = 16;
+  const int bands = (grid.rows + kBand - 1) / kBand;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& range) {
+    for (int band = range.begin(); band < range.end(); ++band) {
+      const int row0 = band * kBand, row1 = std::min(grid.rows, row0 + kBand);
+      for (int r = row0; r < row1; ++r) {
+        std::fill_n(out->radius[r], grid.cols, -inf);
+        std::fill_n(out->grey[r], grid.cols, 0.0f);
+      }
+      // A run reaching grid rows [lo, hi] has cells in the band only if
+      // hi >= row0 and lo <= row1 - 1; a row's margin more for safety.
+      const float band_lo = static_cast<float>(row0) - 1, band_hi = static_cast<float>(row1);
+      const auto misses = [&](const cv::Vec2f& r) { return r[1] < band_lo || r[0] > band_hi; };
+      for (int y = 0; y + 1 < h; ++y) {
+        const cv::Vec2f* rr = out->run_rows[y];
+        if (misses(rr[runs])) continue;
+        const uint8_t* q = out->quad[y];
+        const cv::Vec4f* o0 = proj[y];
+        const cv::Vec4f* o1 = proj[y + 1];
+        for (int k = 0; k < runs; ++k) {
+          if (misses(rr[k])) continue;
+          for (int x = k * kRun; x < std::min(w - 1, (k + 1) * kRun); ++x) {
+            if (!q[x]) continue;
+            // The mesh's split (pipeline/mesh/grid_mesh.h): (tl, bl, tr), (tr, bl, br).
+            Raster(o0[x], o1[x], o0[x + 1], row0, row1, out);
+            Raster(o0[x + 1], o1[x], o1[x + 1], row0, row1, out);
+          }
+        }
+      }
+      for (int r = row0; r < row1; ++r) {
+        float* rad = out->radius[r];
+        uint8_t* ok = out->valid[r];
+        for (int c = 0; c < grid.cols; ++c) {
+          ok[c] = std::isfinite(rad[c]) ? 255 : 0;
+          if (!ok[c]) rad[c] = nan;
+        }
+      }
+    }
+  });
 }
 
 bool SampleCylinder(const CylinderImage& image, double col, double row, double* radius, double* grey) {

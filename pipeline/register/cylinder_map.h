@@ -59,10 +59,15 @@ struct CylinderImage {
   cv::Mat1b valid;   // 255 where a surface covers the cell
   // Scratch of MapToCylinder, kept so that mapping every frame allocates
   // nothing once sized: each depth pixel's (col, row, radius, grey) and
-  // whether it lands on the grid, and each depth row's range of grid rows.
+  // whether it lands on the grid; each 2x2 block's (quad's) whether it is
+  // surface; per row of quads and per run of kQuadRun of them, the range of
+  // grid rows they reach (lo, hi), so that a band of grid rows visits only
+  // the runs that reach it.
+  static constexpr int kQuadRun = 16;
   cv::Mat4f projected;
   cv::Mat1b on_grid;
-  std::vector<float> row_min, row_max;
+  cv::Mat1b quad;
+  cv::Mat2f run_rows;              // (h - 1) x (runs + 1): column `runs` holds the whole row's range
 };
 
 struct CylinderMapOptions {
