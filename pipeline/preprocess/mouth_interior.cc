@@ -51,6 +51,29 @@ float MedianDepth(const DepthField& d, const cv::Rect& r, int y, int x, int half
   return window[k / 2];
 }
 
+// MedianDepth(d, r, y, x, 1) where all nine pixels are in `r` and valid
+// (nearly all of them): the same median by Devillard's 19-exchange network
+// instead of nth_element, a fifth of the time.
+bool MedianDepth3x3Full(const DepthField& d, const cv::Rect& r, int y, int x, float* median) {
+  if (y - 1 < r.y || y + 1 >= r.y + r.height || x - 1 < r.x || x + 1 >= r.x + r.width) return false;
+  float p[9];
+  for (int j = 0; j < 3; ++j) {
+    const uint8_t* v = d.valid.ptr<uint8_t>(y - 1 + j) + x - 1;
+    if (!(v[0] && v[1] && v[2])) return false;
+    const cv::Vec3f* q = d.points_mm.ptr<cv::Vec3f>(y - 1 + j) + x - 1;
+    p[3 * j] = q[0][2], p[3 * j + 1] = q[1][2], p[3 * j + 2] = q[2][2];
+  }
+  const auto sort = [&](int a, int b) {
+    const float lo = std::min(p[a], p[b]), hi = std::max(p[a], p[b]);
+    p[a] = lo, p[b] = hi;
+  };
+  sort(1, 2), sort(4, 5), sort(7, 8), sort(0, 1), sort(3, 4), sort(6, 7), sort(1, 2), sort(4, 5), sort(7, 8);
+  sort(0, 3), sort(5, 8), sort(4, 7), sort(3, 6), sort(1, 4), sort(2, 5), sort(4, 7), sort(4, 2), sort(6, 4);
+  sort(4, 2);
+  *median = p[4];
+  return true;
+}
+
 }  // namespace
 
 bool MouthInteriorOptions::IsValid(std::string* error) const {
@@ -83,7 +106,8 @@ Status RemoveMouthInterior(const cv::Rect& mouth, const MouthInteriorOptions& op
   cv::Mat1f zm(r.size(), FLT_MAX);
   for (int y = 0; y < r.height; ++y)
     for (int x = 0; x < r.width; ++x)
-      if (depth->valid(r.y + y, r.x + x)) zm(y, x) = MedianDepth(*depth, r, r.y + y, r.x + x, 1);
+      if (depth->valid(r.y + y, r.x + x) && !MedianDepth3x3Full(*depth, r, r.y + y, r.x + x, &zm(y, x)))
+        zm(y, x) = MedianDepth(*depth, r, r.y + y, r.x + x, 1);
   // Per column, the frontmost (smallest z) above and below each pixel, and
   // the rows where they are.
   cv::Mat1f above(r.size()), below(r.size());
