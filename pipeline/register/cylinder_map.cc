@@ -270,9 +270,9 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
         std::fill_n(out->radius[r], grid.cols, -inf);
         std::fill_n(out->grey[r], grid.cols, 0.0f);
       }
-      // A run reaching grid rows [lo, hi] has cells in the band only if
-      // hi >= row0 and lo <= row1 - 1; a row's margin more for safety.
-      const float band_lo = static_cast<float>(row0) - 1, band_hi = static_cast<float>(row1);
+      // A triangle rasterises rows ceil(lo)..floor(hi): a run reaching grid
+      // rows [lo, hi] has cells in the band only if hi >= row0 and lo <= row1 - 1.
+      const float band_lo = static_cast<float>(row0), band_hi = static_cast<float>(row1 - 1);
       const auto misses = [&](const cv::Vec2f& r) { return r[1] < band_lo || r[0] > band_hi; };
       for (int y = 0; y + 1 < h; ++y) {
         const cv::Vec2f* rr = out->run_rows[y];
@@ -294,8 +294,9 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
         float* rad = out->radius[r];
         uint8_t* ok = out->valid[r];
         for (int c = 0; c < grid.cols; ++c) {
-          ok[c] = std::isfinite(rad[c]) ? 255 : 0;
-          if (!ok[c]) rad[c] = nan;
+          const bool covered = rad[c] > -inf;  // radii are finite where a triangle wrote them
+          ok[c] = covered ? 255 : 0;
+          rad[c] = covered ? rad[c] : nan;
         }
       }
     }

@@ -126,7 +126,28 @@ TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::
   const cv::Rect sr(tl.x + shift.x - (s - t) / 2, tl.y + shift.y - (s - t) / 2, s, s);
   if ((tr & cv::Rect(0, 0, source.cols, source.rows)) != tr || (sr & cv::Rect(0, 0, next.cols, next.rows)) != sr)
     return out;  // too near the edge: lost
-  cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF);
+  // cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF), by
+  // hand: at this size (11x11 offsets of a 10x10 template) OpenCV's general
+  // path (correlation plus integral sums, in float) costs several times the
+  // direct sum, which is also exact (integers, under 2^24 up to 16x16).
+  if (t > 16) {
+    cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF);
+  } else {
+    score->create(s - t + 1, s - t + 1);
+    for (int oy = 0; oy < score->rows; ++oy)
+      for (int ox = 0; ox < score->cols; ++ox) {
+        int sum = 0;
+        for (int j = 0; j < t; ++j) {
+          const uint8_t* a = next.ptr<uint8_t>(sr.y + oy + j) + sr.x + ox;
+          const uint8_t* b = source.ptr<uint8_t>(tr.y + j) + tr.x;
+          for (int i = 0; i < t; ++i) {
+            const int d = static_cast<int>(a[i]) - static_cast<int>(b[i]);
+            sum += d * d;
+          }
+        }
+        (*score)(oy, ox) = static_cast<float>(sum);
+      }
+  }
   double min_value = 0;
   cv::Point at;
   cv::minMaxLoc(*score, &min_value, nullptr, &at, nullptr);
