@@ -240,6 +240,27 @@ void BM_MapToCylinder(benchmark::State& state) {
 }
 BENCHMARK(BM_MapToCylinder)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The rest of BM_RegisterFrame's map step: the two-channel flow image of a
+// frame's cylinder map (registration.cc).
+void BM_FlowImage(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const RegisteredSequence& rs = SpeakingHeadRegistered();
+  if (rs.frames.empty()) {
+    state.SkipWithError("the virtual rig's sequence did not register");
+    return;
+  }
+  const RegistrationOptions options;
+  cv::Mat2f out;
+  size_t next = 0;
+  const double cpu0 = ProcessCpuMs();
+  for (auto _ : state) {
+    FlowImage(rs.frames[next++ % rs.frames.size()].image, options.radius_weight, options.shading_sigma_cells, &out);
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.counters["cpu_ms"] = (ProcessCpuMs() - cpu0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));
+}
+BENCHMARK(BM_FlowImage)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // Teeth and tongue removal and hole filling of a raw frame (copied into
 // place outside the timing). Counters: each part, ms.
 void BM_Preprocess(benchmark::State& state) {
