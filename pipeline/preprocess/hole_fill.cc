@@ -177,7 +177,7 @@ Status FillHoles(const cv::Matx33d& k, const HoleFillOptions& options, DepthFiel
   });
   result->filled_pixels = filled_pixels;
   result->gaps = gaps;
-  result->smoothed += smoothed;
+  result->smoothed = smoothed;
   return Status::Ok();
 }
 

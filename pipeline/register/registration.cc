@@ -111,7 +111,7 @@ void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame,
   cv::GaussianBlur(acc, near, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
   // Far from every marker (under 20% of one marker's peak weight) the jaw's
   // or the head's motion takes over.
-  const float floor = static_cast<float>(0.5 / (2 * M_PI * sigma * sigma));
+  const float floor = static_cast<float>(0.2 / (2 * M_PI * sigma * sigma));
   cv::Mat2f flow(small);
   for (int y = 0; y < small.height; ++y)
     for (int x = 0; x < small.width; ++x) {
@@ -127,8 +127,12 @@ void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame,
 
 Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, const cv::Rect& mouth, DepthField* depth,
                   preprocess::MouthInteriorResult* mouth_result, preprocess::HoleFillResult* fill_result) {
-  if (mouth.area() > 0)
+  if (mouth.area() > 0) {
     if (Status s = preprocess::RemoveMouthInterior(mouth, options.mouth, depth, mouth_result); !s) return s;
+  } else {
+    mouth_result->removed_pixels = 0;
+    if (!mouth_result->removed.empty()) mouth_result->removed.setTo(0);
+  }
   return preprocess::FillHoles(k, options.fill, depth, fill_result);
 }
 
@@ -168,32 +172,43 @@ void FlowImage(const CylinderImage& image, double radius_weight, double shading_
   // mean is two passes of a box filter (variance (k^2 - 1) / 6, the
   // Gaussian's for k = sqrt(6 sigma^2 + 1)): its cost does not grow with
   // sigma as a Gaussian kernel's does.
-  cv::Mat2f sums;  // (grey * valid, valid)
-  if (shading_sigma > 0) {
+  thread_local cv::Mat2f kept;  // (grey * valid, valid), kept between calls
+  cv::Mat2f& sums = kept;       // (the workers below must see this thread's)
+  const bool shade = shading_sigma > 0;
+  const int rows = image.radius.rows, cols = image.radius.cols;
+  if (shade) {
     sums.create(image.radius.size());
-    for (int r = 0; r < sums.rows; ++r)
-      for (int c = 0; c < sums.cols; ++c)
-        sums(r, c) = image.valid(r, c) ? cv::Vec2f(image.grey(r, c), 1.0f) : cv::Vec2f(0, 0);
+    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
+      for (int r = range.start; r < range.end; ++r) {
+        const float* grey = image.grey[r];
+        const uint8_t* ok = image.valid[r];
+        cv::Vec2f* o = sums[r];
+        for (int c = 0; c < cols; ++c) o[c] = ok[c] ? cv::Vec2f(grey[c], 1.0f) : cv::Vec2f(0, 0);
+      }
+    });
     int k = static_cast<int>(std::lround(std::sqrt(6 * shading_sigma * shading_sigma + 1)));
     k += 1 - k % 2;
     for (int pass = 0; pass < 2; ++pass)
       cv::boxFilter(sums, sums, -1, cv::Size(k, k), cv::Point(-1, -1), true, cv::BORDER_CONSTANT);
   }
-  for (int r = 0; r < image.radius.rows; ++r) {
-    const float* rad = image.radius[r];
-    const float* grey = image.grey[r];
-    const uint8_t* ok = image.valid[r];
-    cv::Vec2f* o = (*out)[r];
-    for (int c = 0; c < image.radius.cols; ++c) {
-      if (!ok[c]) {
-        o[c] = cv::Vec2f(0, 0);
-        continue;
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
+    for (int r = range.start; r < range.end; ++r) {
+      const float* rad = image.radius[r];
+      const float* grey = image.grey[r];
+      const uint8_t* ok = image.valid[r];
+      const cv::Vec2f* m = shade ? sums[r] : nullptr;
+      cv::Vec2f* o = (*out)[r];
+      for (int c = 0; c < cols; ++c) {
+        if (!ok[c]) {
+          o[c] = cv::Vec2f(0, 0);
+          continue;
+        }
+        float g = grey[c];
+        if (shade) g = 128 * g * m[c][1] / std::max(m[c][0], 1e-3f);
+        o[c] = cv::Vec2f(w * rad[c], g);
       }
-      float g = grey[c];
-      if (!sums.empty()) g = 128 * g * sums(r, c)[1] / std::max(sums(r, c)[0], 1e-3f);
-      o[c] = cv::Vec2f(w * rad[c], g);
     }
-  }
+  });
 }
 
 void ReferenceFace::BuildMesh(int vertex_step) {
@@ -395,9 +410,12 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
                           ? markers_[i].pixel
                           : Project(ref.camera_matrix, out->pose.rotation * ref.marker_points[i] + out->pose.translation));
   out->mouth_rect = MouthRect(mouth, options_.mouth_margin_px, depth.valid.size());
-  out->depth = Clone(depth);
-  out->mouth = preprocess::MouthInteriorResult();
-  out->fill = preprocess::HoleFillResult();
+  // Copied into the result's buffers, kept from frame to frame.
+  depth.points_mm.copyTo(out->depth.points_mm);
+  depth.texture.copyTo(out->depth.texture);
+  depth.valid.copyTo(out->depth.valid);
+  depth.proj_column.copyTo(out->depth.proj_column);
+  depth.quality.copyTo(out->depth.quality);
   if (Status s = Preprocess(ref.camera_matrix, options_, out->mouth_rect, &out->depth, &out->mouth, &out->fill); !s)
     return Status::Error("registration: " + s.message());
   const auto t3 = Clock::now();
