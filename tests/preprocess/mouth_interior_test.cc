@@ -18,9 +18,12 @@
 #include "pipeline/sim/performance.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
+#include "tests/support/harvard_phones.h"
 
 namespace articula::preprocess {
 namespace {
+
+using ::articula::testing::HarvardOnePhones;
 
 const cv::Matx33d kK(1200, 0, 320, 0, 1200, 240, 0, 0, 1);
 
@@ -110,23 +113,6 @@ TEST(MouthInterior, BadInputIsNamedOrANoOp) {
 
 // --- The virtual rig -------------------------------------------------------
 
-// Festival's phone timeline (festvox kal_diphone) for Harvard sentence 1,
-// "The birch canoe slid on the smooth planks." (as tests/sim).
-std::vector<speech::Phone> Phones() {
-  const std::pair<const char*, double> ends[] = {
-      {"pau", 0.220}, {"dh", 0.257}, {"ax", 0.301}, {"b", 0.411},  {"er", 0.505}, {"ch", 0.606}, {"k", 0.706},
-      {"ax", 0.736},  {"n", 0.799},  {"uw", 0.923}, {"s", 1.033},  {"l", 1.084},  {"ih", 1.152}, {"d", 1.186},
-      {"aa", 1.286},  {"n", 1.347},  {"dh", 1.368}, {"ax", 1.438}, {"s", 1.547},  {"m", 1.600},  {"uw", 1.712},
-      {"dh", 1.741},  {"p", 1.856},  {"l", 1.923},  {"ae", 2.135}, {"ng", 2.219}, {"k", 2.354},  {"s", 2.561},
-      {"pau", 3.009}};
-  std::vector<speech::Phone> phones;
-  double t = 0;
-  for (const auto& [name, end] : ends) {
-    phones.push_back({name, t, end});
-    t = end;
-  }
-  return phones;
-}
 
 struct RigFrame {
   DepthField depth;
@@ -316,7 +302,7 @@ void PickGroups(const sim::Performance& speaking, sim::RigSimulator* sim, int* w
 // bound is the 95%; closed, nothing is there to remove, and at most
 // 1% of the rectangle may go (measured: a handful of pixels of the slit).
 TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
-  const sim::Performance speaking(speech::Coarticulation(Phones(), speech::CoarticulationOptions()),
+  const sim::Performance speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),
                                   sim::HeadMotionOptions(), 3);
   Rig rig(&speaking, true);
   ASSERT_TRUE(rig.sim());
@@ -369,7 +355,7 @@ TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
 // 29 frames, worst precision 94.5% and recall 94.9%, pooled 98.6% and
 // 98.4%; frozen, worst 97.9% and 97.1%), and the sentence as a whole 95%.
 TEST(MouthInterior, OverASentenceOneParameterHolds) {
-  const sim::Performance speaking(speech::Coarticulation(Phones(), speech::CoarticulationOptions()),
+  const sim::Performance speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),
                                   sim::HeadMotionOptions(), 3);
   for (const bool motion : {false, true}) {
     Rig rig(&speaking, motion);

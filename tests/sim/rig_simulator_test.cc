@@ -27,27 +27,12 @@
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 #include "tests/support/noise_bound.h"
+#include "tests/support/harvard_phones.h"
 
 namespace articula::sim {
 namespace {
 
-// Festival's phone timeline (festvox kal_diphone) for Harvard sentence 1,
-// "The birch canoe slid on the smooth planks.": phone and end time (s).
-std::vector<speech::Phone> Phones() {
-  const std::pair<const char*, double> ends[] = {
-      {"pau", 0.220}, {"dh", 0.257}, {"ax", 0.301}, {"b", 0.411},  {"er", 0.505}, {"ch", 0.606}, {"k", 0.706},
-      {"ax", 0.736},  {"n", 0.799},  {"uw", 0.923}, {"s", 1.033},  {"l", 1.084},  {"ih", 1.152}, {"d", 1.186},
-      {"aa", 1.286},  {"n", 1.347},  {"dh", 1.368}, {"ax", 1.438}, {"s", 1.547},  {"m", 1.600},  {"uw", 1.712},
-      {"dh", 1.741},  {"p", 1.856},  {"l", 1.923},  {"ae", 2.135}, {"ng", 2.219}, {"k", 2.354},  {"s", 2.561},
-      {"pau", 3.009}};
-  std::vector<speech::Phone> phones;
-  double t = 0;
-  for (const auto& [name, end] : ends) {
-    phones.push_back({name, t, end});
-    t = end;
-  }
-  return phones;
-}
+using ::articula::testing::HarvardOnePhones;
 
 struct Score {
   int clean = 0, clean_valid = 0, valid = 0, far = 0;
@@ -62,7 +47,7 @@ class RigAccuracy : public ::testing::TestWithParam<Param> {};
 
 TEST_P(RigAccuracy, DepthAgainstGroundTruth) {
   const auto& [codec_name, motion] = GetParam();
-    const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+    const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
   RigSimulatorOptions options;
   options.codec.name = codec_name;
   options.motion_within_group = motion;
@@ -137,7 +122,7 @@ TEST_P(RigAccuracy, DepthAgainstGroundTruth) {
 // a frontal face shows nearly all of them to the camera (visibility is the
 // camera's; a marker in a projector shadow is still visible).
 TEST(RigSimulator, MarkersAndSurfaceCoordinates) {
-  const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
   auto sim = RigSimulator::Create(RigSimulatorOptions(), &performance);
   ASSERT_TRUE(sim) << sim.message();
   for (uint64_t group : {10u, 60u}) {
@@ -163,7 +148,7 @@ TEST(RigSimulator, MarkersAndSurfaceCoordinates) {
 // rendered exactly at their own instant (face shape, pose and shadows of
 // that instant; noise-free), while the jaw moves fastest in the sentence.
 TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
-  const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
   RigSimulatorOptions options;
   options.render.read_noise = 0;
   options.render.shot_noise = 0;
@@ -214,7 +199,7 @@ TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
 // Frames asked for out of order (a replay seeking backwards) are the same
 // frames as in order.
 TEST(RigSimulator, FramesDoNotDependOnTheOrderAsked) {
-  const Performance performance(speech::Coarticulation(Phones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
   auto forward = RigSimulator::Create(RigSimulatorOptions(), &performance);
   auto backward = RigSimulator::Create(RigSimulatorOptions(), &performance);
   ASSERT_TRUE(forward && backward);
