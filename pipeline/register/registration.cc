@@ -431,7 +431,7 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
                              &out->initial_flow, options_.flow, &out->flow);
       !s)
     return Status::Error("registration: flow: " + s.message());
-  last_flow_ = out->flow.flow;  // shares the buffer: the caller's next frame writes a new one
+  last_flow_ = out->flow.flow;  // shares the result's buffer: read at the next frame's start, before the flow rewrites it
   out->image.radius.copyTo(last_image_.radius);
   out->image.valid.copyTo(last_image_.valid);
   out->image.grey.copyTo(last_image_.grey);
