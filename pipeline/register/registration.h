@@ -1,20 +1,22 @@
 // Registration of depth fields to one reference face (issue 5, DESIGN.md
 // roadmap step 3): every vertex of the reference mesh followed through
 // every frame. Per frame, in order:
-//   1. markers tracked from the previous frame (markers.h);
+//   1. markers followed (markers.h; see Registrar for which templates);
 //   2. the head pose from the rigid markers (rigid_align.h, marker_roles.h);
 //   3. the mouth interior removed inside the rectangle the mouth markers
 //      span (preprocess/mouth_interior.h), holes filled (preprocess/hole_fill.h);
 //   4. the field carried into the reference head frame and mapped onto the
 //      reference's cylinder grid (cylinder_map.h);
 //   5. optical flow from the reference's two-channel image to the frame's
-//      (optical_flow.h), warm-started from the previous frame's;
+//      (optical_flow.h), started from the markers' moves spread over the
+//      grid (an affine fit of the jaw's markers below the mouth);
 //   6. the shape and texture vectors: each reference vertex at its cell
 //      plus flow, on the frame's surface, in the reference head frame.
 // The reference is a frame of some session, preprocessed the same way; its
-// head frame is its camera frame. The reference mesh's vertices are the
-// cells of the common crop (the surface valid in every aligned frame),
-// every vertex_step cells.
+// head frame is its camera frame. The reference mesh's vertices are its
+// valid cells, every vertex_step cells; the common crop (the cells valid in
+// the reference and every rigidly aligned frame) is known only once all
+// frames are in, and is written last (docs/FORMATS.md).
 #pragma once
 
 #include <string>
@@ -103,8 +105,8 @@ struct ReferenceFace {
   CylinderGrid grid;
   CylinderImage image;
   cv::Mat2f flow_image;                  // FlowImage of image
-  cv::Mat1b crop;                        // the common crop (cells)
-  std::vector<cv::Point> vertex_cells;   // the mesh's vertices, row-major in the crop
+  cv::Mat1b crop;                        // cells the mesh covers: the reference's valid ones
+  std::vector<cv::Point> vertex_cells;   // the mesh's vertices, row-major
   Mesh mesh;                             // vertices (reference head frame), grey, faces
   // Rebuilds vertex_cells and mesh from crop.
   void BuildMesh(int vertex_step);

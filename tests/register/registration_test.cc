@@ -15,8 +15,10 @@
 // at pose_k_estimated * shape_k. The distance between them is the error.
 // Excluded, as the issue says: the mouth interior (teeth, tongue and cavity
 // have no material coordinates, nor do the eyeballs) and the 3-cell band at
-// the crop's edge; vertices whose reference pixel straddles two materials
-// (their material coordinates are not one point) are skipped too.
+// the edge of the reference's surface (vertices outside the common crop,
+// which is only known at the end, are scored too: stricter); vertices
+// whose reference pixel straddles two materials (their material
+// coordinates are not one point) are skipped too.
 #include "pipeline/register/registration.h"
 
 #include <algorithm>
