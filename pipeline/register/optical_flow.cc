@@ -169,7 +169,7 @@ void WindowSums(const std::array<const cv::Mat1f*, N>& planes, int r, const RowO
 // Per-level scratch, reused across iterations.
 struct Scratch {
   cv::Mat1f a11, a12, a22, b1, b2;  // per cell, for the window sums
-  cv::Mat1f weight, inverse_weight_sum, wfx, wfy;
+  cv::Mat1f weight, inverse_weight_sum, wfx, wfy, anchor_x, anchor_y;
 };
 
 // One row of the per-cell terms of the window cost (see SolveLevel): the
@@ -293,6 +293,7 @@ void Relax(const cv::Mat1b& confident, const FlowOptions& options, int passes, c
   const cv::Size size = fx->size();
   const int r = options.window_px / 2;
   const float low = static_cast<float>(options.relax_low_weight);
+  const float anchor = static_cast<float>(options.relax_anchor);
   s->weight.create(size);
   s->inverse_weight_sum.create(size);
   s->wfx.create(size);
@@ -304,8 +305,10 @@ void Relax(const cv::Mat1b& confident, const FlowOptions& options, int passes, c
   });
   WindowSums<1>({&s->weight}, r, [&](int y, const std::array<float*, 1>& sum) {
     float* inv = s->inverse_weight_sum[y];
-    for (int x = 0; x < size.width; ++x) inv[x] = 1.f / sum[0][x];  // > 0: every window holds its own cell
+    for (int x = 0; x < size.width; ++x) inv[x] = 1.f / (sum[0][x] + anchor);  // > 0: every window holds its own cell
   });
+  fx->copyTo(s->anchor_x);
+  fy->copyTo(s->anchor_y);
   for (int pass = 0; pass < passes; ++pass) {
     ForRows(size.height, [&](int y) {
       const float *w = s->weight[y], *flow_x = (*fx)[y], *flow_y = (*fy)[y];
@@ -319,9 +322,10 @@ void Relax(const cv::Mat1b& confident, const FlowOptions& options, int passes, c
       const uint8_t* c = confident[y];
       const float* inv = s->inverse_weight_sum[y];
       float *flow_x = (*fx)[y], *flow_y = (*fy)[y];
+      const float *ax = s->anchor_x[y], *ay = s->anchor_y[y];
       for (int x = 0; x < size.width; ++x) {
-        flow_x[x] = c[x] ? flow_x[x] : sum[0][x] * inv[x];
-        flow_y[x] = c[x] ? flow_y[x] : sum[1][x] * inv[x];
+        flow_x[x] = c[x] ? flow_x[x] : (sum[0][x] + anchor * ax[x]) * inv[x];
+        flow_y[x] = c[x] ? flow_y[x] : (sum[1][x] + anchor * ay[x]) * inv[x];
       }
     });
   }
@@ -377,6 +381,8 @@ bool FlowOptions::IsValid(std::string* error) const {
     return fail("relax_iterations must be >= 0 (got " + std::to_string(relax_iterations) + ")");
   if (finest_relax_iterations < 0)
     return fail("finest_relax_iterations must be >= 0 (got " + std::to_string(finest_relax_iterations) + ")");
+  if (!(relax_anchor >= 0) || !(relax_anchor <= 100))
+    return fail("relax_anchor must be in [0, 100] (got " + std::to_string(relax_anchor) + ")");
   if (!(relax_low_weight > 0) || !(relax_low_weight < 1))
     return fail("relax_low_weight must be in (0, 1) (got " + std::to_string(relax_low_weight) + ")");
   if (!(max_step_px > 0)) return fail("max_step_px must be > 0 (got " + std::to_string(max_step_px) + ")");

@@ -105,6 +105,11 @@ struct FlowOptions {
   // ones weigh 1): below 1, their flow comes mostly from the confident
   // boundary, not from each other's earlier guesses.
   double relax_low_weight = 0.2;
+  // How strongly a low-contrast cell holds on to the flow it came into the
+  // level's relaxation with (from the coarser levels and the initial flow),
+  // as a weight beside its window's (a confident cell weighs 1): 0 lets
+  // the window's average replace it entirely.
+  double relax_anchor = 0;
   // The largest update of one iteration, in cells at the level's scale: the
   // linearisation is no good beyond it; a bigger step is clamped.
   double max_step_px = 1;

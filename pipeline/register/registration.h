@@ -63,10 +63,16 @@ struct RegistrationOptions {
   // noisy solve that smoothing beats. Measured on the virtual rig (95th
   // percentile of the correspondence error over the sentence): 1.82 mm at
   // min_eigen 1, 1.44 at 4 (the flow's own default), 1.31 at 8, 1.25 at 16,
-  // 1.15 at 64, 1.15 at 128.
+  // 1.15 at 64, 1.15 at 128 (measured before the jaw's first guess). The
+  // relaxed cells hold on to what the coarser levels and the markers gave
+  // them (relax_anchor 4, four confident neighbours' worth): with the mouth
+  // open wide the 95th percentile went from 2.86 mm (0) to 2.71 (1), 2.53
+  // (4), 2.45 (16), while over the whole sentence it moved from 1.05 to
+  // 1.07 (4) and 1.10 mm (16).
   FlowOptions flow = [] {
     FlowOptions o;
     o.min_eigen = 64;
+    o.relax_anchor = 4;
     return o;
   }();
   // The mouth rectangle: the mouth markers' bounding box grown by this on

@@ -272,9 +272,9 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const DepthField& d0, const sim::
 // The bounds. Pose, the medians and the 95th percentiles over all frames
 // and while blinking are the (rotation 0.2 degrees, translation
 // 0.3 mm, median 0.5 mm, 95th percentile 1.5 mm); measured: 0.18-0.19
-// degrees, 0.13-0.18 mm, medians 0.23-0.24 mm, 95th percentiles 0.91-1.05
-// mm over all frames and 1.15-1.21 mm while blinking. With the mouth open
-// past 8 mm the 95th percentile is not yet the issue's: measured 2.9 mm
+// degrees, 0.13-0.18 mm, medians 0.23-0.26 mm, 95th percentiles 0.87-1.07
+// mm over all frames and 1.06-1.13 mm while blinking. With the mouth open
+// past 8 mm the 95th percentile is not yet the issue's: measured 2.5 mm
 // (the flow does not follow all of the chin down as the jaw drops). It is
 // asserted a little above what is measured, so that it cannot get worse
 // unnoticed; the gap is open work (the closing note).
@@ -286,7 +286,7 @@ void ExpectBounds(const RunScore& r) {
   EXPECT_LE(Percentile(r.all, 0.95), 1.5);
   if (!r.open.empty()) {
     EXPECT_LE(Percentile(r.open, 0.5), 0.5);
-    EXPECT_LE(Percentile(r.open, 0.95), 3.2);
+    EXPECT_LE(Percentile(r.open, 0.95), 2.9);
   }
   if (!r.blink.empty()) {
     EXPECT_LE(Percentile(r.blink, 0.5), 0.5);
