@@ -39,30 +39,7 @@ using testing::Start;
 using TempDir = testing::ScratchDir;
 using testing::WaitExit;
 
-// One second of the talking head (200 camera frames, 40 3D frames), made
-// once for all the test processes ctest runs at once: under a lock, keyed by
-// the CLI binary that makes it (a rebuilt CLI makes a fresh one), and
-// written by `articula simulate`, which renames it into place when complete.
-const std::string& Session() {
-  static const std::string path = [] {
-    std::error_code ec;
-    const auto stamp = fs::last_write_time(ARTICULA_CLI, ec).time_since_epoch().count();
-    const fs::path dir = fs::temp_directory_path() / ("articula_articulad_session_" + std::to_string(stamp));
-    fs::create_directories(dir);
-    const fs::path session = dir / "hello.mcap";
-    const int lock = open((dir / "lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    flock(lock, LOCK_EX);
-    if (!fs::exists(session)) {
-      const int code = RunCli({"simulate", "--text", "hello there", "--seconds", "1", "-o", session.string()},
-                              dir / "simulate.txt");
-      EXPECT_EQ(code, 0) << Read(dir / "simulate.txt");
-    }
-    flock(lock, LOCK_UN);
-    close(lock);
-    return session.string();
-  }();
-  return path;
-}
+const std::string& Session() { return testing::HelloSession(); }
 
 struct Frames final : io::SessionVisitor {
   std::map<uint64_t, cv::Mat1b> images;  // by sequence

@@ -34,29 +34,7 @@ using testing::Read;
 using testing::RunDaemon;
 using TempDir = testing::ScratchDir;
 
-// One second of the talking head (40 3D frames), made once for all the test
-// processes ctest runs at once: the same file articulad_record_test uses
-// (under a lock, keyed by the CLI binary that makes it).
-const std::string& Session() {
-  static const std::string path = [] {
-    std::error_code ec;
-    const auto stamp = fs::last_write_time(ARTICULA_CLI, ec).time_since_epoch().count();
-    const fs::path dir = fs::temp_directory_path() / ("articula_articulad_session_" + std::to_string(stamp));
-    fs::create_directories(dir);
-    const fs::path session = dir / "hello.mcap";
-    const int lock = open((dir / "lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    flock(lock, LOCK_EX);
-    if (!fs::exists(session)) {
-      const int code = testing::RunCli({"simulate", "--text", "hello there", "--seconds", "1", "-o", session.string()},
-                                       dir / "simulate.txt");
-      EXPECT_EQ(code, 0) << Read(dir / "simulate.txt");
-    }
-    flock(lock, LOCK_UN);
-    close(lock);
-    return session.string();
-  }();
-  return path;
-}
+const std::string& Session() { return testing::HelloSession(); }
 
 template <typename T>
 std::vector<T> Array(const std::string& bytes) {
@@ -78,7 +56,13 @@ Received RunWithRegistration(const fs::path& dir) {
   Config c;
   c.source = "replay";
   c.replay_path = Session();
-  c.replay_rate = 1;  // live: 200 camera frames/s, 40 3D frames/s
+  // Live, at a quarter of the recorded rate (50 camera frames/s, 10 3D
+  // frames/s): ctest runs other tests beside this one on the same 2 cores,
+  // and at the full rate the machine's load, not the daemon, decided how
+  // many frames decode and registration kept (once 35 of 40 out, 4
+  // registered). The full-rate figure is the daemon benchmark's
+  // (docs/PERFORMANCE.md).
+  c.replay_rate = 0.25;
   c.publish_mesh = true;
   c.publish_endpoint = "ipc://" + (dir / "pub").string();
   c.control_endpoint = "ipc://" + (dir / "ctl").string();
@@ -164,10 +148,10 @@ TEST(DaemonRegistration, PublishesPosesAndDisplacementsForEveryFrameItKeepsUp) {
   EXPECT_EQ(s.registration_published(), s.registered());
   EXPECT_EQ(got.frames.size(), s.registered());
   EXPECT_EQ(got.sequence_gaps, 0u);
-  // Live at 40 Hz on a shared 2-core machine registration (30-45 ms a
-  // frame, at a lower priority than the depth pipeline) keeps about every
-  // second frame, fewer while other tests load the machine; enough here to
-  // check the values on. None fail on the clean rig.
+  // At 10 Hz registration (15-45 ms a frame, at a lower priority than the
+  // depth pipeline) keeps most frames, fewer while other tests load the
+  // machine; enough here to check the values on. None fail on the clean
+  // rig.
   EXPECT_GE(s.registered(), 8u) << s.registration_error();
   EXPECT_EQ(s.registration_failed(), 0u) << s.registration_error();
   EXPECT_GT(s.registration_latency_p50_ms(), 0);

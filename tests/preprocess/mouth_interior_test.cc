@@ -19,6 +19,7 @@
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 #include "tests/support/harvard_phones.h"
+#include "tests/support/virtual_rig.h"
 
 namespace articula::preprocess {
 namespace {
@@ -121,41 +122,21 @@ struct RigFrame {
   double aperture_mm = 0;
 };
 
-// The rig of tests/register/markers_test.cc: a group rendered, decoded and
-// triangulated, with its ground truth.
+// The virtual rig (tests/support/virtual_rig.h) with the mouth rectangle
+// the lip markers' truth gives.
 class Rig {
  public:
-  Rig(const sim::Performance* performance, bool motion) {
-    sim::RigSimulatorOptions options;
-    options.motion_within_group = motion;
-    auto sim = sim::RigSimulator::Create(options, performance);
-    EXPECT_TRUE(sim) << sim.message();
-    if (!sim) return;
-    sim_ = std::move(*sim);
-    auto codec = codec::CreateCodec(sim_->codec());
-    EXPECT_TRUE(codec);
-    codec_ = std::move(*codec);
-    auto tri = Triangulator::Create(sim_->calibration());
-    EXPECT_TRUE(tri);
-    tri_ = std::make_unique<Triangulator>(std::move(*tri));
-  }
-  sim::RigSimulator* sim() { return sim_.get(); }
+  Rig(const sim::Performance* performance, bool motion) : rig_(performance, Options(motion)) {}
+  sim::RigSimulator* sim() { return &rig_.sim(); }
 
   bool Reconstruct(uint64_t group, RigFrame* out) {
-    const int n = sim_->pattern_count();
-    std::vector<cv::Mat> frames;
-    for (int j = 0; j < n; ++j) {
-      CameraFrame f;
-      sim_->RenderFrame(group * static_cast<uint64_t>(n) + static_cast<uint64_t>(j), &f);
-      frames.push_back(f.image.clone());
-    }
-    codec::DecodedGroup decoded;
-    if (!codec_->Decode(frames, &decoded) || !tri_->Triangulate(&decoded, &out->depth)) return false;
-    sim_->RenderTruth(group, &out->truth);
+    if (!rig_.ok()) return false;
+    rig_.Reconstruct(group, &out->depth, &out->truth);
+    if (out->depth.valid.empty()) return false;
     out->aperture_mm = out->truth.pose.head.articulation.LipApertureMm();
     // The lip markers: material y 44..57 within the mouth's width (the
     // cheek markers at y 52 are at x +-55).
-    const auto& markers = sim_->head().markers();
+    const auto& markers = rig_.sim().head().markers();
     cv::Rect box;
     for (size_t i = 0; i < markers.size(); ++i) {
       if (markers[i][1] < 44 || markers[i][1] > 57 || std::abs(markers[i][0]) > 30) continue;
@@ -169,9 +150,12 @@ class Rig {
   }
 
  private:
-  std::unique_ptr<sim::RigSimulator> sim_;
-  std::unique_ptr<codec::Codec> codec_;
-  std::unique_ptr<Triangulator> tri_;
+  static sim::RigSimulatorOptions Options(bool motion) {
+    sim::RigSimulatorOptions options;
+    options.motion_within_group = motion;
+    return options;
+  }
+  testing::VirtualRig rig_;
 };
 
 // Precision: of the pixels removed, the fraction whose true material (at

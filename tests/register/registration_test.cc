@@ -205,7 +205,7 @@ struct RunScore {
 
 // Registers 3D frames first..last of `rig` to `ref` (from frame 0 of
 // `ref_rig`), scoring each against the truth.
-RunScore RegisterAndScore(VirtualRig& ref_rig, const DepthField& d0, const sim::GroupTruth& t0, const ReferenceFace& ref,
+RunScore RegisterAndScore(VirtualRig& ref_rig, const sim::GroupTruth& t0, const ReferenceFace& ref,
                           VirtualRig& rig, int first, int last, const RegistrationOptions& options, bool same_session) {
   RunScore out;
   const Scorable scorable = ScorableVertices(ref, ref_rig.sim().head(), t0);
@@ -215,7 +215,6 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const DepthField& d0, const sim::
   centre /= static_cast<double>(ref.marker_points.size());
   std::unique_ptr<Registrar> registrar;
   if (same_session) registrar = std::make_unique<Registrar>(ref, options, ReferenceMarkers(ref));
-  (void)d0;
   FrameRegistration reg;
   for (int g = first; g <= last; ++g) {
     DepthField d;
@@ -307,7 +306,7 @@ TEST(Registration, ASpeakingHeadAgainstGroundTruth) {
               ref->roles.rigid_count, ref->roles.mouth_count, ref->grid.cols, ref->grid.rows, ref->vertex_cells.size(),
               ref->mesh.faces.size());
   // 2.2 s: the blink at 0.6 s, "aa" at 1.24 s and "ae" at 2.0 s.
-  const RunScore r = RegisterAndScore(rig, d0, t0, *ref, rig, 1, 88, options, true);
+  const RunScore r = RegisterAndScore(rig, t0, *ref, rig, 1, 88, options, true);
   ASSERT_FALSE(r.open.empty()) << "the sentence should open the mouth past 8 mm";
   ASSERT_FALSE(r.blink.empty()) << "the head should blink at 0.6 s";
   ExpectBounds(r);
@@ -330,7 +329,7 @@ TEST(Registration, AnotherSessionWithTheHeadElsewhere) {
   auto ref = MakeReference(d0, a.sim().calibration().camera_matrix, options);
   ASSERT_TRUE(ref) << ref.message();
   // 0.9 s of b from its start: words, sway, the blink at 0.6 s.
-  const RunScore r = RegisterAndScore(a, d0, t0, *ref, b, 0, 35, options, false);
+  const RunScore r = RegisterAndScore(a, t0, *ref, b, 0, 35, options, false);
   EXPECT_EQ(r.frames, 36);
   ExpectBounds(r);
 }

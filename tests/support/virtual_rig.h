@@ -26,24 +26,19 @@ class VirtualRig {
   // `speaking`: the Harvard sentence, else a silent face; `motion` the head's.
   VirtualRig(bool speaking, const sim::HeadMotionOptions& motion, uint64_t seed,
              const sim::RigSimulatorOptions& options = sim::RigSimulatorOptions())
-      : performance_(speaking ? std::optional<speech::Coarticulation>(speech::Coarticulation(
-                                    HarvardOnePhones(), speech::CoarticulationOptions()))
-                              : std::nullopt,
-                     motion, seed) {
-    auto sim = sim::RigSimulator::Create(options, &performance_);
-    EXPECT_TRUE(sim) << sim.message();
-    if (!sim) return;
-    sim_ = std::move(*sim);
-    auto codec = codec::CreateCodec(sim_->codec());
-    EXPECT_TRUE(codec) << codec.message();
-    codec_ = std::move(*codec);
-    auto tri = Triangulator::Create(sim_->calibration());
-    EXPECT_TRUE(tri) << tri.message();
-    triangulator_.emplace(std::move(*tri));
+      : owned_(std::in_place,
+               speaking ? std::optional<speech::Coarticulation>(
+                              speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()))
+                        : std::nullopt,
+               motion, seed) {
+    Build(&*owned_, options);
+  }
+  // Another performance, which must outlive the rig.
+  VirtualRig(const sim::Performance* performance, const sim::RigSimulatorOptions& options) {
+    Build(performance, options);
   }
   bool ok() const { return sim_ && codec_ && triangulator_; }
   sim::RigSimulator& sim() { return *sim_; }
-  const sim::Performance& performance() const { return performance_; }
 
   // 3D frame `group`: reconstructed, and its truth (optional).
   void Reconstruct(uint64_t group, DepthField* depth, sim::GroupTruth* truth = nullptr) {
@@ -65,7 +60,20 @@ class VirtualRig {
   }
 
  private:
-  sim::Performance performance_;
+  void Build(const sim::Performance* performance, const sim::RigSimulatorOptions& options) {
+    auto sim = sim::RigSimulator::Create(options, performance);
+    EXPECT_TRUE(sim) << sim.message();
+    if (!sim) return;
+    sim_ = std::move(*sim);
+    auto codec = codec::CreateCodec(sim_->codec());
+    EXPECT_TRUE(codec) << codec.message();
+    codec_ = std::move(*codec);
+    auto tri = Triangulator::Create(sim_->calibration());
+    EXPECT_TRUE(tri) << tri.message();
+    triangulator_.emplace(std::move(*tri));
+  }
+
+  std::optional<sim::Performance> owned_;
   std::unique_ptr<sim::RigSimulator> sim_;
   std::unique_ptr<codec::Codec> codec_;
   std::optional<Triangulator> triangulator_;
