@@ -25,6 +25,11 @@ bool MarkerTrackOptions::IsValid(std::string* error) const {
              ")";
     return false;
   }
+  if (!(max_sqdiff_to_variance >= 0) || !(max_invalid_fraction >= 0 && max_invalid_fraction <= 1)) {
+    *error = "marker tracking: expected max_sqdiff_to_variance >= 0 and max_invalid_fraction in [0, 1] (got " +
+             std::to_string(max_sqdiff_to_variance) + ", " + std::to_string(max_invalid_fraction) + ")";
+    return false;
+  }
   return true;
 }
 
@@ -156,6 +161,13 @@ TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::
   const double mean = min_value / (t * t);
   out.mean_sqdiff = mean;
   if (mean > options.max_mean_sqdiff) return out;
+  if (options.max_sqdiff_to_variance > 0) {
+    // Matching the template against plain skin costs about its own
+    // variance; a true match a fraction of it.
+    cv::Scalar mean_grey, deviation;
+    cv::meanStdDev(source(tr), mean_grey, deviation);
+    if (mean > options.max_sqdiff_to_variance * deviation[0] * deviation[0]) return out;
+  }
   const cv::Mat1f& sc = *score;
   const double dx = Vertex(sc(at.y, at.x - 1), sc(at.y, at.x), sc(at.y, at.x + 1));
   const double dy = Vertex(sc(at.y - 1, at.x), sc(at.y, at.x), sc(at.y + 1, at.x));
@@ -163,7 +175,7 @@ TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::
   if (next_valid && next_valid->size() == next.size()) {
     const cv::Rect window(sr.x + at.x, sr.y + at.y, t, t);
     const int invalid = t * t - cv::countNonZero((*next_valid)(window));
-    if (invalid * 10 > t * t) return out;
+    if (invalid > options.max_invalid_fraction * t * t) return out;
   }
   out.found = true;
   return out;

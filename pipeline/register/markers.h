@@ -47,6 +47,14 @@ struct MarkerTrackOptions {
   // levels squared): 30 levels RMS. Noise and shading changes stay well
   // under it; another feature or an occlusion does not.
   double max_mean_sqdiff = 900;
+  // And below this fraction of the template's own variance (0: not
+  // checked): plain skin next to a faint marker can match under
+  // max_mean_sqdiff, but costs about the template's variance.
+  double max_sqdiff_to_variance = 0;
+  // A match whose window in the next frame is more than this fraction
+  // invalid (with next_valid) is lost: a shadow edge across it changes its
+  // look, and the match drifts.
+  double max_invalid_fraction = 0.1;
   bool IsValid(std::string* error) const;
 };
 
@@ -59,8 +67,8 @@ struct TrackedMarker {
 // Where each marker of `previous` (at its pixel) is in `next`, both grey
 // textures of one size. A marker whose previous entry was not found stays
 // lost. With `next_valid` (the next depth field's mask), a marker whose
-// template window there is more than a tenth invalid is lost too: a shadow
-// edge across it changes its look, and the match drifts.
+// template window there is more than max_invalid_fraction invalid is lost
+// too.
 std::vector<TrackedMarker> TrackMarkers(const cv::Mat1b& previous, const std::vector<TrackedMarker>& markers,
                                         const cv::Mat1b& next, const MarkerTrackOptions& options,
                                         const cv::Mat1b* next_valid = nullptr);

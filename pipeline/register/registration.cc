@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
@@ -68,61 +69,146 @@ void KeepFace(const std::vector<cv::Point2d>& seeds, double max_jump_mm, DepthFi
       }
 }
 
-// A first guess of the flow from the markers: each followed marker's move
-// on the grid (its reference cell to where the frame's point lands, after
-// the rigid alignment), spread by Gaussian-weighted averaging (normalised
-// convolution) at an eighth of the grid's resolution, 0 far from every
-// marker. The markers follow the jaw and lips by template matching, which
-// does not care how far they moved; the flow then only refines.
-void MarkerFlow(const ReferenceFace& ref, const RigidPose& reference_from_frame, const DepthField& depth,
-                const std::vector<TrackedMarker>& markers, double sigma_mm, cv::Mat2f* out) {
-  constexpr int kScale = 8;
-  const cv::Size small((ref.grid.cols + kScale - 1) / kScale, (ref.grid.rows + kScale - 1) / kScale);
-  cv::Mat3f acc(small, cv::Vec3f(0, 0, 0));  // weight * dx, weight * dy, weight
-  // The jaw: below the mouth's centre the face moves with it, so there an
-  // affine map of the grid fitted to the markers below the mouth fills in
-  // where no marker is near (the chin's sides); above it, 0.
-  double r_mouth = 0;
-  const double mouth_row = ref.grid.CellOf(ref.roles.mouth_centre, &r_mouth).y + 3 / ref.grid.height_step_mm;
+// The jaw's move below the mouth: per output (the move's two cell
+// coordinates and the radius change) an affine function of the cell, fitted
+// by least squares to the markers below the mouth about their centroid,
+// its two slopes held towards 0 by a ridge worth one marker kRidgeCells
+// from the centroid, so that two or three markers give the jaw's
+// translation and a tilt only where they span one. One marker whose
+// residual is over kJawOutlierCells is dropped and the fit redone.
+struct JawFit {
+  bool ok = false;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  Eigen::Matrix3d coef = Eigen::Matrix3d::Zero();  // rows: value at the centre, d/dcol, d/drow; columns: dx, dy, dr
+  Eigen::RowVector3d At(double col, double row) const {
+    return Eigen::RowVector3d(1, col - centre.x(), row - centre.y()) * coef;
+  }
+};
+
+// The fit to the markers not excluded.
+JawFit FitJawTo(const std::vector<MarkerMove>& all, const std::vector<bool>& excluded) {
+  constexpr double kRidgeCells = 20;  // 10 mm
+  JawFit fit;
+  double n = 0;
+  for (size_t i = 0; i < all.size(); ++i)
+    if (!excluded[i]) fit.centre += all[i].weight * Eigen::Vector2d(all[i].cell.x, all[i].cell.y), n += all[i].weight;
+  if (n == 0) return fit;
+  fit.centre /= n;
   Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Matrix<double, 3, 2> atb = Eigen::Matrix<double, 3, 2>::Zero();
-  int jaw = 0;
+  Eigen::Matrix3d atb = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (excluded[i]) continue;
+    const Eigen::Vector3d row(1, all[i].cell.x - fit.centre.x(), all[i].cell.y - fit.centre.y());
+    ata += all[i].weight * row * row.transpose();
+    atb += all[i].weight * row * all[i].move.transpose();
+  }
+  ata(1, 1) += kRidgeCells * kRidgeCells;
+  ata(2, 2) += kRidgeCells * kRidgeCells;
+  fit.coef = ata.ldlt().solve(atb);
+  fit.ok = true;
+  return fit;
+}
+
+// The jaw's fit; with four or more markers, the one it misses most is
+// dropped when that is by over kJawOutlierCells, and the fit redone.
+JawFit FitJaw(const std::vector<MarkerMove>& all, std::vector<bool>* outlier) {
+  constexpr double kJawOutlierCells = 4;  // 2 mm
+  outlier->assign(all.size(), false);
+  const JawFit fit = FitJawTo(all, *outlier);
+  if (all.size() < 4) return fit;
+  size_t worst = 0;
+  double worst_residual = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const Eigen::RowVector3d r = fit.At(all[i].cell.x, all[i].cell.y) - all[i].move.transpose();
+    const double d = std::hypot(r[0], r[1]);
+    if (d > worst_residual) worst_residual = d, worst = i;
+  }
+  if (worst_residual <= kJawOutlierCells) return fit;
+  (*outlier)[worst] = true;
+  return FitJawTo(all, *outlier);
+}
+
+// Each followed marker's move on the grid: its reference cell to where the
+// frame's point (a plane fitted around it, markers.h) lands after the rigid
+// alignment, and the radius change. None for a marker lost, off the
+// surface, or whose point is implausibly far along the radius: a skin point
+// does not move kMaxRadiusChangeMm along it in speech, so such a point is
+// on something else (the mouth's cavity edge).
+std::vector<std::optional<MarkerMove>> MarkerMoves(const ReferenceFace& ref, const RigidPose& reference_from_frame,
+                                                   const DepthField& depth, const std::vector<TrackedMarker>& markers) {
+  constexpr double kMaxRadiusChangeMm = 10;
+  std::vector<std::optional<MarkerMove>> moves(markers.size());
   for (size_t i = 0; i < markers.size(); ++i) {
     Eigen::Vector3d p;
-    if (!markers[i].found || !MarkerPoint(depth, markers[i].pixel, &p)) continue;
+    if (!markers[i].found || !MarkerPointFitted(depth, markers[i].pixel, kMarkerFitRadius, &p)) continue;
     double r0 = 0, r1 = 0;
     const cv::Point2d a = ref.grid.CellOf(ref.marker_points[i], &r0);
-    const cv::Point2d b =
-        ref.grid.CellOf(reference_from_frame.rotation * p + reference_from_frame.translation, &r1);
-    if (a.y > mouth_row) {
-      const Eigen::Vector3d row(1, a.x, a.y);
-      ata += row * row.transpose();
-      atb += row * Eigen::RowVector2d(b.x - a.x, b.y - a.y);
-      ++jaw;
-    }
-    const int x = static_cast<int>(a.x / kScale), y = static_cast<int>(a.y / kScale);
-    if (x < 0 || y < 0 || x >= small.width || y >= small.height) continue;
-    acc(y, x) += cv::Vec3f(static_cast<float>(b.x - a.x), static_cast<float>(b.y - a.y), 1.0f);
+    const cv::Point2d b = ref.grid.CellOf(reference_from_frame.rotation * p + reference_from_frame.translation, &r1);
+    if (std::abs(r1 - r0) > kMaxRadiusChangeMm) continue;
+    moves[i] = MarkerMove{a, Eigen::Vector3d(b.x - a.x, b.y - a.y, r1 - r0)};
   }
-  Eigen::Matrix<double, 3, 2> affine = Eigen::Matrix<double, 3, 2>::Zero();
-  if (jaw >= 4) affine = ata.ldlt().solve(atb);
+  return moves;
+}
+
+// A first guess of the flow from the markers' moves, spread by
+// Gaussian-weighted averaging (normalised convolution) at an eighth of the
+// grid's resolution. The markers follow the jaw and lips by template
+// matching, which does not care how far they moved; the flow then only
+// refines. Far from every marker: below the mouth the jaw's move (FitJaw;
+// without a marker there, the last frame's flow), above it 0. The same
+// spreading gives the radius change each reference cell should see (the
+// jaw swings back as it drops, rounded lips push forward), which the flow
+// must not read as motion.
+void MarkerFlow(const ReferenceFace& ref, const std::vector<MarkerMove>& moves, double sigma_mm,
+                const cv::Mat2f& last_flow, cv::Mat2f* out, cv::Mat1f* radius_change) {
+  constexpr int kScale = 8;
+  const cv::Size small((ref.grid.cols + kScale - 1) / kScale, (ref.grid.rows + kScale - 1) / kScale);
+  double r_mouth = 0;
+  const double mouth_row = ref.grid.CellOf(ref.roles.mouth_centre, &r_mouth).y + 3 / ref.grid.height_step_mm;
+  std::vector<MarkerMove> jaw_moves;
+  for (const auto& m : moves)
+    if (m.cell.y > mouth_row) jaw_moves.push_back(m);
+  std::vector<bool> jaw_outlier;
+  const JawFit jaw = FitJaw(jaw_moves, &jaw_outlier);
+  cv::Mat4f acc(small, cv::Vec4f(0, 0, 0, 0));  // weight * (dx, dy, dr), weight
+  for (size_t i = 0, j = 0; i < moves.size(); ++i) {
+    const MarkerMove& m = moves[i];
+    if (m.cell.y > mouth_row && jaw_outlier[j++]) continue;
+    const int x = static_cast<int>(m.cell.x / kScale), y = static_cast<int>(m.cell.y / kScale);
+    if (x < 0 || y < 0 || x >= small.width || y >= small.height) continue;
+    const float w = static_cast<float>(m.weight);
+    acc(y, x) += cv::Vec4f(w * static_cast<float>(m.move[0]), w * static_cast<float>(m.move[1]),
+                           w * static_cast<float>(m.move[2]), w);
+  }
   const double sigma = sigma_mm / ref.grid.height_step_mm / kScale;
-  cv::Mat3f near;
+  cv::Mat4f near;
   cv::GaussianBlur(acc, near, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
   // Far from every marker (under 20% of one marker's peak weight) the jaw's
   // or the head's motion takes over.
   const float floor = static_cast<float>(0.2 / (2 * M_PI * sigma * sigma));
-  cv::Mat2f flow(small);
+  cv::Mat2f last_small;
+  if (!jaw.ok && !last_flow.empty()) cv::resize(last_flow, last_small, small, 0, 0, cv::INTER_AREA);
+  cv::Mat3f flow(small);
   for (int y = 0; y < small.height; ++y)
     for (int x = 0; x < small.width; ++x) {
       const double cx = (x + 0.5) * kScale, cy = (y + 0.5) * kScale;
-      Eigen::RowVector2d base = Eigen::RowVector2d::Zero();
-      if (cy > mouth_row) base = Eigen::RowVector3d(1, cx, cy) * affine;
-      const cv::Vec3f v = near(y, x);
-      const float w = v[2] + floor;
-      flow(y, x) = cv::Vec2f(static_cast<float>((v[0] + floor * base[0]) / w), static_cast<float>((v[1] + floor * base[1]) / w));
+      Eigen::RowVector3d base = Eigen::RowVector3d::Zero();
+      if (cy > mouth_row) {
+        if (jaw.ok) base = jaw.At(cx, cy);
+        else if (!last_small.empty()) base << last_small(y, x)[0], last_small(y, x)[1], 0;
+      }
+      const cv::Vec4f v = near(y, x);
+      const float w = v[3] + floor;
+      flow(y, x) = cv::Vec3f(static_cast<float>((v[0] + floor * base[0]) / w),
+                             static_cast<float>((v[1] + floor * base[1]) / w),
+                             static_cast<float>((v[2] + floor * base[2]) / w));
     }
-  cv::resize(flow, *out, ref.grid.size(), 0, 0, cv::INTER_LINEAR);
+  cv::Mat3f full;
+  cv::resize(flow, full, ref.grid.size(), 0, 0, cv::INTER_LINEAR);
+  cv::Mat planes[3];
+  cv::split(full, planes);
+  cv::merge(planes, 2, *out);
+  *radius_change = planes[2];
 }
 
 Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, const cv::Rect& mouth, DepthField* depth,
@@ -141,8 +227,12 @@ Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, cons
 bool RegistrationOptions::IsValid(std::string* error) const {
   if (!detect.IsValid(error) || !track.IsValid(error) || !roles.IsValid(error) || !rigid.IsValid(error) ||
       !match.IsValid(error) || !mouth.IsValid(error) || !fill.IsValid(error) || !grid.IsValid(error) || !map.IsValid(error) ||
-      !flow.IsValid(error))
+      !flow.IsValid(error) || !follow.IsValid(error) || !confirm.IsValid(error))
     return false;
+  if (!(lost_marker_weight >= 0 && lost_marker_weight <= 1)) {
+    *error = "registration: lost_marker_weight must be in [0, 1], got " + std::to_string(lost_marker_weight);
+    return false;
+  }
   if (mouth_margin_px < 0 || mouth_margin_px > 100) {
     *error = "registration: mouth_margin_px must be in 0..100, got " + std::to_string(mouth_margin_px);
     return false;
@@ -315,7 +405,9 @@ Expected<std::vector<TrackedMarker>> AcquireMarkers(const ReferenceFace& referen
 void Registrar::Restart(std::vector<TrackedMarker> markers) {
   markers_ = std::move(markers);
   before_.clear();
-  previous_texture_.release();
+  patches_.clear();
+  last_moves_.clear();
+  before_moves_.clear();
   have_pose_ = false;
   last_flow_.release();
 }
@@ -329,6 +421,20 @@ int Registrar::rigid_markers_followed() const {
 Registrar::Registrar(const ReferenceFace& reference, const RegistrationOptions& options,
                      std::vector<TrackedMarker> start)
     : reference_(reference), options_(options), markers_(std::move(start)) {}
+
+TrackedMarker Registrar::FindNonRigid(size_t i, std::initializer_list<cv::Point2d> centres,
+                                      const DepthField& depth) const {
+  for (const cv::Point2d& centre : centres) {
+    if (!std::isfinite(centre.x)) continue;
+    const TrackedMarker m =
+        TrackMarkersFrom(patches_[i], {patch_anchor_[i]}, depth.texture, {centre}, options_.follow, &depth.valid)[0];
+    if (!m.found) continue;
+    const TrackedMarker confirmed = TrackMarkersFrom(reference_.depth.texture, {reference_.markers[i].pixel},
+                                                     depth.texture, {m.pixel}, options_.confirm, &depth.valid)[0];
+    if (confirmed.found) return confirmed;
+  }
+  return TrackedMarker();
+}
 
 Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   const auto t0 = Clock::now();
@@ -363,29 +469,42 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   before_.assign(n, cv::Point2d(NAN, NAN));
   for (size_t i = 0; i < n; ++i)
     if (markers_[i].found) before_[i] = markers_[i].pixel;
-  // The rigid markers with the reference's templates; the others (lips,
+  // The rigid markers with the reference's templates. The others (lips,
   // jaw, cheeks) change their look as the skin under them stretches and
-  // turns, so with templates from the previous frame where they were
-  // found there (their drift only moves the flow's first guess and the
-  // mouth rectangle, never the pose).
-  std::vector<cv::Point2d> rigid_predicted(n, cv::Point2d(NAN, NAN)), other_predicted(n, cv::Point2d(NAN, NAN));
-  std::vector<cv::Point2d> other_source = source;
-  for (size_t i = 0; i < n; ++i) {
-    if (ref.roles.rigid[i] || previous_texture_.empty() || !markers_[i].found) {
-      rigid_predicted[i] = predicted_[i];
-    } else {
-      other_predicted[i] = predicted_[i];
-      other_source[i] = markers_[i].pixel;
-    }
-  }
+  // turns, so with the template cut where each was last found (their drift
+  // only moves the flow's first guess and the mouth rectangle, never the
+  // pose): searched for where its speed puts it and, lost there, where it
+  // was (the lips turn around, opening then closing, within a frame), then
+  // pulled back to the reference's template within a few pixels, and kept
+  // only where that matches (RegistrationOptions::follow and confirm): a
+  // chain of templates drifts, and can walk off its marker onto plain skin
+  // and follow that.
+  std::vector<cv::Point2d> rigid_predicted(n, cv::Point2d(NAN, NAN));
+  for (size_t i = 0; i < n; ++i)
+    if (ref.roles.rigid[i] || patches_.size() != n || patches_[i].empty()) rigid_predicted[i] = predicted_[i];
   markers_ = TrackMarkersFrom(ref.depth.texture, source, depth.texture, rigid_predicted, options_.track, &depth.valid);
-  if (!previous_texture_.empty()) {
-    const auto others =
-        TrackMarkersFrom(previous_texture_, other_source, depth.texture, other_predicted, options_.track, &depth.valid);
-    for (size_t i = 0; i < n; ++i)
-      if (std::isfinite(other_predicted[i].x)) markers_[i] = others[i];
+  if (patches_.size() == n)
+    for (size_t i = 0; i < n; ++i) {
+      if (std::isfinite(rigid_predicted[i].x) || patches_[i].empty()) continue;
+      markers_[i] = FindNonRigid(i, {predicted_[i], last_seen_[i]}, depth);
+    }
+  // Each marker's template where it was found, a little larger than
+  // template_px so that the template fits around its sub-pixel centre.
+  patches_.resize(n);
+  patch_anchor_.resize(n);
+  last_seen_.resize(n);
+  const int side = options_.follow.template_px + 4;
+  const cv::Rect image_rect(cv::Point(0, 0), depth.texture.size());
+  for (size_t i = 0; i < n; ++i) {
+    if (!markers_[i].found || ref.roles.rigid[i]) continue;
+    const cv::Point2d& p = markers_[i].pixel;
+    const cv::Rect r(static_cast<int>(std::lround(p.x)) - side / 2, static_cast<int>(std::lround(p.y)) - side / 2,
+                     side, side);
+    if ((r & image_rect) != r) continue;
+    depth.texture(r).copyTo(patches_[i]);
+    patch_anchor_[i] = p - cv::Point2d(r.tl());
+    last_seen_[i] = p;
   }
-  depth.texture.copyTo(previous_texture_);
   out->markers = markers_;
   const auto t1 = Clock::now();
 
@@ -426,8 +545,37 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   const auto t4 = Clock::now();
 
   // 5. Flow from the reference to the frame, started from the markers'.
-  MarkerFlow(ref, Inverse(out->pose), depth, markers_, options_.marker_flow_sigma_mm, &out->initial_flow);
-  if (Status s = ComputeFlow(ref.flow_image, ref.image.valid, out->flow_image, out->image.valid,
+  // A marker followed into the last frame and lost in this one still
+  // says where its skin went: its last move carried on at its last speed,
+  // at less weight (RegistrationOptions::lost_marker_weight).
+  const auto measured = MarkerMoves(ref, Inverse(out->pose), out->depth, markers_);
+  std::vector<MarkerMove> moves;
+  for (size_t i = 0; i < n; ++i) {
+    if (measured[i]) {
+      moves.push_back(*measured[i]);
+    } else if (options_.lost_marker_weight > 0 && i < last_moves_.size() && last_moves_[i]) {
+      MarkerMove m = *last_moves_[i];
+      if (i < before_moves_.size() && before_moves_[i]) m.move += m.move - before_moves_[i]->move;
+      m.weight = options_.lost_marker_weight;
+      moves.push_back(m);
+    }
+  }
+  before_moves_ = last_moves_;
+  last_moves_ = measured;
+  cv::Mat1f radius_change;
+  MarkerFlow(ref, moves, options_.marker_flow_sigma_mm, last_flow_, &out->initial_flow, &radius_change);
+  // The reference as the frame should look where the markers say: its
+  // radius channel moved by the radius change, which is not motion.
+  ref.flow_image.copyTo(reference_image_);
+  const float w = static_cast<float>(options_.radius_weight);
+  for (int r = 0; r < reference_image_.rows; ++r) {
+    cv::Vec2f* o = reference_image_[r];
+    const float* dr = radius_change[r];
+    const uint8_t* ok = ref.image.valid[r];
+    for (int c = 0; c < reference_image_.cols; ++c)
+      if (ok[c]) o[c][0] += w * dr[c];
+  }
+  if (Status s = ComputeFlow(reference_image_, ref.image.valid, out->flow_image, out->image.valid,
                              &out->initial_flow, options_.flow, &out->flow);
       !s)
     return Status::Error("registration: flow: " + s.message());

@@ -9,7 +9,9 @@
 //      reference's cylinder grid (cylinder_map.h);
 //   5. optical flow from the reference's two-channel image to the frame's
 //      (optical_flow.h), started from the markers' moves spread over the
-//      grid (an affine fit of the jaw's markers below the mouth);
+//      grid (an affine fit of the jaw's markers below the mouth), the
+//      reference's radius channel moved by the radius change the markers
+//      saw (the jaw swings back as it drops: not motion);
 //   6. the shape and texture vectors: each reference vertex at its cell
 //      plus flow, on the frame's surface, in the reference head frame.
 // The reference is a frame of some session, preprocessed the same way; its
@@ -19,6 +21,8 @@
 // frames are in, and is written last (docs/FORMATS.md).
 #pragma once
 
+#include <initializer_list>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,7 +45,46 @@ namespace articula::reg {
 
 struct RegistrationOptions {
   MarkerDetectOptions detect;
+  // The rigid markers, with the reference frame's templates (and every
+  // marker until it has a template of its own).
   MarkerTrackOptions track;
+  // The markers speech moves (lips, jaw, cheeks), each with the template
+  // cut where it was last found, searched for over +-10 pixels (the jaw
+  // drops up to 11 pixels between 3D frames, and turns around, beyond
+  // what the speed it had predicts), a fifth of the window allowed off
+  // the surface (the chin's shadow edge as it drops)...
+  MarkerTrackOptions follow = [] {
+    MarkerTrackOptions o;
+    o.search_px = 30;
+    o.max_invalid_fraction = 0.2;
+    return o;
+  }();
+  // ...then looked for with the reference's template within +-3 pixels of
+  // that, and kept only if found there: a chain of templates drifts, and
+  // can walk off its marker onto plain skin beside it and follow that. The
+  // stretched lips' markers no longer look like the reference's (50 grey
+  // levels RMS allowed), but plain skin costs about the template's own
+  // variance, the marker under it a fraction (max_sqdiff_to_variance).
+  // Measured on six virtual-rig sessions (the tests' two and four more
+  // placements and seeds; the 95th percentile of the correspondence error
+  // while the mouth is open past 8 mm, the bound 1.5 mm): 1.44,
+  // 1.38, 1.47, 1.24, 1.50, 1.43 mm as set here; with a ratio of 0.85
+  // 1.25-1.84; without the ratio up to 3.35; with a tenth of the window
+  // allowed off the surface (as for the rigid markers) up to 1.98.
+  MarkerTrackOptions confirm = [] {
+    MarkerTrackOptions o;
+    o.search_px = 16;
+    o.max_mean_sqdiff = 2500;
+    o.max_sqdiff_to_variance = 0.75;
+    o.max_invalid_fraction = 0.2;
+    return o;
+  }();
+  // A non-rigid marker lost in a frame but followed into the one before
+  // still guides the first guess there: its last move carried on at its
+  // last speed, at this weight (a found marker weighs 1). Measured as
+  // above: worst 1.50 mm at 0.5, 1.74 at 0 (the jaw's markers lost for a
+  // frame as it drops fastest), 1.57 at 1.
+  double lost_marker_weight = 0.5;
   MarkerRoleOptions roles;
   // Markers' 3D points are good to ~0.1-0.2 mm (markers.h): one 0.6 mm
   // off moves with something other than the head (an eye's white under a
@@ -61,18 +104,25 @@ struct RegistrationOptions {
   // cell)^2; coarser levels a quarter per halving) and relaxes the rest
   // from them and from the coarser levels: the skin's fine texture gives a
   // noisy solve that smoothing beats. Measured on the virtual rig (95th
-  // percentile of the correspondence error over the sentence): 1.82 mm at
-  // min_eigen 1, 1.44 at 4 (the flow's own default), 1.31 at 8, 1.25 at 16,
-  // 1.15 at 64, 1.15 at 128 (measured before the jaw's first guess). The
-  // relaxed cells hold on to what the coarser levels and the markers gave
-  // them (relax_anchor 4, four confident neighbours' worth): with the mouth
-  // open wide the 95th percentile went from 2.86 mm (0) to 2.71 (1), 2.53
-  // (4), 2.45 (16), while over the whole sentence it moved from 1.05 to
-  // 1.07 (4) and 1.10 mm (16).
+  // percentile of the correspondence error over the sentence, before the
+  // markers' first guess): 1.82 mm at min_eigen 1, 1.44 at 4 (the flow's
+  // own default), 1.31 at 8, 1.25 at 16, 1.15 at 64, 1.15 at 128.
+  // The first guess from the markers (MarkerFlow in registration.cc) is
+  // within a few cells, so the flow refines it from two levels (one
+  // halving): the coarser levels blur the open mouth's edges into the
+  // lips and chin and pull them. Measured on the six sessions above: over
+  // all frames the 95th percentile is 0.71-0.79 mm with 2 levels, 0.83-0.94
+  // with 3 (and blinking 1.03-1.17 against 0.69-0.78); with the mouth open
+  // the worst session is 1.50 mm with 2, 1.65 with 3, 1.72 with 1.
+  // Relaxed cells hold on to what the coarser level and the markers gave
+  // them by one confident neighbour's worth (relax_anchor): worst open
+  // mouth 1.48 mm at 0, 1.50 at 1, 1.52 at 4, blinking 0.70-0.79 at 0,
+  // 0.69-0.78 at 1.
   FlowOptions flow = [] {
     FlowOptions o;
     o.min_eigen = 64;
-    o.relax_anchor = 4;
+    o.warm_levels = 2;
+    o.relax_anchor = 1;
     return o;
   }();
   // The mouth rectangle: the mouth markers' bounding box grown by this on
@@ -83,8 +133,8 @@ struct RegistrationOptions {
   // shape where there is none (the lips); weighed more, the radius's
   // measurement noise and the slopes' resampling pull the flow. Measured on
   // the virtual rig's sentence (95th percentile of the correspondence
-  // error): 1.33 mm at 2, 1.44 at 3, 1.61 at 5, 3.06 at 20; with the mouth
-  // wide open 4.35, 4.16, 4.08, 4.97.
+  // error, before the markers' first guess): 1.33 mm at 2, 1.44 at 3, 1.61
+  // at 5, 3.06 at 20; with the mouth wide open 4.35, 4.16, 4.08, 4.97.
   double radius_weight = 3;
   // The grey channel is divided by its local mean over this Gaussian
   // (cells; 4 mm): the projector's shading of the face changes slowly over
@@ -126,6 +176,13 @@ Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d
 struct StepTimes {
   double track_ms = 0, rigid_ms = 0, preprocess_ms = 0, map_ms = 0, flow_ms = 0, sample_ms = 0;
   double total() const { return track_ms + rigid_ms + preprocess_ms + map_ms + flow_ms + sample_ms; }
+};
+
+// A marker's move from the reference to a frame, on the reference grid.
+struct MarkerMove {
+  cv::Point2d cell;       // the marker's reference cell
+  Eigen::Vector3d move;   // cells (col, row) and radius change (mm)
+  double weight = 1;      // 1 measured; less when predicted from earlier frames
 };
 
 struct FrameRegistration {
@@ -170,14 +227,23 @@ class Registrar {
   int rigid_markers_followed() const;
 
  private:
+  // Non-rigid marker i searched for with its last template around each
+  // centre in turn, the first found pulled to the reference's template.
+  TrackedMarker FindNonRigid(size_t i, std::initializer_list<cv::Point2d> centres, const DepthField& depth) const;
   const ReferenceFace& reference_;
   RegistrationOptions options_;
   std::vector<TrackedMarker> markers_;
   std::vector<cv::Point2d> before_;     // each marker two frames back (NaN: not found)
-  cv::Mat1b previous_texture_;
+  // Non-rigid markers: each one's template where it was last found, the
+  // marker's pixel in it, and that pixel in its frame.
+  std::vector<cv::Mat1b> patches_;
+  std::vector<cv::Point2d> patch_anchor_, last_seen_;
   std::vector<cv::Point2d> predicted_;
   bool have_pose_ = false;
   RigidPose last_pose_;
+  // Each marker's move in the last frame and the one before (none: not measured).
+  std::vector<std::optional<MarkerMove>> last_moves_, before_moves_;
+  cv::Mat2f reference_image_;           // the reference's flow image with the markers' radius change
   cv::Mat2f last_flow_;                 // the previous frame's flow and grid image
   CylinderImage last_image_;
 };

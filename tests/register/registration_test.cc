@@ -268,15 +268,13 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const sim::GroupTruth& t0, const 
   return out;
 }
 
-// The bounds. Pose, the medians and the 95th percentiles over all frames
-// and while blinking are the (rotation 0.2 degrees, translation
-// 0.3 mm, median 0.5 mm, 95th percentile 1.5 mm); measured: 0.18-0.19
-// degrees, 0.13-0.18 mm, medians 0.23-0.26 mm, 95th percentiles 0.87-1.07
-// mm over all frames and 1.06-1.13 mm while blinking. With the mouth open
-// past 8 mm the 95th percentile is not yet the issue's: measured 2.5 mm
-// (the flow does not follow all of the chin down as the jaw drops). It is
-// asserted a little above what is measured, so that it cannot get worse
-// unnoticed; the gap is open work (the closing note).
+// The bounds are the issue's: rotation 0.2 degrees, translation 0.3 mm,
+// median 0.5 mm and 95th percentile 1.5 mm over all frames, while blinking
+// and with the mouth open past 8 mm. Measured over the six sessions here:
+// 0.15-0.19 degrees, 0.15-0.18 mm; medians 0.18-0.20 mm; 95th percentiles
+// 0.71-0.79 mm over all frames, 0.69-0.78 while blinking and 1.24-1.50
+// with the mouth open (the jaw's drop, where the chin's markers are few,
+// is the hardest: registration.h, RegistrationOptions::follow).
 void ExpectBounds(const RunScore& r) {
   EXPECT_EQ(r.failed, 0);
   EXPECT_LE(r.worst_rotation_deg, 0.2);
@@ -285,7 +283,7 @@ void ExpectBounds(const RunScore& r) {
   EXPECT_LE(Percentile(r.all, 0.95), 1.5);
   if (!r.open.empty()) {
     EXPECT_LE(Percentile(r.open, 0.5), 0.5);
-    EXPECT_LE(Percentile(r.open, 0.95), 2.9);
+    EXPECT_LE(Percentile(r.open, 0.95), 1.5);
   }
   if (!r.blink.empty()) {
     EXPECT_LE(Percentile(r.blink, 0.5), 0.5);
@@ -312,15 +310,24 @@ TEST(Registration, ASpeakingHeadAgainstGroundTruth) {
   ExpectBounds(r);
 }
 
-// A second session: the head rests 12 mm to the side, 8 mm higher and
-// 15 mm further back, sways on its own, and says the sentence again. Its
-// markers are found by their constellation, and its frames registered to
-// the first session's reference.
-TEST(Registration, AnotherSessionWithTheHeadElsewhere) {
+// Other sessions: the head rests elsewhere, sways on its own (its own
+// seed) and says the sentence again; its markers are found by their
+// constellation, and its frames registered to the first session's
+// reference. The first rests 12 mm to the side, 8 mm higher and 15 mm
+// further back; the others 9 mm to the other side, 6 mm lower and 8 mm
+// nearer, each with its own sway, blink and speech timing.
+struct Placement {
+  cv::Vec3d rest_mm;
+  uint64_t seed;
+};
+
+class RegistrationSessions : public ::testing::TestWithParam<Placement> {};
+
+TEST_P(RegistrationSessions, TheHeadElsewhere) {
   VirtualRig a(true, sim::HeadMotionOptions(), 11);
   sim::HeadMotionOptions placed;
-  placed.rest_translation_mm = cv::Vec3d(12, -8, 535);
-  VirtualRig b(true, placed, 23);
+  placed.rest_translation_mm = GetParam().rest_mm;
+  VirtualRig b(true, placed, GetParam().seed);
   ASSERT_TRUE(a.ok() && b.ok());
   const RegistrationOptions options;
   DepthField d0;
@@ -328,11 +335,20 @@ TEST(Registration, AnotherSessionWithTheHeadElsewhere) {
   a.Reconstruct(0, &d0, &t0);
   auto ref = MakeReference(d0, a.sim().calibration().camera_matrix, options);
   ASSERT_TRUE(ref) << ref.message();
-  // 0.9 s of b from its start: words, sway, the blink at 0.6 s.
-  const RunScore r = RegisterAndScore(a, t0, *ref, b, 0, 35, options, false);
-  EXPECT_EQ(r.frames, 36);
+  // 2.2 s of b from its start, as above.
+  const RunScore r = RegisterAndScore(a, t0, *ref, b, 0, 88, options, false);
+  EXPECT_EQ(r.frames, 89);
+  ASSERT_FALSE(r.open.empty()) << "the sentence should open the mouth past 8 mm";
   ExpectBounds(r);
 }
+
+INSTANTIATE_TEST_SUITE_P(Placements, RegistrationSessions,
+                         ::testing::Values(Placement{{12, -8, 535}, 23}, Placement{{-9, 6, 512}, 37},
+                                           Placement{{-9, 6, 512}, 51}, Placement{{-9, 6, 512}, 63},
+                                           Placement{{-9, 6, 512}, 79}),
+                         [](const ::testing::TestParamInfo<Placement>& info) {
+                           return "seed" + std::to_string(info.param.seed);
+                         });
 
 TEST(Registration, BadInput) {
   RegistrationOptions options;
