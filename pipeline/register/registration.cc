@@ -72,10 +72,10 @@ void KeepFace(const std::vector<cv::Point2d>& seeds, double max_jump_mm, DepthFi
 // The jaw's move below the mouth: per output (the move's two cell
 // coordinates and the radius change) an affine function of the cell, fitted
 // by least squares to the markers below the mouth about their centroid,
-// its two slopes held towards 0 by a ridge worth one marker kRidgeCells
-// from the centroid, so that two or three markers give the jaw's
+// its two slopes held towards 0 by a ridge worth one marker 10 mm from
+// the centroid, so that two or three markers give the jaw's
 // translation and a tilt only where they span one. One marker whose
-// residual is over kJawOutlierCells is dropped and the fit redone.
+// residual is over 2 mm is dropped and the fit redone.
 struct JawFit {
   bool ok = false;
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();
@@ -86,8 +86,8 @@ struct JawFit {
 };
 
 // The fit to the markers not excluded.
-JawFit FitJawTo(const std::vector<MarkerMove>& all, const std::vector<bool>& excluded) {
-  constexpr double kRidgeCells = 20;  // 10 mm
+JawFit FitJawTo(const std::vector<MarkerMove>& all, const std::vector<bool>& excluded, double cell_mm) {
+  const double ridge_cells = 10 / cell_mm;
   JawFit fit;
   double n = 0;
   for (size_t i = 0; i < all.size(); ++i)
@@ -102,19 +102,19 @@ JawFit FitJawTo(const std::vector<MarkerMove>& all, const std::vector<bool>& exc
     ata += all[i].weight * row * row.transpose();
     atb += all[i].weight * row * all[i].move.transpose();
   }
-  ata(1, 1) += kRidgeCells * kRidgeCells;
-  ata(2, 2) += kRidgeCells * kRidgeCells;
+  ata(1, 1) += ridge_cells * ridge_cells;
+  ata(2, 2) += ridge_cells * ridge_cells;
   fit.coef = ata.ldlt().solve(atb);
   fit.ok = true;
   return fit;
 }
 
 // The jaw's fit; with four or more markers, the one it misses most is
-// dropped when that is by over kJawOutlierCells, and the fit redone.
-JawFit FitJaw(const std::vector<MarkerMove>& all, std::vector<bool>* outlier) {
-  constexpr double kJawOutlierCells = 4;  // 2 mm
+// dropped when that is by over 2 mm, and the fit redone.
+JawFit FitJaw(const std::vector<MarkerMove>& all, double cell_mm, std::vector<bool>* outlier) {
+  const double outlier_cells = 2 / cell_mm;
   outlier->assign(all.size(), false);
-  const JawFit fit = FitJawTo(all, *outlier);
+  const JawFit fit = FitJawTo(all, *outlier, cell_mm);
   if (all.size() < 4) return fit;
   size_t worst = 0;
   double worst_residual = 0;
@@ -123,9 +123,9 @@ JawFit FitJaw(const std::vector<MarkerMove>& all, std::vector<bool>* outlier) {
     const double d = std::hypot(r[0], r[1]);
     if (d > worst_residual) worst_residual = d, worst = i;
   }
-  if (worst_residual <= kJawOutlierCells) return fit;
+  if (worst_residual <= outlier_cells) return fit;
   (*outlier)[worst] = true;
-  return FitJawTo(all, *outlier);
+  return FitJawTo(all, *outlier, cell_mm);
 }
 
 // Each followed marker's move on the grid: its reference cell to where the
@@ -169,7 +169,7 @@ void MarkerFlow(const ReferenceFace& ref, const std::vector<MarkerMove>& moves, 
   for (const auto& m : moves)
     if (m.cell.y > mouth_row) jaw_moves.push_back(m);
   std::vector<bool> jaw_outlier;
-  const JawFit jaw = FitJaw(jaw_moves, &jaw_outlier);
+  const JawFit jaw = FitJaw(jaw_moves, ref.grid.height_step_mm, &jaw_outlier);
   cv::Mat4f acc(small, cv::Vec4f(0, 0, 0, 0));  // weight * (dx, dy, dr), weight
   for (size_t i = 0, j = 0; i < moves.size(); ++i) {
     const MarkerMove& m = moves[i];
