@@ -108,6 +108,7 @@ const std::map<std::string, Field>& Fields() {
       {"log_interval_s", Number(&Config::log_interval_s)},
       {"registration_reference", Text(&Config::registration_reference)},
       {"registration_frame", Number(&Config::registration_frame)},
+      {"registration_cell_mm", Number(&Config::registration_cell_mm)},
   };
   return fields;
 }
@@ -140,6 +141,7 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--log-interval", "log_interval_s"},
       {"--registration-reference", "registration_reference"},
       {"--registration-frame", "registration_frame"},
+      {"--registration-cell", "registration_cell_mm"},
   };
   return flags;
 }
@@ -242,6 +244,10 @@ Status Validate(const Config& c) {
         !s)
       return s;
   if (Status s = Expect(c.registration_frame >= 0, "registration_frame", "a 3D frame index >= 0"); !s) return s;
+  if (Status s = Expect(c.registration_cell_mm >= 0.25 && c.registration_cell_mm <= 2, "registration_cell_mm",
+                        "a grid cell of 0.25 to 2 mm");
+      !s)
+    return s;
   return Status::Ok();
 }
 
@@ -281,6 +287,7 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("log_interval_s", a.log_interval_s != b.log_interval_s);
   cmp("registration_reference", a.registration_reference != b.registration_reference);
   cmp("registration_frame", a.registration_frame != b.registration_frame);
+  cmp("registration_cell_mm", a.registration_cell_mm != b.registration_cell_mm);
   return changed;
 }
 

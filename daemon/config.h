@@ -57,6 +57,11 @@ struct Config {
   // camera) as the source.
   std::string registration_reference;
   int registration_frame = 0;
+  // The reference grid's cell (mm; reg::RegistrationOptionsForCell): 1 mm
+  // registers every 3D frame at 40 Hz on 2 cores beside decoding; 0.5 mm
+  // (articula register's) is more exact with the mouth wide open but takes
+  // twice the CPU, and frames are dropped behind (counted).
+  double registration_cell_mm = 1;
 };
 
 // The file's fields over the defaults. Errors name the file and the field.

@@ -148,6 +148,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   std::string reference_bytes;
   std::optional<reg::ReferenceFace> reference;
   if (!config.registration_reference.empty()) {
+    registration_options.registration = reg::RegistrationOptionsForCell(config.registration_cell_mm);
     if (!registration_options.IsValid(&error)) return Status::Error("registration: " + error);
     auto ref = LoadReference(config, d->rig_, registration_options.registration);
     if (!ref) return ref.status();

@@ -56,9 +56,13 @@ control_endpoint: "tcp://127.0.0.1:5556"
 # displacements), the reference mesh on "registration_reference" whenever a
 # subscriber to it arrives (docs/FORMATS.md). A missing file, a frame out of
 # range or a frame without enough markers stops the daemon at start naming
-# the field (exit 2). Both take effect at the next restart.
+# the field (exit 2). registration_cell_mm is the reference grid's cell
+# (0.25-2 mm): 1 registers every frame at 40 Hz on 2 cores; 0.5 is a
+# little more exact with the mouth wide open but drops frames behind
+# (docs/SERVICE.md). All three take effect at the next restart.
 registration_reference: ""
 registration_frame: 0
+registration_cell_mm: 1
 
 # --- Recording and logs -------------------------------------------------
 record_path: ""         # non-empty: record every frame and trigger from the start (an existing file is kept: NAME-2.mcap, ...)

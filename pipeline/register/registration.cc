@@ -253,6 +253,17 @@ bool RegistrationOptions::IsValid(std::string* error) const {
   return true;
 }
 
+RegistrationOptions RegistrationOptionsForCell(double cell_mm) {
+  RegistrationOptions o;
+  const double defaults = o.grid.cell_mm;
+  const double scale = cell_mm / defaults;
+  o.grid.cell_mm = cell_mm;
+  o.vertex_step = std::max(1, static_cast<int>(std::lround(o.vertex_step / scale)));
+  o.shading_sigma_cells /= scale;
+  o.flow.min_eigen *= scale * scale;
+  return o;
+}
+
 void FlowImage(const CylinderImage& image, double radius_weight, double shading_sigma, cv::Mat2f* out) {
   out->create(image.radius.size());
   const float w = static_cast<float>(radius_weight);

@@ -152,6 +152,16 @@ struct RegistrationOptions {
   bool IsValid(std::string* error) const;
 };
 
+// The defaults for a grid of cell_mm cells (the defaults are for 0.5 mm):
+// the lengths kept in mm (the vertices 1 mm apart, the shading's Gaussian
+// 4 mm) and the flow's contrast floor scaled with the cell's area (a
+// gradient per cell grows with the cell). A 1 mm grid halves the map and
+// the flow (articulad's live default, docs/SERVICE.md); measured over the
+// six virtual-rig test sessions, the 95th percentile with the mouth open is
+// then 1.32-1.60 mm against 1.24-1.50 mm at 0.5 mm, and 0.69-0.73 mm over
+// all frames against 0.71-0.79 (docs/PERFORMANCE.md).
+RegistrationOptions RegistrationOptionsForCell(double cell_mm);
+
 struct ReferenceFace {
   DepthField depth;                      // the reference frame, preprocessed
   cv::Matx33d camera_matrix;             // its pinhole grid

@@ -234,6 +234,9 @@ TEST(DaemonRegistration, BadRegistrationConfigIsRefusedNamingTheField) {
   EXPECT_NE(Read(log).find("registration_frame: " + session + " has 40 3D frames (0..39), not frame 999"),
             std::string::npos)
       << Read(log);
+  EXPECT_EQ(RunDaemon(with({"--registration-reference", session, "--registration-cell", "5"}), log), 2);
+  EXPECT_NE(Read(log).find("registration_cell_mm: expected a grid cell of 0.25 to 2 mm"), std::string::npos)
+      << Read(log);
   {
     std::ofstream(dir.path / "not_a_session.mcap") << "hello";
   }
