@@ -67,10 +67,11 @@ struct RegistrationOptions {
   // variance, the marker under it a fraction (max_sqdiff_to_variance).
   // Measured on six virtual-rig sessions (the tests' two and four more
   // placements and seeds; the 95th percentile of the correspondence error
-  // while the mouth is open past 8 mm, the bound 1.5 mm): 1.44,
-  // 1.38, 1.47, 1.24, 1.50, 1.43 mm as set here; with a ratio of 0.85
-  // 1.25-1.84; without the ratio up to 3.35; with a tenth of the window
-  // allowed off the surface (as for the rigid markers) up to 1.98.
+  // while the mouth is open past 8 mm, the bound 1.5 mm): 1.31,
+  // 1.38, 1.48, 1.24, 1.49, 1.43 mm as set here. With the rigid markers
+  // the upper 40% (then: 1.44-1.50 as set here), a ratio of 0.85 gave
+  // 1.25-1.84, none up to 3.35, a tenth of the window allowed off the
+  // surface (as for the rigid markers) up to 1.98.
   MarkerTrackOptions confirm = [] {
     MarkerTrackOptions o;
     o.search_px = 16;
@@ -82,8 +83,8 @@ struct RegistrationOptions {
   // A non-rigid marker lost in a frame but followed into the one before
   // still guides the first guess there: its last move carried on at its
   // last speed, at this weight (a found marker weighs 1). Measured as
-  // above: worst 1.50 mm at 0.5, 1.74 at 0 (the jaw's markers lost for a
-  // frame as it drops fastest), 1.57 at 1.
+  // above (rigid markers the upper 40%): worst 1.50 mm at 0.5, 1.74 at 0
+  // (the jaw's markers lost for a frame as it drops fastest), 1.57 at 1.
   double lost_marker_weight = 0.5;
   MarkerRoleOptions roles;
   // Markers' 3D points are good to ~0.1-0.2 mm (markers.h): one 0.6 mm
@@ -110,7 +111,8 @@ struct RegistrationOptions {
   // The first guess from the markers (MarkerFlow in registration.cc) is
   // within a few cells, so the flow refines it from two levels (one
   // halving): the coarser levels blur the open mouth's edges into the
-  // lips and chin and pull them. Measured on the six sessions above: over
+  // lips and chin and pull them. Measured on the six sessions above (rigid
+  // markers the upper 40%): over
   // all frames the 95th percentile is 0.71-0.79 mm with 2 levels, 0.83-0.94
   // with 3 (and blinking 1.03-1.17 against 0.69-0.78); with the mouth open
   // the worst session is 1.50 mm with 2, 1.65 with 3, 1.72 with 1.
@@ -158,7 +160,7 @@ struct RegistrationOptions {
 // gradient per cell grows with the cell). A 1 mm grid halves the map and
 // the flow (articulad's live default, docs/SERVICE.md); measured over the
 // six virtual-rig test sessions, the 95th percentile with the mouth open is
-// then 1.32-1.60 mm against 1.24-1.50 mm at 0.5 mm, and 0.69-0.73 mm over
+// then 1.31-1.60 mm against 1.24-1.49 mm at 0.5 mm, and 0.69-0.73 mm over
 // all frames against 0.71-0.79 (docs/PERFORMANCE.md).
 RegistrationOptions RegistrationOptionsForCell(double cell_mm);
 
