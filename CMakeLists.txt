@@ -59,6 +59,7 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)  # Debian ships no CMake config for lz4
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)      # resampling to 16 kHz (pipeline/speech/resample.h)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)     # Debian's libzmq3-dev: pkg-config only
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify (daemon/service_notify.h)
 

@@ -8,7 +8,7 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libeigen3-dev libtbb-dev
   libprotobuf-dev protobuf-compiler
-  libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev
+  libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev libsoxr-dev
   libzmq3-dev libsystemd-dev
   python3 python3-zmq python3-protobuf python3-numpy python3-zstandard
   festival festvox-kallpc16k
