@@ -435,8 +435,11 @@ Registrar::Registrar(const ReferenceFace& reference, const RegistrationOptions& 
 
 TrackedMarker Registrar::FindNonRigid(size_t i, std::initializer_list<cv::Point2d> centres,
                                       const DepthField& depth) const {
+  cv::Point2d searched(NAN, NAN);
   for (const cv::Point2d& centre : centres) {
-    if (!std::isfinite(centre.x)) continue;
+    // A marker standing still has its prediction where it was: one search.
+    if (!std::isfinite(centre.x) || centre == searched) continue;
+    searched = centre;
     const TrackedMarker m =
         TrackMarkersFrom(patches_[i], {patch_anchor_[i]}, depth.texture, {centre}, options_.follow, &depth.valid)[0];
     if (!m.found) continue;

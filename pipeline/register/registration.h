@@ -222,8 +222,9 @@ class Registrar {
   // `start`: where the reference markers are in the session's first frame
   // (AcquireMarkers; ReferenceMarkers when that frame is the reference).
   // Markers are followed with templates (the reference frame's for the
-  // rigid ones, the previous frame's for those speech moves), each
-  // searched for where it would be at the speed it had (lips move up to
+  // rigid ones; for those speech moves, the one cut where each was last
+  // found, confirmed with the reference's: options.follow and confirm),
+  // each searched for where it would be at the speed it had (lips move up to
   // ~3 mm, 7 pixels, between 3D frames: more than the search window
   // reaches from a standing start); a marker lost is searched for where
   // the previous frame's flow carried its reference cell (or, without
