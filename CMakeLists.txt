@@ -60,6 +60,18 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)  # Debian ships no CMake config for lz4
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)      # resampling to 16 kHz (pipeline/speech/resample.h)
+# Forced alignment (pipeline/speech/aligner.h). Debian's pocketsphinx.pc
+# names /usr/include/sphinxbase, which no package installs, and CMake refuses
+# an imported target with a missing directory: keep the ones that exist.
+pkg_check_modules(POCKETSPHINX REQUIRED pocketsphinx)
+add_library(articula_pocketsphinx INTERFACE)
+foreach(dir IN LISTS POCKETSPHINX_INCLUDE_DIRS)
+  if(EXISTS "${dir}")
+    target_include_directories(articula_pocketsphinx SYSTEM INTERFACE "${dir}")
+  endif()
+endforeach()
+target_link_libraries(articula_pocketsphinx INTERFACE ${POCKETSPHINX_LINK_LIBRARIES})
+pkg_check_modules(ESPEAKNG REQUIRED IMPORTED_TARGET espeak-ng)  # pronunciations the dictionary lacks
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)     # Debian's libzmq3-dev: pkg-config only
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify (daemon/service_notify.h)
 

@@ -52,8 +52,11 @@ set_source_files_properties(register/rigid_align.cc register/marker_match.cc PRO
 add_library(articula_sync STATIC sync/group_assembler.cc sync/group_tracker.cc sync/pattern_assigner.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
 
-add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc speech/resample.cc)
-target_link_libraries(articula_speech PUBLIC articula_core articula_io PRIVATE PkgConfig::SOXR)
+add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc speech/resample.cc
+  speech/arpabet.cc speech/lexicon.cc speech/text_words.cc speech/espeak_pronouncer.cc speech/pronouncer.cc
+  speech/alignment.cc speech/aligner.cc speech/boundary_errors.cc)
+target_link_libraries(articula_speech PUBLIC articula_core articula_io
+  PRIVATE PkgConfig::SOXR articula_pocketsphinx PkgConfig::ESPEAKNG)
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
   sim/performance.cc sim/rig_simulator.cc)
