@@ -14,6 +14,7 @@ packages=(
   festival festvox-kallpc16k
   libpocketsphinx-dev pocketsphinx-en-us libespeak-ng-dev alsa-utils
   libgtest-dev libgmock-dev libbenchmark-dev
+  praat  # test side: reads the TextGrids `articula align` writes
 )
 
 # Node.js and npm run the test-side MCAP interop check; any recent Node will

@@ -16,3 +16,7 @@ target_link_libraries(articula_driver_replay PUBLIC articula_drivers articula_io
 add_library(articula_replay_depth STATIC replay/session_depth.cc)
 target_link_libraries(articula_replay_depth PUBLIC articula_drivers articula_io articula_codec articula_triangulate
   articula_sync)
+
+# A recorded session's audio, transcript and 3D frame times, for `articula align`.
+add_library(articula_replay_speech STATIC replay/session_speech.cc)
+target_link_libraries(articula_replay_speech PUBLIC articula_replay_depth articula_speech)

@@ -54,9 +54,18 @@ target_link_libraries(articula_sync PUBLIC articula_core)
 
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc speech/resample.cc
   speech/arpabet.cc speech/lexicon.cc speech/text_words.cc speech/espeak_pronouncer.cc speech/pronouncer.cc
-  speech/alignment.cc speech/aligner.cc speech/boundary_errors.cc)
+  speech/alignment.cc speech/aligner.cc speech/boundary_errors.cc speech/viseme_table.cc
+  speech/frame_labels.cc speech/alignment_format.cc speech/transcript_alignment.cc speech/speech_coverage.cc)
 target_link_libraries(articula_speech PUBLIC articula_core articula_io
   PRIVATE PkgConfig::SOXR articula_pocketsphinx PkgConfig::ESPEAKNG)
+# The viseme tables (speech/visemes/*.tsv) are compiled in; editing one
+# re-runs CMake.
+file(READ speech/visemes/phones.tsv ARTICULA_VISEMES_PHONES)
+file(READ speech/visemes/lipsync15.tsv ARTICULA_VISEMES_LIPSYNC15)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS speech/visemes/phones.tsv speech/visemes/lipsync15.tsv)
+configure_file(speech/viseme_tables_builtin.h.in
+  ${PROJECT_BINARY_DIR}/generated/pipeline/speech/viseme_tables_builtin.h @ONLY)
+target_include_directories(articula_speech PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
   sim/performance.cc sim/rig_simulator.cc)

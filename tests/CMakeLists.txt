@@ -20,7 +20,10 @@ articula_test(triangulate_test SOURCES triangulate/triangulator_test.cc triangul
   LIBS articula_triangulate articula_sim)
 articula_test(sync_test SOURCES sync/group_assembler_test.cc sync/group_tracker_test.cc sync/pattern_assigner_test.cc
   LIBS articula_sync)
-articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticulation_test.cc speech/resample_test.cc LIBS articula_speech)
+articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticulation_test.cc speech/resample_test.cc
+  speech/text_words_test.cc speech/lexicon_test.cc speech/espeak_pronouncer_test.cc speech/viseme_table_test.cc
+  speech/alignment_format_test.cc speech/audio_input_test.cc speech/aligner_test.cc
+  LIBS articula_speech PkgConfig::SNDFILE)
 articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
   sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)

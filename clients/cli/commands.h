@@ -11,5 +11,6 @@ int SimulateCommand(int argc, char** argv);  // argv[0] is "simulate"
 int SubscribeCommand(int argc, char** argv);  // argv[0] is "subscribe"
 int CtlCommand(int argc, char** argv);        // argv[0] is "ctl"
 int RegisterCommand(int argc, char** argv);   // argv[0] is "register"
+int AlignCommand(int argc, char** argv);      // argv[0] is "align"
 
 }  // namespace articula::cli

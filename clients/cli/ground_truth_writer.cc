@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "clients/cli/json_string.h"
+#include "pipeline/core/json_string.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/npy.h"
 #include "pipeline/io/pcd.h"

@@ -6,7 +6,7 @@
 
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
-#include "clients/cli/json_string.h"
+#include "pipeline/core/json_string.h"
 #include "pipeline/io/session.h"
 
 namespace articula::cli {

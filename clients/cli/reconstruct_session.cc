@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "clients/cli/reconstruct_session.h"
-#include "clients/cli/json_string.h"
+#include "pipeline/core/json_string.h"
 #include "drivers/replay/session_depth.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/output_files.h"

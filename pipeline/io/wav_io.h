@@ -21,4 +21,7 @@ struct Audio {
 // Any format libsndfile reads (WAV, FLAC, ...), converted to 16-bit.
 Expected<Audio> ReadAudio(const std::string& path);
 
+// 16-bit PCM WAV, written atomically (whole or not at all).
+Status WriteWav(const Audio& audio, const std::string& path);
+
 }  // namespace articula::io

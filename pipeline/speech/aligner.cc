@@ -10,6 +10,7 @@
 #include <functional>
 
 #include "pipeline/speech/arpabet.h"
+#include "pipeline/speech/speech_coverage.h"
 #include "pipeline/speech/text_words.h"
 
 namespace articula::speech {
@@ -201,22 +202,26 @@ Expected<std::vector<Aligner::Segment>> Aligner::Decode(std::span<const int16_t>
   return segs;
 }
 
-Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, std::string_view text, Alignment* partial) {
+Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, std::string_view text, Alignment* partial,
+                                   TextEnd text_end) {
   auto words = SplitWords(text);
   if (!words) return words.status();
   auto planned = PronounceWords(lexicon_, *words);
   if (!planned) return planned.status();
-  return Align(audio, *planned, partial);
+  return Align(audio, *planned, partial, text_end);
 }
 
 Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, const std::vector<PlannedWord>& words,
-                                   Alignment* partial) {
+                                   Alignment* partial, TextEnd text_end) {
+  const bool may_run_past = text_end == TextEnd::kMayRunPastAudio;
   if (words.empty()) return Status::Error("text: empty (no words to align)");
   size_t min_phones = 0;
   for (const PlannedWord& w : words) min_phones += w.min_phones();
   const double duration = SecondsOf(audio.size());
   const double min_duration = static_cast<double>(min_phones * kMinFramesPerPhone) * kFrameS;
-  if (duration < min_duration)
+  if (audio.size() < static_cast<size_t>(kMinFramesPerPhone * kFrameSamples))
+    return Status::Error("audio is " + Seconds(duration) + " long, too short for any word (30 ms a phone)");
+  if (duration < min_duration && !may_run_past)
     return Status::Error("audio is " + Seconds(duration) + " long, shorter than its text can be spoken in: " +
                          std::to_string(words.size()) + " words, " + std::to_string(min_phones) + " phones, take at least " +
                          Seconds(min_duration) + " (30 ms a phone)");
@@ -240,7 +245,7 @@ Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, const std::ve
       ++end_word;
     }
     const std::span<const int16_t> window = audio.subspan(pos, len);
-    if (Status s = SetGrammar(words, next_word, end_word, !last); !s) return s;
+    if (Status s = SetGrammar(words, next_word, end_word, !last || may_run_past); !s) return s;
     auto forced = Decode(window, kForcedSearch);
     if (!forced) return forced.status();
     const Parse parse = ParseSegments(*forced, words, next_word, end_word);
@@ -302,7 +307,7 @@ Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, const std::ve
     }
     next_word += keep;
     if (last) {
-      if (parse.words < end_word - next_word + keep) {
+      if (parse.words < end_word - next_word + keep && !may_run_past) {
         failure = Status::Error("the text does not match the audio: the alignment ends at word " +
                                 std::to_string(next_word) + " of " + std::to_string(words.size()) + "; '" +
                                 words[next_word].word.text + "' and what follows were not found");
@@ -317,14 +322,24 @@ Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, const std::ve
   if (covered < duration) AppendPhone(&out, {kSilence, covered, duration, -1});
   if (!out.phones.empty()) out.phones.front().start_s = 0;
 
-  size_t unmatched = 0;
   for (AlignedWord& w : out.words) {
     const AlignedPhone& last_phone = out.phones[w.first_phone + w.phone_count - 1];
     const double frames = std::max(1.0, std::round((last_phone.end_s - out.phones[w.first_phone].start_s) / kFrameS));
     w.fit_per_frame /= frames;
     w.matched = w.fit_per_frame >= options_.min_fit_per_frame;
-    unmatched += w.matched ? 0 : 1;
   }
+  // Loudness: speech the text has no words for, words that were not said.
+  const Coverage coverage = CheckCoverage(out, audio);
+  for (int w : coverage.silent_words) out.words[static_cast<size_t>(w)].matched = false;
+  const double last_word_end = out.words.empty() ? 0 : out.words.back().end_s;
+  for (const auto& [from, to] : coverage.speech_in_silence) {
+    if (may_run_past && from >= last_word_end) continue;  // the words cut off by the recording's end
+    if (failure.ok())
+      failure = Status::Error("the text does not match the audio: speech at " + Seconds(from) + " to " + Seconds(to) +
+                              " is in no word of the text");
+  }
+  size_t unmatched = 0;
+  for (const AlignedWord& w : out.words) unmatched += w.matched ? 0 : 1;
   for (size_t i = out.words.size(); i < words.size(); ++i) out.unaligned_words.push_back(words[i].word.text);
   if (failure.ok() && static_cast<double>(unmatched) > options_.max_unmatched_fraction * static_cast<double>(words.size())) {
     std::string which;

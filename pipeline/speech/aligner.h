@@ -53,6 +53,11 @@ struct AlignerOptions {
   double max_unmatched_fraction = 0.3;
 };
 
+// Whether all of the text must be in the audio, or the audio may stop
+// before the text does (a recording cut mid-sentence): then the words
+// spoken are aligned and the rest listed in Alignment::unaligned_words.
+enum class TextEnd { kInAudio, kMayRunPastAudio };
+
 class Aligner {
  public:
   // Fails, naming the file, when the model or dictionary is missing.
@@ -67,9 +72,10 @@ class Aligner {
   // does not match the audio; then `partial` (if given) gets the best
   // partial result: the words placed, unmatched ones marked, and the rest
   // in unaligned_words.
-  Expected<Alignment> Align(std::span<const int16_t> audio, std::string_view text, Alignment* partial = nullptr);
+  Expected<Alignment> Align(std::span<const int16_t> audio, std::string_view text, Alignment* partial = nullptr,
+                            TextEnd text_end = TextEnd::kInAudio);
   Expected<Alignment> Align(std::span<const int16_t> audio, const std::vector<PlannedWord>& words,
-                            Alignment* partial = nullptr);
+                            Alignment* partial = nullptr, TextEnd text_end = TextEnd::kInAudio);
 
   // Phone recognition without text; Alignment::from_text is false.
   Expected<Alignment> RecognizePhones(std::span<const int16_t> audio);

@@ -1,10 +1,10 @@
-// A JSON string literal for the CLI's machine-readable output.
+// A JSON string literal, for machine-readable output (the CLI, alignments).
 #pragma once
 
 #include <cstdio>
 #include <string>
 
-namespace articula::cli {
+namespace articula {
 
 inline std::string JsonString(const std::string& s) {
   std::string out = "\"";
@@ -21,4 +21,4 @@ inline std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
-}  // namespace articula::cli
+}  // namespace articula

@@ -1,0 +1,87 @@
+#include "drivers/replay/session_speech.h"
+
+#include "drivers/replay/session_depth.h"
+#include "pipeline/codec/codec_factory.h"
+#include "pipeline/sync/group_assembler.h"
+
+namespace articula::drivers {
+
+namespace {
+
+class SpeechReader final : public io::SessionVisitor {
+ public:
+  SpeechReader(SessionSpeech* out, int pattern_count) : out_(out), assembler_({pattern_count}) {}
+
+  void OnFrame(const CameraFrame& frame) override {
+    if (!have_first_) {
+      first_sequence_ = frame.sequence;
+      have_first_ = true;
+    }
+    CameraFrame identity = frame;
+    identity.image = cv::Mat1b();  // only the identity is needed
+    auto group = assembler_.Push(identity);
+    if (!group) return;
+    const uint64_t index = (group->first_sequence - first_sequence_) / static_cast<uint64_t>(out_->pattern_count);
+    out_->frames.push_back({index, group->frames.front().sensor_time_ns, group->frames.back().sensor_time_ns});
+  }
+
+  void OnAudio(const io::AudioBlock& block) override {
+    if (!error_.empty()) return;
+    io::Audio& a = out_->audio;
+    if (a.sample_rate_hz == 0) {
+      a.sample_rate_hz = block.sample_rate_hz;
+      a.channels = block.channels;
+      first_sample_ = block.first_sample;
+      out_->origin_ns = block.time_ns - static_cast<int64_t>(static_cast<double>(block.first_sample) * 1e9 /
+                                                             block.sample_rate_hz);
+    }
+    if (block.sample_rate_hz != a.sample_rate_hz || block.channels != a.channels) {
+      error_ = "audio block at sample " + std::to_string(block.first_sample) + " is " +
+               std::to_string(block.sample_rate_hz) + " Hz, " + std::to_string(block.channels) +
+               " channels; the first was " + std::to_string(a.sample_rate_hz) + " Hz, " + std::to_string(a.channels);
+      return;
+    }
+    if (block.first_sample < first_sample_) return;  // before the first block: not placeable
+    const size_t at = static_cast<size_t>(block.first_sample - first_sample_) * static_cast<size_t>(a.channels);
+    if (at > a.samples.size()) {
+      out_->audio_gap_samples += (at - a.samples.size()) / static_cast<size_t>(a.channels);
+      a.samples.resize(at, 0);
+    }
+    if (at + block.samples.size() > a.samples.size()) a.samples.resize(at + block.samples.size(), 0);
+    std::copy(block.samples.begin(), block.samples.end(), a.samples.begin() + static_cast<std::ptrdiff_t>(at));
+  }
+
+  void OnTranscript(const io::TranscriptEntry& entry) override { out_->transcript.push_back(entry); }
+
+  void Finish() { assembler_.Finish(); }
+  const std::string& error() const { return error_; }
+
+ private:
+  SessionSpeech* out_;
+  sync::GroupAssembler assembler_;
+  bool have_first_ = false;
+  uint64_t first_sequence_ = 0, first_sample_ = 0;
+  std::string error_;
+};
+
+}  // namespace
+
+Expected<SessionSpeech> ReadSessionSpeech(const std::string& path) {
+  auto rig = ReadRig(path);
+  if (!rig) return rig.status();
+  auto codec = codec::CreateCodec(rig->codec);
+  if (!codec) return Status::Error(path + ": " + codec.message());
+  SessionSpeech out;
+  out.pattern_count = (*codec)->PatternCount();
+  SpeechReader reader(&out, out.pattern_count);
+  auto info = io::ReadSession(path, &reader);
+  if (!info) return info.status();
+  reader.Finish();
+  out.warning = info->file.warning;
+  if (!reader.error().empty()) return Status::Error(path + ": " + reader.error());
+  if (out.audio.samples.empty())
+    return Status::Error(path + ": no audio (expected a '" + std::string(io::kAudioTopic) + "' channel)");
+  return out;
+}
+
+}  // namespace articula::drivers
