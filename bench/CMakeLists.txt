@@ -23,3 +23,8 @@ add_executable(articula_bench_register bench_register.cc)
 target_link_libraries(articula_bench_register PRIVATE articula_register articula_sim articula_codec articula_triangulate
   benchmark::benchmark)
 target_include_directories(articula_bench_register PRIVATE ${PROJECT_SOURCE_DIR})
+
+# Speech alignment: speed on one utterance, memory on long recordings.
+add_executable(articula_bench_align bench_align.cc)
+target_link_libraries(articula_bench_align PRIVATE articula_cli_lib benchmark::benchmark)
+target_include_directories(articula_bench_align PRIVATE ${PROJECT_SOURCE_DIR})

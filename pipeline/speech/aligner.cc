@@ -20,7 +20,8 @@ namespace {
 constexpr int kRate = 16000;
 constexpr int kFrameSamples = 160;  // -frate 100: one frame each 10 ms
 constexpr double kFrameS = 0.01;
-constexpr int kMinFramesPerPhone = 3;  // the en-us model's phones are 3-state left-to-right HMMs
+constexpr int kMinFramesPerPhone = 3;
+constexpr double kFastestPhoneS = 0.04;  // the en-us model's phones are 3-state left-to-right HMMs
 constexpr const char* kForcedSearch = "forced";
 constexpr const char* kPhoneSearch = "phones";
 
@@ -171,9 +172,18 @@ Status Aligner::SetGrammar(const std::vector<PlannedWord>& words, size_t begin, 
   }
   fsg->start_state = 0;
   fsg->final_state = boundary;
-  for (int b : boundaries) fsg_model_add_silence(fsg, "<sil>", b, options_.silence_probability);
+  // Silence at every word boundary; at the grammar's end only when it is the
+  // text's end (a trailing pause). A window's grammar that stops short of
+  // the text ends in speech: a silence loop there would only cost time.
+  const bool text_ends_here = end == words.size();
+  for (int b : boundaries)
+    if (!open_end || b != boundary || text_ends_here) fsg_model_add_silence(fsg, "<sil>", b, options_.silence_probability);
+  // An open end: the audio may stop anywhere in the text, even inside a
+  // word (a window's cut, a recording stopped mid-sentence), so every state
+  // after the first phone leads on to the end.
   if (open_end)
-    for (size_t i = 1; i + 1 < boundaries.size(); ++i) fsg_model_null_trans_add(fsg, boundaries[i], boundary, 0);
+    for (int st = 1; st < states; ++st)
+      if (st != boundary) fsg_model_null_trans_add(fsg, st, boundary, 0);
   const int rc = ps_set_fsg(ps_, kForcedSearch, fsg);
   fsg_model_free(fsg);  // the search keeps its own reference
   if (rc != 0) return Status::Error("pocketsphinx: cannot build the alignment grammar");
@@ -237,16 +247,17 @@ Expected<Alignment> Aligner::Align(std::span<const int16_t> audio, const std::ve
     const size_t remaining = audio.size() - pos;
     const bool last = remaining <= piece + piece / 2;
     const size_t len = last ? remaining : piece;
-    // The words that could be spoken in this window, at most.
+    // The words that could be spoken in this window, at most: at 25 phones
+    // a second, faster than anyone speaks for long (conversational English
+    // runs at 10-15).
     size_t end_word = next_word;
     double least_s = 0;
     while (end_word < words.size() && (last || least_s <= SecondsOf(len))) {
-      least_s += static_cast<double>(words[end_word].min_phones() * kMinFramesPerPhone) * kFrameS;
+      least_s += static_cast<double>(words[end_word].min_phones()) * kFastestPhoneS;
       ++end_word;
     }
-    const std::span<const int16_t> window = audio.subspan(pos, len);
     if (Status s = SetGrammar(words, next_word, end_word, !last || may_run_past); !s) return s;
-    auto forced = Decode(window, kForcedSearch);
+    auto forced = Decode(audio.subspan(pos, len), kForcedSearch);
     if (!forced) return forced.status();
     const Parse parse = ParseSegments(*forced, words, next_word, end_word);
     const int window_frames = static_cast<int>(len / kFrameSamples);
