@@ -16,6 +16,8 @@ build: deps
 
 demo: build
 	./$(BUILD)/clients/cli/articula demo --shared $(SHARED) -o $(DEMO_OUT)
+	./$(BUILD)/clients/cli/articula align $(DEMO_OUT)/session.mcap -o $(DEMO_OUT)/alignment.TextGrid \
+	    -o $(DEMO_OUT)/alignment.json -o $(DEMO_OUT)/frame_phones.tsv
 	./deploy/demo-daemon.sh $(BUILD) $(DEMO_OUT) $(DEMO_OUT)/session.mcap
 
 # The interop test reads our MCAP files with the official TypeScript reader,
@@ -31,6 +33,8 @@ bench: build
 	./$(BUILD)/bench/articula_bench_session --benchmark_min_time=2
 	./$(BUILD)/bench/articula_bench_sim --benchmark_min_time=1
 	./$(BUILD)/bench/articula_bench_daemon --seconds 60 --lossless-seconds 20
+	taskset -c 0 ./$(BUILD)/bench/articula_bench_align --benchmark_min_time=3
+	for s in 30 120 600; do taskset -c 0 ./$(BUILD)/bench/articula_bench_align --long $$s; done
 
 clean:
 	rm -rf $(BUILD) $(DEMO_OUT)
