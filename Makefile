@@ -17,7 +17,7 @@ build: deps
 demo: build
 	./$(BUILD)/clients/cli/articula demo --shared $(SHARED) -o $(DEMO_OUT)
 	./$(BUILD)/clients/cli/articula align $(DEMO_OUT)/session.mcap -o $(DEMO_OUT)/alignment.TextGrid \
-	    -o $(DEMO_OUT)/alignment.json -o $(DEMO_OUT)/frame_phones.tsv
+	    -o $(DEMO_OUT)/alignment.json -o $(DEMO_OUT)/frame_phones.tsv --picture $(DEMO_OUT)/alignment.png
 	./deploy/demo-daemon.sh $(BUILD) $(DEMO_OUT) $(DEMO_OUT)/session.mcap
 
 # The interop test reads our MCAP files with the official TypeScript reader,

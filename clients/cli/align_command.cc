@@ -34,6 +34,7 @@ constexpr const char* kHelp =
     "  -o OUT                  .TextGrid (Praat: words, phones, visemes), .json, .tsv; repeatable\n"
     "  --visemes TABLE         phones (default: one class per phone), lipsync15, or a table file\n"
     "                          (docs/SPEECH.md)\n"
+    "  --picture OUT.png       the waveform, spectrogram and tiers of the first 20 s, to check by eye\n"
     "  --partial               when the text does not match the audio, write the partial result\n"
     "                          anyway (\"complete\": false); the exit code stays 2\n"
     "  --model DIR             PocketSphinx model directory (default /usr/share/pocketsphinx/model/en-us)\n"
@@ -41,8 +42,8 @@ constexpr const char* kHelp =
     "  --evaluate SENTENCES    synthesise each line with Festival, align it, and compare the phone\n"
     "                          boundaries with Festival's (targets: median <= 15 ms, >= 90% within\n"
     "                          30 ms); exit code 0 when met, 1 when not\n"
-    "  --keep DIR              (--evaluate) keep each sentence's WAV and a TextGrid with Festival's\n"
-    "                          phones as a 'reference' tier\n"
+    "  --keep DIR              (--evaluate) keep each sentence's WAV, a TextGrid with Festival's\n"
+    "                          phones as a 'reference' tier, and its picture (.png)\n"
     "  --quiet                 no progress lines\n\n"
     "exit codes: 0 done, 2 bad input or a text that does not match the audio, 1 internal error\n";
 
@@ -99,7 +100,7 @@ int Evaluate(const Args& args, const speech::AlignerOptions& options) {
 
 int AlignCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1,
-                        {"--text", "--text-file", "-o", "--visemes", "--model", "--dictionary", "--evaluate", "--keep"},
+                        {"--text", "--text-file", "-o", "--visemes", "--model", "--dictionary", "--evaluate", "--keep", "--picture"},
                         {"--help", "-h", "--quiet", "--phonetic", "--partial", "--json"}, {"-o"});
   if (!args) return Fail(args.message() + " (see articula align --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -124,6 +125,7 @@ int AlignCommand(int argc, char** argv) {
   job.quiet = args->Has("--quiet");
   job.aligner = options;
   if (args->Has("--visemes")) job.visemes = args->Get("--visemes");
+  job.picture = args->Get("--picture");
   if (args->Has("--text") && args->Has("--text-file")) return Fail("give --text or --text-file, not both");
   if (job.phonetic && (args->Has("--text") || args->Has("--text-file")))
     return Fail("--phonetic is for audio without text; drop it or the text");

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "clients/cli/align_picture.h"
 #include "clients/cli/festival.h"
 #include "pipeline/speech/alignment_format.h"
 #include "pipeline/speech/resample.h"
@@ -60,6 +61,10 @@ Expected<Evaluation> EvaluateWithFestival(const std::vector<std::string>& senten
         doc.visemes = &*visemes;
         doc.reference = &u->phones;
         if (Status w = speech::WriteAlignment(doc, keep_dir + name + ".TextGrid"); !w) return w;
+        AlignmentPictureOptions picture;
+        picture.visemes = &*visemes;
+        picture.reference = &u->phones;
+        if (Status w = WriteAlignmentPicture(keep_dir + name + ".png", *mono, *a, picture); !w) return w;
       }
     }
     if (progress) progress(static_cast<int>(i), s);

@@ -35,9 +35,9 @@ struct Evaluation {
   bool MeetsTargets(const EvaluationTargets& t = EvaluationTargets()) const;
 };
 
-// `keep_dir` (optional): each sentence's audio (NN.wav) and a TextGrid
-// with the aligned tiers and Festival's as "reference" (NN.TextGrid), to
-// look at in Praat. `progress` is told each sentence's result.
+// `keep_dir` (optional): each sentence's audio (NN.wav), a TextGrid with
+// the aligned tiers and Festival's as "reference" (NN.TextGrid, for Praat)
+// and a picture of both over the spectrogram (NN.png). `progress` is told each sentence's result.
 Expected<Evaluation> EvaluateWithFestival(const std::vector<std::string>& sentences,
                                           const speech::AlignerOptions& options, const std::string& keep_dir,
                                           const std::function<void(int, const SentenceEvaluation&)>& progress);

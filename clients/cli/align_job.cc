@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "clients/cli/align_picture.h"
 #include "drivers/replay/session_speech.h"
 #include "pipeline/speech/alignment_format.h"
 #include "pipeline/speech/frame_labels.h"
@@ -23,13 +24,18 @@ std::string Seconds(double s) {
   return buf;
 }
 
+Status CheckDirectory(const std::string& path) {
+  const fs::path dir = fs::path(path).parent_path();
+  if (!dir.empty() && !fs::is_directory(dir)) return Status::Error(path + ": directory " + dir.string() + " does not exist");
+  return Status::Ok();
+}
+
 Status CheckOutputs(const std::vector<std::string>& outputs) {
   if (outputs.empty()) return Status::Error("missing -o OUT (.TextGrid, .json or .tsv)");
   for (const std::string& o : outputs) {
     if (speech::AlignmentFormatOf(o).empty())
       return Status::Error(o + ": unknown output format (expected .TextGrid, .json or .tsv)");
-    const fs::path dir = fs::path(o).parent_path();
-    if (!dir.empty() && !fs::is_directory(dir)) return Status::Error(o + ": directory " + dir.string() + " does not exist");
+    if (Status s = CheckDirectory(o); !s) return s;
   }
   return Status::Ok();
 }
@@ -74,6 +80,11 @@ bool IsSessionPath(const std::string& path) {
 
 Expected<AlignSummary> RunAlign(const AlignJob& job) {
   if (Status s = CheckOutputs(job.outputs); !s) return s;
+  if (!job.picture.empty()) {
+    if (job.picture.size() < 5 || job.picture.compare(job.picture.size() - 4, 4, ".png") != 0)
+      return Status::Error(job.picture + ": --picture expects a .png path");
+    if (Status s = CheckDirectory(job.picture); !s) return s;
+  }
   auto visemes = speech::VisemeTable::Load(job.visemes);
   if (!visemes) return visemes.status();
   const bool session = IsSessionPath(job.input);
@@ -177,6 +188,11 @@ Expected<AlignSummary> RunAlign(const AlignJob& job) {
   if (!doc.complete && !job.write_partial)
     return Status::Error(job.input + ": " + doc.problem + " (--partial writes the rest)");
   if (Status s = WriteAll(job.outputs, doc); !s) return s;
+  if (!job.picture.empty()) {
+    AlignmentPictureOptions picture;
+    picture.visemes = &*visemes;
+    if (Status s = WriteAlignmentPicture(job.picture, *mono, alignment, picture); !s) return s;
+  }
   summary.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!doc.complete) return Status::Error(job.input + ": " + doc.problem + " (partial result written)");
   return summary;

@@ -17,6 +17,7 @@ struct AlignJob {
   bool phonetic = false;  // no text: phone recognition, less reliable
   std::vector<std::string> outputs;  // .TextGrid, .json, .tsv
   std::string visemes = "phones";    // a built-in table or a table file
+  std::string picture;               // optional .png: waveform, spectrogram, tiers (first 20 s)
   bool write_partial = false;        // on a failed alignment, write the partial result too
   bool quiet = false;
   speech::AlignerOptions aligner;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "clients/cli/align_evaluation.h"
 #include "clients/cli/speech_script.h"
@@ -80,7 +81,8 @@ TEST(AlignCli, HumanSpeechToEveryFormat) {
   REQUIRE_TOOLS();
   const fs::path dir = Scratch("formats");
   auto r = RunCli(std::string("align ") + kFrontCenter + " --text 'Front, center.' -o " + (dir / "a.TextGrid").string() +
-                      " -o " + (dir / "a.json").string() + " -o " + (dir / "a.tsv").string() + " --visemes lipsync15",
+                      " -o " + (dir / "a.json").string() + " -o " + (dir / "a.tsv").string() + " --visemes lipsync15 --picture " +
+                      (dir / "a.png").string(),
                   dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("2 words (0 pronounced by espeak-ng, 0 unmatched), 10 phones"), std::string::npos) << r.out;
@@ -95,6 +97,20 @@ TEST(AlignCli, HumanSpeechToEveryFormat) {
   const std::string tg = Slurp(dir / "a.TextGrid");
   EXPECT_NE(tg.find("name = \"visemes\""), std::string::npos);
   EXPECT_NE(tg.find("text = \"center\""), std::string::npos);
+  // The picture: 3 px per 10 ms frame after a 70 px label column (1.428 s:
+  // 143 frames); waveform 60, spectrogram 200, axis 18, three tiers of 28.
+  const cv::Mat3b png = cv::imread((dir / "a.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png.cols, 70 + 3 * 143);
+  EXPECT_EQ(png.rows, 60 + 200 + 18 + 3 * 28 + 4);
+  // A word boundary is a red line down the spectrogram, at its time.
+  const std::string json = Slurp(dir / "a.json");
+  const size_t at = json.find("\"text\": \"center\", \"start_s\": ");
+  ASSERT_NE(at, std::string::npos);
+  const double start = std::stod(json.substr(at + 29));
+  const cv::Vec3b line = png(160, 70 + static_cast<int>(std::lround(start * 300)));
+  EXPECT_GT(line[2], 150);  // red (BGR)
+  EXPECT_LT(line[0], 80);
 }
 
 TEST(AlignCli, PhoneticModeSaysItIsLessReliable) {
@@ -129,6 +145,8 @@ TEST(AlignCli, BadInputIsExitCodeTwoAndNoOutput) {
       {"align " + audio + " -o " + out, "no text"},
       {"align " + audio + " --text a --text-file b -o " + out, "not both"},
       {"align " + audio + " --text 'front center' --visemes nosuch -o " + out, "cannot open viseme table"},
+      {"align " + audio + " --text 'front center' --picture " + (dir / "p.jpg").string() + " -o " + out,
+       "--picture expects a .png path"},
   };
   for (const auto& [args, says] : cases) {
     auto r = RunCli(args, dir);
