@@ -22,7 +22,8 @@ articula_test(sync_test SOURCES sync/group_assembler_test.cc sync/group_tracker_
   LIBS articula_sync)
 articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticulation_test.cc speech/resample_test.cc
   speech/text_words_test.cc speech/lexicon_test.cc speech/espeak_pronouncer_test.cc speech/viseme_table_test.cc
-  speech/alignment_format_test.cc speech/audio_input_test.cc speech/aligner_test.cc
+  speech/alignment_format_test.cc speech/audio_input_test.cc speech/aligner_test.cc speech/speech_coverage_test.cc
+  speech/boundary_errors_test.cc
   LIBS articula_speech PkgConfig::SNDFILE)
 articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
   sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
@@ -40,7 +41,8 @@ articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.
   cli/register_cli_test.cc cli/align_cli_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync articula_triangulate)
 add_dependencies(cli_test articula)
 articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc drivers/session_source_test.cc
-  LIBS articula_driver_sim articula_driver_replay)
+  drivers/session_speech_test.cc
+  LIBS articula_driver_sim articula_driver_replay articula_replay_speech)
 articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
   articula_driver_sim)
 articula_test(daemon_replay_test SOURCES daemon/daemon_replay_test.cc LIBS articula_daemon articula_stream_client

@@ -112,8 +112,12 @@ int AlignCommand(int argc, char** argv) {
   options.dictionary = args->Get("--dictionary");
   if (args->Has("--evaluate")) {
     if (!args->positional.empty() || args->Has("-o")) return Fail("--evaluate takes a sentence file, no AUDIO or -o");
+    for (const char* other : {"--text", "--text-file", "--phonetic", "--partial", "--picture", "--visemes"})
+      if (args->Has(other)) return Fail(std::string(other) + " does not apply to --evaluate");
     return Evaluate(*args, options);
   }
+  for (const char* only : {"--keep", "--json"})
+    if (args->Has(only)) return Fail(std::string(only) + " applies only to --evaluate");
   if (args->positional.size() != 1)
     return Fail(args->positional.empty() ? "no AUDIO or SESSION.mcap given (see articula align --help)"
                                          : "one AUDIO or SESSION.mcap at a time");
@@ -137,6 +141,7 @@ int AlignCommand(int argc, char** argv) {
     auto t = ReadTextFile(args->Get("--text-file"));
     if (!t) return Fail(t.message());
     job.text = *t;
+    job.text_source = args->Get("--text-file");
     if (job.text.find_first_not_of(" \t\r\n") == std::string::npos)
       return Fail(args->Get("--text-file") + ": empty text");
   }

@@ -3,12 +3,18 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <span>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "clients/cli/align_picture.h"
 #include "drivers/replay/session_speech.h"
+#include "pipeline/io/atomic_file.h"
 #include "pipeline/speech/alignment_format.h"
 #include "pipeline/speech/frame_labels.h"
 #include "pipeline/speech/resample.h"
+#include "pipeline/speech/text_words.h"
 #include "pipeline/speech/transcript_alignment.h"
 #include "pipeline/speech/viseme_table.h"
 
@@ -66,9 +72,27 @@ void Count(const speech::Alignment& a, AlignSummary* s) {
   for (const speech::AlignedPhone& p : a.phones) s->phones += p.phone == "SIL" ? 0 : 1;
 }
 
-Status WriteAll(const std::vector<std::string>& outputs, const speech::AlignmentDocument& doc) {
-  for (const std::string& o : outputs)
-    if (Status s = speech::WriteAlignment(doc, o); !s) return s;
+// Every output (and the picture) goes to a temporary first; they are
+// renamed only when all were written, so a failure leaves none behind.
+Status WriteAll(const AlignJob& job, const speech::AlignmentDocument& doc, std::span<const int16_t> audio) {
+  std::vector<io::AtomicFile> files;
+  for (const std::string& o : job.outputs) {
+    auto text = speech::RenderAlignment(doc, o);
+    if (!text) return text.status();
+    files.emplace_back(o);
+    std::ofstream out(files.back().temp_path(), std::ios::binary);
+    out << *text;
+    if (!out.flush()) return Status::Error(o + ": cannot write (is its directory writable?)");
+  }
+  if (!job.picture.empty()) {
+    AlignmentPictureOptions picture;
+    picture.visemes = doc.visemes;
+    files.emplace_back(job.picture);
+    if (!cv::imwrite(files.back().temp_path(), RenderAlignmentPicture(audio, *doc.alignment, picture)))
+      return Status::Error(job.picture + ": cannot write the picture (is its directory writable?)");
+  }
+  for (io::AtomicFile& f : files)
+    if (Status s = f.Commit(); !s) return s;
   return Status::Ok();
 }
 
@@ -146,7 +170,7 @@ Expected<AlignSummary> RunAlign(const AlignJob& job) {
       auto r = speech::AlignTranscript(**aligner, *mono, entries);
       if (!r) return Status::Error(job.input + ": " + r.message());
       alignment = std::move(r->alignment);
-      if (!r->cut_entry.empty()) summary.warnings.push_back(job.input + ": " + r->cut_entry);
+      for (const std::string& w : r->warnings) summary.warnings.push_back(job.input + ": " + w);
       for (const std::string& p : r->problems) {
         doc.complete = false;
         if (!doc.problem.empty()) doc.problem += "; ";
@@ -163,6 +187,11 @@ Expected<AlignSummary> RunAlign(const AlignJob& job) {
     alignment = std::move(*r);
     summary.warnings.push_back("phones recognised without text: less reliable than an alignment with the words");
   } else {
+    if (auto words = speech::SplitWords(job.text); !words) {
+      std::string m = words.message();
+      if (m.rfind("text: ", 0) == 0) m = m.substr(6);
+      return Status::Error(job.text_source + ": " + m);
+    }
     speech::Alignment partial;
     auto r = (*aligner)->Align(*mono, job.text, &partial);
     if (!r) {
@@ -172,7 +201,7 @@ Expected<AlignSummary> RunAlign(const AlignJob& job) {
         doc.alignment = &partial;
         doc.complete = false;
         doc.problem = r.message();
-        if (Status s = WriteAll(job.outputs, doc); !s) return s;
+        if (Status s = WriteAll(job, doc, *mono); !s) return s;
       }
       return Status::Error(job.input + ": " + r.message() + "; " + PartialText(partial) +
                            (job.write_partial ? " (partial result written)" : " (--partial writes it)"));
@@ -187,12 +216,7 @@ Expected<AlignSummary> RunAlign(const AlignJob& job) {
                                  std::to_string(static_cast<int>(w.fit_per_frame)) + " per frame)");
   if (!doc.complete && !job.write_partial)
     return Status::Error(job.input + ": " + doc.problem + " (--partial writes the rest)");
-  if (Status s = WriteAll(job.outputs, doc); !s) return s;
-  if (!job.picture.empty()) {
-    AlignmentPictureOptions picture;
-    picture.visemes = &*visemes;
-    if (Status s = WriteAlignmentPicture(job.picture, *mono, alignment, picture); !s) return s;
-  }
+  if (Status s = WriteAll(job, doc, *mono); !s) return s;
   summary.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!doc.complete) return Status::Error(job.input + ": " + doc.problem + " (partial result written)");
   return summary;

@@ -14,6 +14,7 @@ namespace articula::cli {
 struct AlignJob {
   std::string input;  // an audio file (WAV, FLAC, OGG, ...) or a session .mcap
   std::string text;   // the words said (audio files; sessions bring a transcript)
+  std::string text_source = "--text";  // names the text in errors: "--text" or its file
   bool phonetic = false;  // no text: phone recognition, less reliable
   std::vector<std::string> outputs;  // .TextGrid, .json, .tsv
   std::string visemes = "phones";    // a built-in table or a table file

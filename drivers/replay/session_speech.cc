@@ -8,6 +8,8 @@ namespace articula::drivers {
 
 namespace {
 
+constexpr double kMaxGapS = 600;
+
 class SpeechReader final : public io::SessionVisitor {
  public:
   SpeechReader(SessionSpeech* out, int pattern_count) : out_(out), assembler_({pattern_count}) {}
@@ -28,21 +30,38 @@ class SpeechReader final : public io::SessionVisitor {
   void OnAudio(const io::AudioBlock& block) override {
     if (!error_.empty()) return;
     io::Audio& a = out_->audio;
+    const std::string which = "audio block at sample " + std::to_string(block.first_sample);
+    if (block.sample_rate_hz <= 0 || block.channels <= 0 ||
+        block.samples.size() % static_cast<size_t>(block.channels) != 0) {
+      error_ = which + ": rate " + std::to_string(block.sample_rate_hz) + " Hz, " + std::to_string(block.channels) +
+               " channels, " + std::to_string(block.samples.size()) +
+               " samples (expected a positive rate and channel count, whole frames)";
+      return;
+    }
     if (a.sample_rate_hz == 0) {
+      // The track starts with the first block: its first sample is the
+      // track's sample 0, whatever the stream counted before it.
       a.sample_rate_hz = block.sample_rate_hz;
       a.channels = block.channels;
       first_sample_ = block.first_sample;
-      out_->origin_ns = block.time_ns - static_cast<int64_t>(static_cast<double>(block.first_sample) * 1e9 /
-                                                             block.sample_rate_hz);
+      out_->origin_ns = block.time_ns;
     }
     if (block.sample_rate_hz != a.sample_rate_hz || block.channels != a.channels) {
-      error_ = "audio block at sample " + std::to_string(block.first_sample) + " is " +
-               std::to_string(block.sample_rate_hz) + " Hz, " + std::to_string(block.channels) +
+      error_ = which + " is " + std::to_string(block.sample_rate_hz) + " Hz, " + std::to_string(block.channels) +
                " channels; the first was " + std::to_string(a.sample_rate_hz) + " Hz, " + std::to_string(a.channels);
       return;
     }
     if (block.first_sample < first_sample_) return;  // before the first block: not placeable
-    const size_t at = static_cast<size_t>(block.first_sample - first_sample_) * static_cast<size_t>(a.channels);
+    const uint64_t frame = block.first_sample - first_sample_;
+    const uint64_t have = a.samples.size() / static_cast<size_t>(a.channels);
+    // A gap is filled with silence, but not one longer than a session: that
+    // is a corrupt sample counter, not lost audio.
+    if (frame > have + static_cast<uint64_t>(kMaxGapS * a.sample_rate_hz)) {
+      error_ = which + " follows the audio before it by " + std::to_string((frame - have) / a.sample_rate_hz) +
+               " s (expected consecutive blocks; gaps up to " + std::to_string(static_cast<int>(kMaxGapS)) + " s)";
+      return;
+    }
+    const size_t at = static_cast<size_t>(frame) * static_cast<size_t>(a.channels);
     if (at > a.samples.size()) {
       out_->audio_gap_samples += (at - a.samples.size()) / static_cast<size_t>(a.channels);
       a.samples.resize(at, 0);

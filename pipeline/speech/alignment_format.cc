@@ -187,11 +187,16 @@ std::string ToTsv(const AlignmentDocument& doc) {
   return o.str();
 }
 
-Status WriteAlignment(const AlignmentDocument& doc, const std::string& path) {
+Expected<std::string> RenderAlignment(const AlignmentDocument& doc, const std::string& path) {
   const std::string format = AlignmentFormatOf(path);
   if (format.empty()) return Status::Error(path + ": unknown output format (expected .TextGrid, .json or .tsv)");
-  const std::string text = format == ".TextGrid" ? ToTextGrid(doc) : format == ".json" ? ToJson(doc) : ToTsv(doc);
-  return io::WriteFileAtomically(path, text);
+  return format == ".TextGrid" ? ToTextGrid(doc) : format == ".json" ? ToJson(doc) : ToTsv(doc);
+}
+
+Status WriteAlignment(const AlignmentDocument& doc, const std::string& path) {
+  auto text = RenderAlignment(doc, path);
+  if (!text) return text.status();
+  return io::WriteFileAtomically(path, *text);
 }
 
 }  // namespace articula::speech

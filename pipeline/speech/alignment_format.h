@@ -41,8 +41,12 @@ std::string ToTextGrid(const AlignmentDocument& doc);
 std::string ToJson(const AlignmentDocument& doc);
 std::string ToTsv(const AlignmentDocument& doc);
 
-// Writes the format its extension names, atomically. Fails naming the
-// path on an unknown extension or a write error.
+// The file text for the format `path`'s extension names. Fails naming the
+// path on an unknown extension.
+Expected<std::string> RenderAlignment(const AlignmentDocument& doc, const std::string& path);
+
+// Writes it atomically. Fails naming the path on an unknown extension or a
+// write error.
 Status WriteAlignment(const AlignmentDocument& doc, const std::string& path);
 
 }  // namespace articula::speech

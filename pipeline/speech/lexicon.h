@@ -29,7 +29,8 @@ class Lexicon {
   size_t size() const { return words_.size(); }
 
  private:
-  // Phones as indices into kArpabetPhones: 134k words fit in a few MB.
+  // Phones as indices into kArpabetPhones: CMUdict's 125,945 words (134,723
+  // lines with the alternatives) fit in a few MB.
   std::unordered_map<std::string, std::vector<std::vector<uint8_t>>> words_;
 };
 

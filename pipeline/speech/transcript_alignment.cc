@@ -55,50 +55,76 @@ void Append(Alignment* out, const Alignment& part, double offset) {
 
 }  // namespace
 
+namespace {
+
+// The words of an entry that is not aligned, into unaligned_words.
+void LeaveUnaligned(const std::string& text, Alignment* out) {
+  auto words = SplitWords(text);
+  if (words)
+    for (const TextWord& w : *words) out->unaligned_words.push_back(w.text);
+}
+
+}  // namespace
+
 Expected<TranscriptAlignment> AlignTranscript(Aligner& aligner, std::span<const int16_t> audio,
                                               const std::vector<TimedText>& entries) {
   const double duration = static_cast<double>(audio.size()) / kRate;
-  for (size_t i = 0; i < entries.size(); ++i) {
-    const TimedText& e = entries[i];
-    if (e.end_s < e.start_s || e.start_s >= duration || e.end_s <= 0)
-      return Status::Error("transcript entry " + std::to_string(i + 1) + " (" + Seconds(e.start_s) + " to " +
-                           Seconds(e.end_s) + ") is outside the audio (0 to " + Seconds(duration) + ")");
-    if (i > 0 && e.start_s < entries[i - 1].start_s)
-      return Status::Error("transcript entry " + std::to_string(i + 1) + " starts before the entry before it");
-  }
+  for (size_t i = 0; i < entries.size(); ++i)
+    if (!(entries[i].end_s >= entries[i].start_s))
+      return Status::Error("transcript entry " + std::to_string(i + 1) + " ends (" + Seconds(entries[i].end_s) +
+                           ") before it starts (" + Seconds(entries[i].start_s) + ")");
+  // In time order; entries outside the audio (a session cut short, or
+  // started late) cannot be aligned, but lose nothing else.
+  std::vector<size_t> order(entries.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return entries[x].start_s < entries[y].start_s; });
   TranscriptAlignment r;
   r.alignment.duration_s = duration;
-  for (size_t i = 0; i < entries.size(); ++i) {
-    const double from = i == 0 ? 0 : 0.5 * (entries[i - 1].end_s + entries[i].start_s);
-    const double to = i + 1 == entries.size() ? duration : 0.5 * (entries[i].end_s + entries[i + 1].start_s);
-    const size_t a = static_cast<size_t>(std::clamp(std::lround(std::max(from, 0.0) * kRate), 0L, static_cast<long>(audio.size())));
-    const size_t b = static_cast<size_t>(std::clamp(std::lround(std::min(to, duration) * kRate), static_cast<long>(a), static_cast<long>(audio.size())));
+  std::vector<size_t> inside;
+  for (size_t i : order) {
+    const TimedText& e = entries[i];
+    if (e.start_s >= duration || e.end_s <= 0) {
+      r.warnings.push_back("entry " + std::to_string(i + 1) + " (" + Seconds(e.start_s) + " to " + Seconds(e.end_s) +
+                           ") is outside the recorded audio (0 to " + Seconds(duration) + "): its words are not aligned");
+      LeaveUnaligned(e.text, &r.alignment);
+      continue;
+    }
+    inside.push_back(i);
+  }
+  size_t previous_end = 0;  // samples: stretches never overlap, even when entries do
+  for (size_t k = 0; k < inside.size(); ++k) {
+    const TimedText& e = entries[inside[k]];
+    const std::string name = "entry " + std::to_string(inside[k] + 1);
+    const double from = k == 0 ? 0 : 0.5 * (entries[inside[k - 1]].end_s + e.start_s);
+    const double to = k + 1 == inside.size() ? duration : 0.5 * (e.end_s + entries[inside[k + 1]].start_s);
+    const size_t a = std::max(previous_end, static_cast<size_t>(std::clamp(std::lround(std::max(from, 0.0) * kRate), 0L,
+                                                                             static_cast<long>(audio.size()))));
+    const size_t b = std::max(a, static_cast<size_t>(std::clamp(std::lround(std::min(to, duration) * kRate), 0L,
+                                                                  static_cast<long>(audio.size()))));
+    previous_end = b;
     const double offset = static_cast<double>(a) / kRate;
     AppendSilence(&r.alignment, offset);
+    if (b == a) {
+      r.problems.push_back(name + " (" + Seconds(offset) + "): no audio of its own (it overlaps the entries around it)");
+      LeaveUnaligned(e.text, &r.alignment);
+      continue;
+    }
+    // The recording may stop mid-sentence: an entry reaching the audio's
+    // end may run past it.
+    const bool cut = b == audio.size() && e.end_s >= duration - kCutMarginS;
     Alignment partial;
-    // The recording may stop mid-sentence: the last entry's text may run
-    // past the audio when it reaches the end.
-    const bool cut = i + 1 == entries.size() && entries[i].end_s >= duration - kCutMarginS;
-    auto part = aligner.Align(audio.subspan(a, b - a), entries[i].text, &partial,
+    auto part = aligner.Align(audio.subspan(a, b - a), e.text, &partial,
                               cut ? TextEnd::kMayRunPastAudio : TextEnd::kInAudio);
     if (part) {
       if (!part->unaligned_words.empty())
-        r.cut_entry = "entry " + std::to_string(i + 1) + " (" + Seconds(offset) + ") is cut off by the end of the recording: " +
-                      std::to_string(part->words.size()) + " of " +
-                      std::to_string(part->words.size() + part->unaligned_words.size()) + " words aligned";
+        r.warnings.push_back(name + " (" + Seconds(offset) + ") is cut off by the end of the recording: " +
+                             std::to_string(part->words.size()) + " of " +
+                             std::to_string(part->words.size() + part->unaligned_words.size()) + " words aligned");
       Append(&r.alignment, *part, offset);
     } else {
-      r.problems.push_back("entry " + std::to_string(i + 1) + " (" + Seconds(offset) + "): " + part.message());
+      r.problems.push_back(name + " (" + Seconds(offset) + "): " + part.message());
       // Its words stay unaligned; its stretch is silence, not guessed phones.
-      if (partial.words.empty() && partial.unaligned_words.empty()) {
-        auto words = SplitWords(entries[i].text);
-        if (words)
-          for (const TextWord& w : *words) r.alignment.unaligned_words.push_back(w.text);
-      } else {
-        for (const AlignedWord& w : partial.words) r.alignment.unaligned_words.push_back(w.text);
-        r.alignment.unaligned_words.insert(r.alignment.unaligned_words.end(), partial.unaligned_words.begin(),
-                                           partial.unaligned_words.end());
-      }
+      LeaveUnaligned(e.text, &r.alignment);
     }
     AppendSilence(&r.alignment, static_cast<double>(b) / kRate);
   }

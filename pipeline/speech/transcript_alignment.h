@@ -27,14 +27,16 @@ struct TranscriptAlignment {
   // One line per entry that could not be aligned ("entry 3 (12.40 s): ..."),
   // its words left unaligned and its stretch SIL; empty when all aligned.
   std::vector<std::string> problems;
-  // Set when the last entry runs past the end of the recording (a session
-  // stopped mid-sentence): the words spoken are aligned, the rest unaligned.
-  std::string cut_entry;
+  // What is expected of a recording and still worth saying: an entry cut
+  // off by the end of the recording (its words said are aligned, the rest
+  // unaligned), entries outside the recorded audio (unaligned).
+  std::vector<std::string> warnings;
 };
 
-// `audio` is 16 kHz mono. Fails only on an entry outside the audio or
-// entries out of order; an entry that does not align is a problem, not an
-// error, so one bad entry does not lose the others.
+// `audio` is 16 kHz mono; entries are taken in time order, and where they
+// overlap each keeps only audio no earlier entry took. Fails only on an
+// entry that ends before it starts; an entry that does not align is a
+// problem, not an error, so one bad entry does not lose the others.
 Expected<TranscriptAlignment> AlignTranscript(Aligner& aligner, std::span<const int16_t> audio,
                                               const std::vector<TimedText>& entries);
 

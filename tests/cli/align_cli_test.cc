@@ -128,6 +128,7 @@ TEST(AlignCli, BadInputIsExitCodeTwoAndNoOutput) {
   const std::string out = (dir / "out.json").string();
   std::ofstream(dir / "empty.txt") << "  \n";
   std::ofstream(dir / "noise.wav") << "RIFF but not really";
+  std::ofstream(dir / "odd.txt") << "front \xe2\x98\x83 center";
   const std::string audio = kFrontCenter;
   const std::pair<std::string, std::string> cases[] = {
       {"align " + (dir / "missing.wav").string() + " --text 'front center' -o " + out, "missing.wav"},
@@ -147,6 +148,12 @@ TEST(AlignCli, BadInputIsExitCodeTwoAndNoOutput) {
       {"align " + audio + " --text 'front center' --visemes nosuch -o " + out, "cannot open viseme table"},
       {"align " + audio + " --text 'front center' --picture " + (dir / "p.jpg").string() + " -o " + out,
        "--picture expects a .png path"},
+      // The text's errors name where the text came from.
+      {"align " + audio + " --text-file " + (dir / "odd.txt").string() + " -o " + out,
+       (dir / "odd.txt").string() + ": unknown character U+2603"},
+      {"align " + audio + " --text 'front center' --keep " + dir.string() + " -o " + out, "applies only to --evaluate"},
+      // A second output that cannot be written: the first is not left behind.
+      {"align " + audio + " --text 'front center' -o " + out + " -o /proc/articula_cannot.tsv", "cannot write"},
   };
   for (const auto& [args, says] : cases) {
     auto r = RunCli(args, dir);
@@ -155,6 +162,9 @@ TEST(AlignCli, BadInputIsExitCodeTwoAndNoOutput) {
     EXPECT_NE(r.err.find(says), std::string::npos) << args << "\n" << r.err;
     EXPECT_FALSE(fs::exists(out)) << args;
   }
+  // Nor any temporary.
+  for (const auto& f : fs::directory_iterator(dir))
+    EXPECT_EQ(f.path().string().find(".tmp"), std::string::npos) << f.path();
 }
 
 TEST(AlignCli, PartialWritesTheBestPartialResult) {

@@ -10,6 +10,7 @@
 
 #include "pipeline/io/wav_io.h"
 #include "pipeline/speech/resample.h"
+#include "pipeline/speech/transcript_alignment.h"
 
 namespace articula::speech {
 namespace {
@@ -91,11 +92,14 @@ TEST_F(AlignerTest, AWrongTextFailsWithThePartialResult) {
   auto a = aligner_->Align(audio, "side right", &partial);
   ASSERT_FALSE(a);
   EXPECT_NE(a.message().find("does not match the audio"), std::string::npos) << a.message();
-  // Right words around a wrong one: the wrong one is found out, the others kept.
-  auto b = aligner_->Align(Load("Side_Right"), "front center", &partial);
+  // Two wrong words on "side right": the partial result has both, and the
+  // one that fits worst is marked.
+  Alignment other;
+  auto b = aligner_->Align(Load("Side_Right"), "front center", &other);
   ASSERT_FALSE(b);
-  ASSERT_EQ(partial.words.size(), 2u);
-  EXPECT_FALSE(partial.words[1].matched) << partial.words[1].fit_per_frame;
+  ASSERT_EQ(other.words.size(), 2u);
+  EXPECT_EQ(other.words[0].text, "front");
+  EXPECT_FALSE(other.words[1].matched) << other.words[1].fit_per_frame;
 }
 
 TEST_F(AlignerTest, TextLongerThanTheAudioCanHold) {
@@ -181,6 +185,53 @@ TEST_F(AlignerTest, LongRecordingsAlignInPieces) {
     worst = std::max({worst, std::abs(got.start_s - want.start_s), std::abs(got.end_s - want.end_s)});
   }
   std::printf("windows of 6 s against one pass over 15.5 s: worst word boundary %.0f ms apart\n", 1000 * worst);
+}
+
+// Two recordings one after the other with 0.5 s of silence after each
+// (0-1.43 s "front center", 1.93-3.24 s "rear left"), 3.74 s in all.
+std::vector<int16_t> TwoRecordings(const std::vector<int16_t>& first, const std::vector<int16_t>& second) {
+  std::vector<int16_t> all(first);
+  all.resize(all.size() + 8000, 0);
+  all.insert(all.end(), second.begin(), second.end());
+  all.resize(all.size() + 8000, 0);
+  return all;
+}
+
+TEST_F(AlignerTest, TranscriptEntriesAlignOnTheirOwnStretches) {
+  const auto audio = TwoRecordings(Load("Front_Center"), Load("Rear_Left"));
+  auto r = AlignTranscript(*aligner_, audio,
+                           {{"front center", 0, 1.43}, {"rear left", 1.93, 3.24}, {"side right", 5, 6}});
+  ASSERT_TRUE(r) << r.message();
+  ExpectConsistent(r->alignment);
+  EXPECT_TRUE(r->problems.empty());
+  ASSERT_EQ(r->alignment.words.size(), 4u);
+  EXPECT_EQ(r->alignment.words[2].text, "rear");
+  // "rear" starts where its recording does, not in the first one's stretch.
+  EXPECT_NEAR(r->alignment.words[2].start_s, 1.93, 0.06);
+  // The session was cut before the third entry: its words are listed, not lost.
+  EXPECT_EQ(r->alignment.unaligned_words, (std::vector<std::string>{"side", "right"}));
+  ASSERT_EQ(r->warnings.size(), 1u);
+  EXPECT_NE(r->warnings[0].find("entry 3 (5.00 s to 6.00 s) is outside the recorded audio"), std::string::npos)
+      << r->warnings[0];
+}
+
+TEST_F(AlignerTest, OverlappingEntriesKeepTimeOrder) {
+  const auto audio = TwoRecordings(Load("Front_Center"), Load("Rear_Left"));
+  // Entry 2 lies inside entry 1's time and leaves itself no audio; the
+  // others still align, in order, and the tiers stay contiguous.
+  auto r = AlignTranscript(*aligner_, audio,
+                           {{"front center", 0, 3.24}, {"front", 0.1, 0.2}, {"rear left", 1.9, 3.24}});
+  ASSERT_TRUE(r) << r.message();
+  ExpectConsistent(r->alignment);
+  ASSERT_EQ(r->alignment.words.size(), 4u);
+  EXPECT_EQ(r->alignment.words[3].text, "left");
+  ASSERT_EQ(r->problems.size(), 1u);
+  EXPECT_NE(r->problems[0].find("entry 2"), std::string::npos) << r->problems[0];
+  EXPECT_NE(r->problems[0].find("no audio of its own"), std::string::npos) << r->problems[0];
+  EXPECT_EQ(r->alignment.unaligned_words, (std::vector<std::string>{"front"}));
+  auto backwards = AlignTranscript(*aligner_, audio, {{"front center", 1.0, 0.5}});
+  ASSERT_FALSE(backwards);
+  EXPECT_NE(backwards.message().find("ends (0.50 s) before it starts (1.00 s)"), std::string::npos);
 }
 
 }  // namespace
