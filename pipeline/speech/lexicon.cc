@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "pipeline/speech/table_lines.h"
+
 #include "pipeline/speech/arpabet.h"
 
 namespace articula::speech {
@@ -39,20 +41,16 @@ Expected<Lexicon> Lexicon::Load(const std::string& path) {
 
 Expected<Lexicon> Lexicon::Parse(std::string_view text, const std::string& name) {
   Lexicon lex;
+  TableLines lines(text);
   size_t line_no = 0;
-  while (!text.empty()) {
-    const size_t nl = text.find('\n');
-    std::string_view line = text.substr(0, nl);
-    text = nl == std::string_view::npos ? std::string_view() : text.substr(nl + 1);
-    ++line_no;
-    if (const size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
-    std::istringstream fields{std::string(line)};
-    std::string word;
-    if (!(fields >> word)) continue;
+  std::vector<std::string> fields;
+  while (lines.Next(&line_no, &fields)) {
+    std::string word = fields[0];
     if (const size_t paren = word.find('('); paren != std::string::npos && paren > 0 && word.back() == ')')
       word.resize(paren);
     std::vector<uint8_t> phones;
-    for (std::string p; fields >> p;) {
+    for (size_t f = 1; f < fields.size(); ++f) {
+      const std::string& p = fields[f];
       const int i = PhoneIndex(NormalizeArpabet(p));
       if (i < 0)
         return Status::Error(name + ":" + std::to_string(line_no) + ": '" + p + "' in the pronunciation of '" + word +

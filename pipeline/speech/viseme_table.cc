@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "pipeline/speech/arpabet.h"
+#include "pipeline/speech/table_lines.h"
 #include "pipeline/speech/viseme_tables_builtin.h"
 
 namespace articula::speech {
@@ -46,19 +47,15 @@ Expected<VisemeTable> VisemeTable::Parse(std::string_view text, const std::strin
   VisemeTable t;
   t.name_ = name;
   t.class_of_.assign(kArpabetPhones.size() + 1, -1);
+  TableLines lines(text);
   size_t line_no = 0;
-  while (!text.empty()) {
-    const size_t nl = text.find('\n');
-    std::string_view line = text.substr(0, nl);
-    text = nl == std::string_view::npos ? std::string_view() : text.substr(nl + 1);
-    ++line_no;
-    if (const size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
-    std::istringstream fields{std::string(line)};
-    std::string phone, cls, extra;
-    if (!(fields >> phone)) continue;
+  std::vector<std::string> fields;
+  std::string_view line;
+  while (lines.Next(&line_no, &fields, &line)) {
     const std::string at = name + ":" + std::to_string(line_no) + ": ";
-    if (!(fields >> cls) || (fields >> extra))
-      return Status::Error(at + "expected \"PHONE<TAB>CLASS\", got '" + std::string(line) + "'");
+    if (fields.size() != 2) return Status::Error(at + "expected \"PHONE<TAB>CLASS\", got '" + std::string(line) + "'");
+    const std::string& phone = fields[0];
+    const std::string& cls = fields[1];
     const int slot = PhoneSlot(phone);
     if (slot < 0) return Status::Error(at + "'" + phone + "' is not an ARPAbet phone or SIL");
     if (t.class_of_[static_cast<size_t>(slot)] >= 0) return Status::Error(at + "'" + phone + "' is given twice");
