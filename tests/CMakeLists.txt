@@ -2,8 +2,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# SERIAL: ctest runs the executable's tests with nothing beside them (for
+# real-time assertions that other tests' CPU load would break).
 function(articula_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -11,7 +13,11 @@ function(articula_test name)
     ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}"
     ARTICULA_CLI="$<TARGET_FILE:articula>"
     ARTICULA_INTEROP_DIR="${PROJECT_SOURCE_DIR}/tests/interop")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(T_SERIAL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
 endfunction()
 
 articula_test(core_test SOURCES core/calibration_test.cc LIBS articula_core articula_sim)
@@ -52,6 +58,11 @@ articula_test(articulad_test SOURCES daemon/articulad_test.cc daemon/articulad_r
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_test articulad articula)
+articula_test(articulad_timing_test SERIAL SOURCES daemon/articulad_timing_test.cc
+  LIBS articula_stream_client articula_io PkgConfig::ZMQ)
+target_compile_definitions(articulad_timing_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
+  ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
+add_dependencies(articulad_timing_test articulad articula)
 articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.cc LIBS articula_daemon
   articula_stream_client PkgConfig::ZMQ)
 target_compile_definitions(daemon_registration_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>")
