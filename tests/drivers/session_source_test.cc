@@ -11,7 +11,7 @@
 
 #include "drivers/replay/session_source.h"
 #include "pipeline/io/session.h"
-#include "pipeline/sim/default_rig.h"
+#include "tests/support/test_rig.h"
 #include "tests/support/test_data.h"
 
 namespace articula::drivers {
@@ -19,14 +19,7 @@ namespace {
 
 constexpr int64_t kPeriod = 5'000'000;  // 200 Hz
 
-io::RigDescription Rig() {
-  io::RigDescription rig;
-  rig.rig_id = "replay-test";
-  rig.calibration = sim::DistortedRigCalibration();
-  rig.codec.name = "ps3+2";
-  rig.codec.projector_size = rig.calibration.projector_size;
-  return rig;
-}
+io::RigDescription Rig() { return ::articula::testing::DistortedPs32Rig("replay-test"); }
 
 // `count` frames from sequence 1000, each image filled with its index, a
 // trigger (counter 7000 + i) written just before each frame.

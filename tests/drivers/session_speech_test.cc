@@ -7,19 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "pipeline/sim/default_rig.h"
+#include "tests/support/test_rig.h"
 
 namespace articula::drivers {
 namespace {
 
-io::RigDescription Rig() {
-  io::RigDescription rig;
-  rig.rig_id = "speech-test";
-  rig.calibration = sim::DistortedRigCalibration();
-  rig.codec.name = "ps3+2";
-  rig.codec.projector_size = rig.calibration.projector_size;
-  return rig;
-}
+io::RigDescription Rig() { return ::articula::testing::DistortedPs32Rig("speech-test"); }
 
 // 15 camera frames (3 groups of 5) from 2 s on the session clock; audio
 // blocks of 0.1 s whose stream counter starts at 32,000 (the recording

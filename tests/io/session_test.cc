@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/io/session.h"
-#include "pipeline/sim/default_rig.h"
+#include "tests/support/test_rig.h"
 #include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
 
@@ -30,14 +30,7 @@ struct Collected final : SessionVisitor {
   void OnTranscript(const TranscriptEntry& t) override { transcript.push_back(t); }
 };
 
-RigDescription Rig() {
-  RigDescription rig;
-  rig.rig_id = "sim-test";
-  rig.calibration = sim::DistortedRigCalibration();
-  rig.codec.name = "ps3+2";
-  rig.codec.projector_size = rig.calibration.projector_size;
-  return rig;
-}
+RigDescription Rig() { return ::articula::testing::DistortedPs32Rig("sim-test"); }
 
 // 40 frames at 200 Hz (5 ms apart), sequence 100.., a trigger per frame,
 // 16 kHz audio in 10 ms blocks, one transcript entry.
