@@ -6,7 +6,7 @@ target_link_libraries(articula_bench_reconstruct PRIVATE articula_triangulate ar
 target_compile_definitions(articula_bench_reconstruct PRIVATE ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}")
 
 add_executable(articula_bench_session bench_session.cc)
-target_link_libraries(articula_bench_session PRIVATE articula_cli_lib articula_sim benchmark::benchmark)
+target_link_libraries(articula_bench_session PRIVATE articula_reconstruct articula_sim benchmark::benchmark)
 target_include_directories(articula_bench_session PRIVATE ${PROJECT_SOURCE_DIR})
 
 add_executable(articula_bench_sim bench_sim.cc)
@@ -26,5 +26,5 @@ target_include_directories(articula_bench_register PRIVATE ${PROJECT_SOURCE_DIR}
 
 # Speech alignment: speed on one utterance, memory on long recordings.
 add_executable(articula_bench_align bench_align.cc)
-target_link_libraries(articula_bench_align PRIVATE articula_cli_lib benchmark::benchmark)
+target_link_libraries(articula_bench_align PRIVATE articula_speech benchmark::benchmark)
 target_include_directories(articula_bench_align PRIVATE ${PROJECT_SOURCE_DIR})

@@ -20,7 +20,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "clients/cli/festival.h"
+#include "pipeline/speech/festival.h"
 #include "pipeline/io/wav_io.h"
 #include "pipeline/speech/aligner.h"
 #include "pipeline/speech/resample.h"
@@ -40,7 +40,7 @@ struct Speech {
 const Speech& FiveSeconds() {
   static const Speech s = [] {
     Speech out;
-    auto u = cli::Synthesize(kText);
+    auto u = speech::Synthesize(kText);
     if (!u) {
       std::fprintf(stderr, "bench_align: %s\n", u.message().c_str());
       std::exit(1);

@@ -7,7 +7,7 @@
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
-#include "clients/cli/reconstruct_session.h"
+#include "pipeline/reconstruct/session_reconstruction.h"
 #include "pipeline/codec/codec_factory.h"
 #include "pipeline/io/session.h"
 #include "pipeline/sim/analytic_scene.h"
@@ -52,13 +52,13 @@ namespace {
 
 void BM_Session_Reconstruct(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
-  cli::SessionJob job;
+  reconstruct::SessionJob job;
   job.session = SessionPath();
   job.output_dir = (std::filesystem::temp_directory_path() / "articula_bench_session_out").string();
   job.formats.clear();
   uint64_t frames = 0;
   for (auto _ : state) {
-    auto summary = cli::ReconstructSession(job);
+    auto summary = reconstruct::ReconstructSession(job);
     if (!summary) {
       state.SkipWithError(summary.message().c_str());
       return;

@@ -20,8 +20,8 @@ target_link_libraries(articula_daemon_registration PUBLIC articula_daemon_core a
 # The daemon assembled (sources, sockets, recorder, registration), used by
 # main and tests.
 add_library(articula_daemon STATIC daemon.cc)
-target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_driver_sim
-  articula_driver_replay articula_daemon_registration articula_replay_depth articula_register_io)
+target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_sources
+  articula_daemon_registration articula_reconstruct articula_register_io)
 
 # Running under systemd: readiness, status and watchdog over sd_notify
 # (PkgConfig::SYSTEMD, found in the top CMakeLists), and the liveness test

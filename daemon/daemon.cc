@@ -6,13 +6,10 @@
 #include <filesystem>
 #include <optional>
 
-#include "drivers/replay/session_depth.h"
-#include "drivers/replay/session_source.h"
-#include "drivers/sim/sim_frame_source.h"
+#include "drivers/open_source.h"
 #include "pipeline/io/proto_schema.h"
+#include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/register/registration_proto.h"
-#include "pipeline/sim/performance.h"
-#include "pipeline/sim/rig_simulator.h"
 
 namespace articula::daemon {
 
@@ -32,7 +29,7 @@ int64_t NowNs() {
 Expected<reg::ReferenceFace> LoadReference(const Config& config, const io::RigDescription& source_rig,
                                            const reg::RegistrationOptions& options) {
   const std::string& path = config.registration_reference;
-  auto rig = drivers::ReadRig(path);
+  auto rig = reconstruct::ReadRig(path);
   if (!rig) return Status::Error("registration_reference: " + rig.message());
   // Markers and depth grid must be the source's: the registrar follows the
   // reference's markers in the live frames' pixels.
@@ -44,7 +41,7 @@ Expected<reg::ReferenceFace> LoadReference(const Config& config, const io::RigDe
   if (!differs.empty())
     return Status::Error("registration_reference: " + path + " was recorded on another rig than the source (" +
                          differs + " differ); the reference must come from the source's camera");
-  auto depth = drivers::ReadDepthFrame(path, *rig, Triangulator::Options(),
+  auto depth = reconstruct::ReadDepthFrame(path, *rig, Triangulator::Options(),
                                        static_cast<uint64_t>(config.registration_frame));
   if (!depth) return Status::Error("registration_frame: " + depth.message());
   auto reference = reg::MakeReference(*depth, a.camera_matrix, options);
@@ -70,39 +67,25 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   if (Status s = Validate(config); !s) return Status::Error("config: " + s.message());
   std::unique_ptr<Daemon> d(new Daemon());
   d->config_ = config;
-  if (config.source == "sim") {
-    // The virtual rig: the head sways and blinks (no speech).
-    d->performance_ = std::make_unique<sim::Performance>(std::nullopt, sim::HeadMotionOptions(),
-                                                         static_cast<uint64_t>(config.sim_seed));
-    sim::RigSimulatorOptions rig_options;
-    rig_options.codec.name = config.codec;
-    rig_options.seed = static_cast<uint64_t>(config.sim_seed);
-    auto rig = sim::RigSimulator::Create(rig_options, d->performance_.get());
-    if (!rig) return Status::Error("config: " + rig.message());
-    d->simulator_ = std::move(*rig);
-    const uint64_t frames = config.sim_seconds > 0
-                                ? static_cast<uint64_t>(config.sim_seconds * rig_options.frame_rate_hz)
-                                : UINT64_MAX;
-    d->source_ = std::make_unique<drivers::SimFrameSource>(d->simulator_.get(),
-                                                           drivers::SimFrameSourceOptions{frames, !config.lossless});
-    d->rig_.rig_id = config.rig_id;
-    d->rig_.calibration = d->simulator_->calibration();
-    d->rig_.codec = d->simulator_->codec();
-    d->source_name_ = "sim";
-    d->source_period_ns_ = static_cast<int64_t>(1e9 / rig_options.frame_rate_hz + 0.5);
-  } else {
-    drivers::SessionSourceOptions o;
-    o.rate = config.lossless ? 0 : config.replay_rate;
-    o.loop = config.replay_loop;
-    auto s = drivers::SessionSource::Open(config.replay_path, o);
-    if (!s) return Status::Error("replay_path: " + s.message());
-    d->rig_ = (*s)->rig();
-    d->source_ = std::move(*s);
-    d->source_name_ = config.replay_path;
-    d->source_period_ns_ = static_cast<drivers::SessionSource*>(d->source_.get())->frame_period_ns();
-  }
+  drivers::SourceOptions source;
+  source.kind = config.source;
+  source.lossless = config.lossless;
+  source.rig_id = config.rig_id;
+  source.codec = config.codec;
+  source.sim_seed = static_cast<uint64_t>(config.sim_seed);
+  source.sim_seconds = config.sim_seconds;
+  source.replay_path = config.replay_path;
+  source.replay_rate = config.replay_rate;
+  source.replay_loop = config.replay_loop;
+  auto opened = drivers::OpenSource(source);
+  if (!opened) return Status::Error(config.source == "sim" ? "config: " + opened.message() : opened.message());
+  d->source_ = std::move(*opened);
+  d->rig_ = d->source_->rig();
+  d->source_name_ = config.source == "sim" ? "sim" : config.replay_path;
   {
-    auto codec = codec::CreateCodec(d->rig_.codec);
+    codec::CodecOptions codec_options = d->rig_.codec;
+    codec_options.projector_size = d->rig_.calibration.projector_size;
+    auto codec = codec::CreateCodec(codec_options);
     if (!codec) return Status::Error((config.source == "sim" ? "config: " : "replay_path: the session's codec: ") +
                                      codec.message());
     d->pattern_count_ = (*codec)->PatternCount();
@@ -117,27 +100,31 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
 
   DataflowOptions flow_options;
   flow_options.lossless = config.lossless;
+  sync::GroupSyncOptions& grouping = flow_options.sync;
   using Mode = sync::PatternAssignerOptions::Mode;
   if (config.pattern_sync == "auto") {
-    flow_options.patterns.mode = d->source_->has_triggers() ? Mode::kTrigger : Mode::kTimestamp;
+    grouping.patterns.mode = d->source_->has_triggers() ? Mode::kTrigger : Mode::kTimestamp;
   } else {
     auto mode = sync::ParsePatternSource(config.pattern_sync);
     if (!mode) return Status::Error("config: pattern_sync: " + mode.message());
-    flow_options.patterns.mode = *mode;
+    grouping.patterns.mode = *mode;
   }
-  if (flow_options.patterns.mode == Mode::kTrigger && !d->source_->has_triggers())
+  if (grouping.patterns.mode == Mode::kTrigger && !d->source_->has_triggers())
     return Status::Error("config: pattern_sync is trigger but the source (" + d->source_name_ + ") has no triggers");
-  flow_options.patterns.trigger_offset_ns = static_cast<int64_t>(config.trigger_offset_ms * 1e6);
-  flow_options.patterns.tolerance_ns = static_cast<int64_t>(config.sync_tolerance_ms * 1e6);
-  flow_options.max_wait_frames = config.trigger_wait_frames;
-  d->pattern_sync_ = sync::PatternSourceName(flow_options.patterns.mode);
+  grouping.patterns.pattern_count = d->pattern_count_;
+  grouping.patterns.trigger_offset_ns = static_cast<int64_t>(config.trigger_offset_ms * 1e6);
+  grouping.patterns.tolerance_ns = static_cast<int64_t>(config.sync_tolerance_ms * 1e6);
   // The frame period the source runs at (the sim's rate, or measured from
   // the session's sensor times): triggers and timestamps are checked on it.
-  flow_options.patterns.frame_period_ns = d->source_period_ns_;
+  grouping.patterns.frame_period_ns = d->source_->frame_period_ns();
+  grouping.max_wait_frames = config.trigger_wait_frames;
+  grouping.sequence_origin = d->source_->sequence_origin();
+  d->pattern_sync_ = sync::PatternSourceName(grouping.patterns.mode);
   std::string pattern_error;
-  sync::PatternAssignerOptions check = flow_options.patterns;
-  check.pattern_count = d->pattern_count_;
-  if (!check.IsValid(&pattern_error)) return Status::Error("config: " + pattern_error);
+  if (!grouping.IsValid(&pattern_error)) return Status::Error("config: " + pattern_error);
+  // A recording says how this stream was grouped and numbered, so offline
+  // tools group it as it was grouped here.
+  d->rig_.sync = grouping;
   if (!config.record_path.empty()) {
     const std::filesystem::path dir = std::filesystem::absolute(config.record_path).parent_path();
     if (!std::filesystem::is_directory(dir) || access(dir.c_str(), W_OK) != 0)
@@ -185,8 +172,8 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
         std::move(*reference), registration_options, d->rig_.calibration.camera_size,
         [self](const RegisteredItem& r) {
           const RegistrationStage& stage = *self->registration_;
-          proto::RegisteredFrame m = reg::FrameToProto(stage.reference(), *r.registration, 0, r.frame_index,
-                                                       r.time_ns, /*compact=*/true);
+          proto::RegisteredFrame m = reg::FrameToProto(stage.reference(), *r.registration, 0, r.id,
+                                                       /*compact=*/true);
           m.set_last_frame_arrival_ns(r.last_frame_arrival_ns);
           if (Status s = self->publisher_->PublishRegistration(&m); !s && self->publish_errors_.fetch_add(1) == 0)
             self->Log(s.message());
@@ -199,10 +186,10 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
       [self](const DepthItem& item, const OutputTiming&) {
-        const uint64_t index = item.first_sequence / static_cast<uint64_t>(self->pattern_count_);
+        const uint64_t index = item.id.index;
         // First, so that registration starts while depth and mesh are
         // encoded and sent; it only copies the field (or counts a drop).
-        if (self->registration_) self->registration_->Offer(item, index);
+        if (self->registration_) self->registration_->Offer(item);
         Status s = self->publisher_->PublishDepth(item, index);
         if (s && self->publisher_->mesh_enabled() && self->publisher_->streaming())
           s = self->publisher_->PublishMesh(self->mesh_->Build(item.depth), item, index, self->mesh_->step());
@@ -211,8 +198,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
       flow_options);
   if (!flow) return flow.status();
   d->flow_ = std::move(*flow);
-  d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_,
-                                            dynamic_cast<drivers::AudioSource*>(d->source_.get()));
+  d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_, d->source_->audio());
   return d;
 }
 
@@ -378,9 +364,9 @@ proto::DaemonStatus Daemon::Report() {
   p.set_frames_dropped_no_slot(s.frames_dropped_no_slot);
   p.set_frames_dropped_queue_full(s.frames_dropped_queue_full);
   p.set_triggers(s.triggers);
-  const auto* replay = dynamic_cast<const drivers::SessionSource*>(source_.get());
-  p.set_triggers_dropped(s.triggers_dropped + (replay ? replay->triggers_dropped() : 0));
-  if (replay) p.set_audio_dropped(replay->audio_dropped());
+  const drivers::SourceCounters source = source_->counters();
+  p.set_triggers_dropped(s.triggers_dropped + source.triggers_dropped);
+  p.set_audio_dropped(source.audio_dropped);
   p.set_groups(s.groups);
   p.set_groups_broken(s.groups_broken);
   p.set_groups_dropped_behind(s.groups_dropped_behind);

@@ -27,11 +27,6 @@
 #include "drivers/frame_source.h"
 #include "pipeline/io/session.h"
 
-namespace articula::sim {
-class Performance;
-class RigSimulator;
-}  // namespace articula::sim
-
 namespace articula::daemon {
 
 // `path` if no file is there, else the first of path-2, path-3, ... (before
@@ -87,8 +82,6 @@ class Daemon {
   Config config_;
   std::string source_name_, pattern_sync_, recording_error_, startup_recording_error_, decode_error_;
   io::RigDescription rig_;
-  std::unique_ptr<sim::Performance> performance_;
-  std::unique_ptr<sim::RigSimulator> simulator_;
   std::unique_ptr<drivers::FrameSource> source_;
   std::unique_ptr<Publisher> publisher_;
   std::unique_ptr<ControlServer> control_;
@@ -99,7 +92,6 @@ class Daemon {
   std::unique_ptr<Dataflow> flow_;
   std::unique_ptr<Recorder> recorder_;
   int pattern_count_ = 5;
-  int64_t source_period_ns_ = 5'000'000;
   std::atomic<uint64_t> publish_errors_{0};
   std::atomic<bool> finished_{false};
   std::thread waiter_;

@@ -56,14 +56,12 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
   d->ingest_ = std::make_unique<Ingest>(source, d->frames_.get(), d->to_sync_.get(),
                                         IngestOptions{.lossless = options.lossless, .stamp_arrival = true},
                                         d->triggers_.get(), d->record_tap_.get());
-  sync::PatternAssignerOptions patterns = options.patterns;
-  patterns.pattern_count = d->codec_->PatternCount();
+  sync::GroupSyncOptions grouping = options.sync;
+  grouping.patterns.pattern_count = d->codec_->PatternCount();
   std::string error;
-  if (!patterns.IsValid(&error)) return Status::Error("dataflow: pattern sync: " + error);
-  if (options.max_wait_frames < 0) return Status::Error("dataflow: max_wait_frames must be >= 0");
-  d->sync_ = std::make_unique<SyncStage>(patterns, d->frames_.get(), d->to_sync_.get(), d->to_decode_.get(),
-                                         d->back_to_sync_.get(), options.lossless, d->triggers_.get(),
-                                         options.max_wait_frames);
+  if (!grouping.IsValid(&error)) return Status::Error("dataflow: pattern sync: " + error);
+  d->sync_ = std::make_unique<SyncStage>(grouping, d->frames_.get(), d->to_sync_.get(), d->to_decode_.get(),
+                                         d->back_to_sync_.get(), options.lossless, d->triggers_.get());
   d->decode_ = std::make_unique<DecodeStage>(d->codec_.get(), d->triangulator_.get(), d->frames_.get(),
                                              d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
                                              d->to_output_.get(), options.lossless);

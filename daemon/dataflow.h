@@ -37,9 +37,8 @@ struct DataflowOptions {
   int depth_slots = 4;     // depth fields decoded and not yet out
   bool lossless = false;   // replay as fast as possible, every group processed
   int trigger_ring = 256;  // trigger events waiting for sync
-  // Where pattern indices come from; pattern_count is set from the codec.
-  sync::PatternAssignerOptions patterns;
-  int max_wait_frames = 2;  // a frame waits for its trigger until this many newer frames are queued
+  // Pattern sync and 3D frame numbering; pattern_count is set from the codec.
+  sync::GroupSyncOptions sync;
   int record_slots = 128;  // frames copied for a recording, not yet on disk (640 ms at 200 Hz)
 };
 

@@ -72,8 +72,7 @@ bool DecodeStage::Step() {
     counters_.failed.fetch_add(1, std::memory_order_relaxed);
     return true;  // the depth slot is kept for the next group
   }
-  item.first_sequence = group.first_sequence;
-  item.first_sensor_time_ns = group.first_sensor_time_ns;
+  item.id = group.id;
   item.last_host_time_ns = group.last_host_time_ns;
   if (!out_->TryPush(held_)) {
     // Cannot happen while out holds as many slots as the depth pool has;

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "daemon/depth_item.h"
 #include "daemon/frame_pool.h"
 #include "daemon/slot_pool.h"
 #include "daemon/spsc_ring.h"
@@ -25,13 +26,6 @@
 
 namespace articula::daemon {
 
-// A depth field with the identity of its group.
-struct DepthItem {
-  DepthField depth;
-  uint64_t first_sequence = 0;    // of the group's first camera frame
-  int64_t first_sensor_time_ns = 0;  // its exposure, camera clock
-  int64_t last_host_time_ns = 0;  // when the group's last frame arrived
-};
 using DepthPool = SlotPool<DepthItem>;
 
 struct DecodeCounters {

@@ -72,7 +72,7 @@ Status Publisher::PublishDepth(const DepthItem& item, uint64_t frame_index) {
   h.set_rig_id(options_.rig_id);
   h.set_publish_sequence(depth_sequence_.load());
   h.set_frame_index(frame_index);
-  h.set_first_sequence(item.first_sequence);
+  h.set_first_sequence(item.id.first_sequence);
   h.set_last_frame_arrival_ns(item.last_host_time_ns);
   h.set_published_ns(NowNs());
   h.set_width(static_cast<uint32_t>(encoding_.width));
@@ -106,7 +106,7 @@ Status Publisher::PublishMesh(const Mesh& mesh, const DepthItem& item, uint64_t 
   h.set_rig_id(options_.rig_id);
   h.set_publish_sequence(mesh_sequence_.load());
   h.set_frame_index(frame_index);
-  h.set_first_sequence(item.first_sequence);
+  h.set_first_sequence(item.id.first_sequence);
   h.set_last_frame_arrival_ns(item.last_host_time_ns);
   h.set_published_ns(NowNs());
   h.set_step(static_cast<uint32_t>(step));

@@ -72,14 +72,15 @@ RegistrationStage::RegistrationStage(reg::ReferenceFace reference, const Registr
       sink_(std::move(sink)),
       jobs_(options.slots,
             [size](Job& j) {
-              j.item.depth.points_mm.create(size);
-              j.item.depth.texture.create(size);
-              j.item.depth.valid.create(size);
-              j.item.depth.proj_column.create(size);
-              j.item.depth.quality.create(size);
+              j.depth.points_mm.create(size);
+              j.depth.texture.create(size);
+              j.depth.valid.create(size);
+              j.depth.proj_column.create(size);
+              j.depth.quality.create(size);
             }),
       // Holds every slot, so a push after an acquire never fails.
-      waiting_(static_cast<size_t>(options.slots)) {
+      waiting_(static_cast<size_t>(options.slots)),
+      registrar_(reference_, options_.registration) {
   latencies_ms_.reserve(kWindow);
   compute_ms_.reserve(kWindow);
   // Warm-up, as decode's: the reference registered to itself allocates the
@@ -98,7 +99,7 @@ void RegistrationStage::Start() {
   thread_ = std::thread([this] { Run(); });
 }
 
-void RegistrationStage::Offer(const DepthItem& item, uint64_t frame_index) {
+void RegistrationStage::Offer(const DepthItem& item) {
   offered_.fetch_add(1, std::memory_order_relaxed);
   const int slot = jobs_.TryAcquire();
   if (slot < 0) {
@@ -106,11 +107,9 @@ void RegistrationStage::Offer(const DepthItem& item, uint64_t frame_index) {
     return;
   }
   Job& job = jobs_.item(slot);
-  CopyInto(item.depth, &job.item.depth);
-  job.item.first_sequence = item.first_sequence;
-  job.item.first_sensor_time_ns = item.first_sensor_time_ns;
-  job.item.last_host_time_ns = item.last_host_time_ns;
-  job.frame_index = frame_index;
+  CopyInto(item.depth, &job.depth);
+  job.id = item.id;
+  job.last_host_time_ns = item.last_host_time_ns;
   waiting_.TryPush(slot);
 }
 
@@ -144,25 +143,11 @@ bool RegistrationStage::Step() {
     slot = newer;
   }
   const Job& job = jobs_.item(slot);
-  const DepthField& depth = job.item.depth;
   const auto t0 = std::chrono::steady_clock::now();
-  Status s = Status::Ok();
-  if (!registrar_) {
-    s = Acquire(depth);
-  } else if (registrar_->rigid_markers_followed() < options_.registration.min_rigid_followed) {
-    s = Acquire(depth);
-    if (s) reacquired_.fetch_add(1, std::memory_order_relaxed);
-  }
-  if (s) s = registrar_->Register(depth, &result_);
-  if (!s && registrar_) {
-    // Lost: find the markers afresh in this frame and try once more.
-    if (Acquire(depth)) {
-      reacquired_.fetch_add(1, std::memory_order_relaxed);
-      s = registrar_->Register(depth, &result_);
-    }
-  }
+  const Status s = registrar_.Register(job.depth, &result_);
+  reacquired_.store(registrar_.reacquired(), std::memory_order_relaxed);
   const double compute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const RegisteredItem out{&result_, job.frame_index, job.item.first_sensor_time_ns, job.item.last_host_time_ns};
+  const RegisteredItem out{&result_, job.id, job.last_host_time_ns};
   // The copy is no longer needed (Register copied what it changes): free
   // the slot before publishing.
   jobs_.Release(slot);
@@ -183,16 +168,6 @@ bool RegistrationStage::Step() {
     next_ = (next_ + 1) % kWindow;
   }
   return true;
-}
-
-Status RegistrationStage::Acquire(const DepthField& depth) {
-  auto markers = reg::AcquireMarkers(reference_, depth, options_.registration);
-  if (!markers) return Status::Error("markers not found afresh: " + markers.message());
-  if (!registrar_)
-    registrar_ = std::make_unique<reg::Registrar>(reference_, options_.registration, std::move(*markers));
-  else
-    registrar_->Restart(std::move(*markers));
-  return Status::Ok();
 }
 
 void RegistrationStage::Fail(const Status& s) {

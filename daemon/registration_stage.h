@@ -1,24 +1,18 @@
-// articulad's optional live registration stage (issue 5): the 3D frames the
-// output thread hands over are registered to one reference face
-// (pipeline/register/registration.h) on the stage's own thread, and each
-// result goes to a sink (the daemon publishes it on the "registration"
-// topic).
+// articulad's optional live registration stage: the 3D frames the output
+// stage hands over are registered to one reference face
+// (reg::SequenceRegistrar, the policy `articula register` uses too) on the
+// stage's own thread, and each result goes to a sink (the daemon publishes
+// it on the "registration" topic).
 //
-// Rate adaptation, as in decode (a flow limiter of its own, not logic in
-// the output thread): registration costs 20-40 ms per 3D frame, about the
-// 25 ms between them, so it may fall behind. Offer copies the depth field
-// into a free slot of a small preallocated pool and pushes the slot's
-// index on an SPSC ring; it never waits, so depth and mesh publishing never
-// slow down for registration. The stage takes the newest waiting frame and
-// hands the older ones back unregistered, counted (dropped_behind); a frame
-// that finds every slot in use is counted the same way. Every 3D frame
-// offered is registered, dropped or failed, or still in the stage.
-//
-// Markers: found by matching the reference's constellation in the first
-// frame (reg::AcquireMarkers), and again whenever tracking follows fewer
-// rigid markers than options.min_rigid_followed, or a frame's registration
-// fails (then that frame is tried once more). A frame that still fails is
-// counted, with the last reason; the next may register.
+// Rate adaptation, as in decode: registration costs 20-40 ms per 3D frame,
+// about the 25 ms between them, so it may fall behind. Offer copies the
+// depth field into a free slot of a small preallocated pool and pushes the
+// slot's index on an SPSC ring; it never waits, so depth and mesh
+// publishing never slow down for registration. The stage takes the newest
+// waiting frame and hands the older ones back unregistered, counted
+// (dropped_behind); a frame that finds every slot in use is counted the
+// same way. Every 3D frame offered is registered, dropped or failed, or
+// still in the stage.
 #pragma once
 
 #include <atomic>
@@ -30,10 +24,11 @@
 #include <thread>
 #include <vector>
 
-#include "daemon/decode_stage.h"
+#include "daemon/depth_item.h"
 #include "daemon/slot_pool.h"
 #include "daemon/spsc_ring.h"
 #include "pipeline/register/registration.h"
+#include "pipeline/register/sequence_registrar.h"
 
 namespace articula::daemon {
 
@@ -54,8 +49,7 @@ struct RegistrationStageOptions {
 // One registered 3D frame, valid during the sink's call.
 struct RegisteredItem {
   const reg::FrameRegistration* registration = nullptr;
-  uint64_t frame_index = 0;
-  int64_t time_ns = 0;                // the group's first camera frame, camera clock
+  sync::FrameIdentity id;
   int64_t last_frame_arrival_ns = 0;  // host monotonic clock
 };
 // Called on the stage's thread for each registered 3D frame, in order. The
@@ -88,22 +82,18 @@ class RegistrationStage {
   void Start();
   // The output thread only; never waits: the field is copied into a free
   // slot, or counted dropped when every slot is in use.
-  void Offer(const DepthItem& item, uint64_t frame_index);
+  void Offer(const DepthItem& item);
   // After the last Offer: the newest waiting frame is registered (older ones
   // dropped, counted), then the thread ends. Idempotent.
   void Finish();
   RegistrationStatus status() const;
 
  private:
-  struct Job {
-    DepthItem item;
-    uint64_t frame_index = 0;
-  };
+  using Job = DepthItem;
   RegistrationStage(reg::ReferenceFace reference, const RegistrationStageOptions& options, cv::Size size,
                     RegistrationSink sink);
   void Run();
   bool Step();  // false when nothing was waiting
-  Status Acquire(const DepthField& depth);
   void Fail(const Status& s);
 
   reg::ReferenceFace reference_;  // the Registrar keeps a reference to it: the stage never moves
@@ -111,7 +101,7 @@ class RegistrationStage {
   RegistrationSink sink_;
   SlotPool<Job> jobs_;
   SpscRing<int> waiting_;
-  std::unique_ptr<reg::Registrar> registrar_;
+  reg::SequenceRegistrar registrar_;
   reg::FrameRegistration result_;  // reused: its buffers grow once
   std::thread thread_;
   std::atomic<bool> finishing_{false};

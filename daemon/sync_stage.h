@@ -1,12 +1,11 @@
 // The pattern-sync stage: frames arrive from ingest as pool slots, in sensor
-// order, and the source's trigger events on their own ring;
-// PatternAssigner (pipeline/sync) decides each frame's pattern index (from
-// the triggers, the timestamps or the frame's tag), GroupTracker which
-// frames form complete pattern groups; complete groups go on to decode as
-// the slots of their frames. A frame whose trigger may still be on its way
-// waits (the stage holds it) until max_wait_frames newer frames are queued
-// behind it; triggers come before the frame that follows them, so a trigger
-// one frame late is always seen.
+// order, and the source's trigger events on their own ring (ingest pushes a
+// frame's triggers before the frame). sync::GroupSync (pipeline/sync)
+// decides each frame's pattern and group exactly as offline tools do on a
+// recording, and numbers each complete group; complete groups go on to
+// decode as the slots of their frames. A frame whose trigger may still be
+// on its way waits (the stage holds it) until max_wait_frames newer frames
+// are queued behind it.
 // Nothing else is ever passed on: a broken group is discarded whole, its
 // slots freed, and counted. This stage is the frame pool's one releasing
 // thread: it frees the slots of what it drops and of the groups decode
@@ -20,8 +19,8 @@
 #include "daemon/frame_pool.h"
 #include "daemon/spsc_ring.h"
 #include "pipeline/core/trigger_event.h"
-#include "pipeline/sync/group_tracker.h"
-#include "pipeline/sync/pattern_assigner.h"
+#include "pipeline/sync/frame_identity.h"
+#include "pipeline/sync/group_sync.h"
 
 namespace articula::daemon {
 
@@ -31,8 +30,7 @@ constexpr int kMaxPatterns = 16;
 struct SlotGroup {
   std::array<int, kMaxPatterns> slots{};
   int count = 0;
-  uint64_t first_sequence = 0;
-  int64_t first_sensor_time_ns = 0;  // its first frame's exposure, camera clock
+  sync::FrameIdentity id;
   int64_t last_host_time_ns = 0;  // when its last frame arrived (latency is measured from here)
 };
 
@@ -53,17 +51,16 @@ struct SyncCounters {
 
 class SyncStage {
  public:
-  // Consumer of `in` (from ingest) and of `done` (groups decode finished
-  // with), producer of `out` (to decode). pattern_count in 1..kMaxPatterns.
+  // Consumer of `in` (from ingest), of `triggers` (optional) and of `done`
+  // (groups decode finished with), producer of `out` (to decode).
+  // options.patterns.pattern_count in 1..kMaxPatterns; options valid.
   // Lossless: rather than drop a complete group decode has no room for, it
   // leaves frames waiting in `in` until there is room.
+  SyncStage(const sync::GroupSyncOptions& options, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out,
+            SpscRing<SlotGroup>* done, bool lossless = false, SpscRing<TriggerEvent>* triggers = nullptr);
+  // Frame tags, numbered from the first frame (tests).
   SyncStage(int pattern_count, FramePool* pool, SpscRing<int>* in, SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done,
             bool lossless = false);
-  // The general form: where pattern indices come from (patterns.pattern_count
-  // in 1..kMaxPatterns; options valid) and the trigger ring (kTrigger).
-  SyncStage(const sync::PatternAssignerOptions& patterns, FramePool* pool, SpscRing<int>* in,
-            SpscRing<SlotGroup>* out, SpscRing<SlotGroup>* done, bool lossless, SpscRing<TriggerEvent>* triggers,
-            int max_wait_frames = 2);
 
   // One pass over what is waiting; false when there was nothing to do (the
   // stage's thread then idles briefly).
@@ -82,9 +79,10 @@ class SyncStage {
 
  private:
   void Free(const int* slots, int count);
-  void Place(int slot, int pattern);  // the decided frame into its group
-  void DrainTriggers(int64_t frame_time_ns);  // the triggers that may concern this frame
-  void Publish();  // the tracker's counts into the atomics
+  // The frame in `slot`, offered (frames_behind >= 0) or decided now (-1);
+  // false when it waits.
+  bool Place(int slot, int frames_behind);
+  void Publish();  // the sync's counts into the atomics
 
   int pattern_count_;
   FramePool* pool_;
@@ -93,12 +91,8 @@ class SyncStage {
   SpscRing<SlotGroup>* done_;
   bool lossless_;
   SpscRing<TriggerEvent>* triggers_;
-  int max_wait_frames_;
-  sync::PatternAssigner assigner_;
-  sync::GroupTracker tracker_;
+  sync::GroupSync sync_;
   int waiting_ = -1;  // the slot of a frame waiting for its trigger
-  TriggerEvent trigger_;      // taken from the ring, not yet due (have_trigger_)
-  bool have_trigger_ = false;
   SlotGroup partial_;
   SyncCounters counters_;
 };

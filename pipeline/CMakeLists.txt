@@ -28,7 +28,7 @@ add_library(articula_io STATIC
   io/calibration_io.cc io/calibration_proto.cc io/image_io.cc io/pcd.cc io/ply.cc
   io/surface_picture.cc io/atomic_file.cc io/output_files.cc io/mcap_writer.cc io/mcap_reader.cc
   io/proto_schema.cc io/session.cc io/wav_io.cc io/npy.cc io/depth_encoding.cc)
-target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_mesh articula_proto
+target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_mesh articula_sync articula_proto
   OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::SNDFILE ZLIB::ZLIB)
 
 
@@ -39,7 +39,8 @@ target_link_libraries(articula_preprocess PUBLIC articula_core OpenCV::imgproc T
 
 # Registration of depth fields to a reference face (issue 5).
 add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/marker_roles.cc
-  register/cylinder_map.cc register/marker_match.cc register/optical_flow.cc register/registration.cc)
+  register/cylinder_map.cc register/marker_match.cc register/optical_flow.cc register/registration.cc
+  register/sequence_registrar.cc)
 target_link_libraries(articula_register PUBLIC articula_core articula_preprocess OpenCV::imgproc TBB::tbb)
 target_compile_options(articula_register PRIVATE ${ARTICULA_HOT_FLAGS})
 add_library(articula_register_io STATIC register/registration_proto.cc)
@@ -49,13 +50,14 @@ target_link_libraries(articula_register_io PUBLIC articula_register articula_pro
 # pragma cannot reach); the code is Eigen's and correct.
 set_source_files_properties(register/rigid_align.cc register/marker_match.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
 
-add_library(articula_sync STATIC sync/group_assembler.cc sync/group_tracker.cc sync/pattern_assigner.cc)
+add_library(articula_sync STATIC sync/group_assembler.cc sync/group_sync.cc sync/group_tracker.cc sync/pattern_assigner.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)
 
 add_library(articula_speech STATIC speech/phone_timeline.cc speech/coarticulation.cc speech/resample.cc
   speech/arpabet.cc speech/lexicon.cc speech/text_words.cc speech/espeak_pronouncer.cc speech/pronouncer.cc
   speech/alignment.cc speech/aligner.cc speech/boundary_errors.cc speech/viseme_table.cc
-  speech/frame_labels.cc speech/alignment_format.cc speech/transcript_alignment.cc speech/speech_coverage.cc)
+  speech/frame_labels.cc speech/alignment_format.cc speech/transcript_alignment.cc speech/speech_coverage.cc
+  speech/festival.cc)
 target_link_libraries(articula_speech PUBLIC articula_core articula_io
   PRIVATE PkgConfig::SOXR articula_pocketsphinx PkgConfig::ESPEAKNG)
 # The viseme tables (speech/visemes/*.tsv) are compiled in; editing one
@@ -66,6 +68,13 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS speech/visemes/ph
 configure_file(speech/viseme_tables_builtin.h.in
   ${PROJECT_BINARY_DIR}/generated/pipeline/speech/viseme_tables_builtin.h @ONLY)
 target_include_directories(articula_speech PRIVATE ${PROJECT_BINARY_DIR}/generated)
+
+# Whole recorded sessions offline: grouped as the daemon grouped them,
+# reconstructed, labelled for speech.
+add_library(articula_reconstruct STATIC reconstruct/session_depth.cc reconstruct/session_speech.cc
+  reconstruct/session_reconstruction.cc)
+target_link_libraries(articula_reconstruct PUBLIC articula_io articula_codec articula_triangulate articula_sync
+  articula_mesh articula_speech)
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
   sim/performance.cc sim/rig_simulator.cc)

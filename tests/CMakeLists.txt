@@ -42,13 +42,14 @@ articula_test(register_test SOURCES register/rigid_align_test.cc register/marker
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc io/depth_encoding_test.cc
   LIBS articula_io articula_sim articula_triangulate)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
-articula_test(festival_test SOURCES cli/festival_test.cc LIBS articula_cli_lib)
+articula_test(festival_test SOURCES speech/festival_test.cc LIBS articula_speech)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc cli/simulate_cli_test.cc cli/background_writer_test.cc
   cli/register_cli_test.cc cli/align_cli_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync articula_triangulate)
 add_dependencies(cli_test articula)
 articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc drivers/session_source_test.cc
-  drivers/session_speech_test.cc
-  LIBS articula_driver_sim articula_driver_replay articula_replay_speech)
+  LIBS articula_sources)
+articula_test(reconstruct_test SOURCES reconstruct/session_speech_test.cc reconstruct/session_grouping_test.cc
+  LIBS articula_reconstruct articula_sim)
 articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
   articula_driver_sim)
 articula_test(daemon_replay_test SOURCES daemon/daemon_replay_test.cc LIBS articula_daemon articula_stream_client

@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "clients/cli/align_picture.h"
-#include "clients/cli/festival.h"
+#include "pipeline/speech/festival.h"
 #include "pipeline/speech/alignment_format.h"
 #include "pipeline/speech/resample.h"
 #include "pipeline/speech/viseme_table.h"
@@ -32,7 +32,7 @@ Expected<Evaluation> EvaluateWithFestival(const std::vector<std::string>& senten
   Evaluation ev;
   speech::BoundaryErrors all;
   for (size_t i = 0; i < sentences.size(); ++i) {
-    auto u = Synthesize(sentences[i]);
+    auto u = speech::Synthesize(sentences[i]);
     if (!u) return Status::Error("sentence " + std::to_string(i + 1) + ": " + u.message());
     auto mono = speech::ToMono(u->audio);
     if (!mono) return Status::Error("sentence " + std::to_string(i + 1) + ": " + mono.message());

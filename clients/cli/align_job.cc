@@ -9,7 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "clients/cli/align_picture.h"
-#include "drivers/replay/session_speech.h"
+#include "pipeline/reconstruct/session_speech.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/speech/alignment_format.h"
 #include "pipeline/speech/frame_labels.h"
@@ -124,10 +124,10 @@ Expected<AlignSummary> RunAlign(const AlignJob& job) {
   };
 
   // The audio, at 16 kHz mono, and (sessions) the transcript and frames.
-  drivers::SessionSpeech rec;
+  reconstruct::SessionSpeech rec;
   io::Audio audio;
   if (session) {
-    auto r = drivers::ReadSessionSpeech(job.input);
+    auto r = reconstruct::ReadSessionSpeech(job.input);
     if (!r) return r.status();
     rec = std::move(*r);
     audio = std::move(rec.audio);

@@ -16,7 +16,7 @@
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/reconstruct_job.h"
-#include "clients/cli/reconstruct_session.h"
+#include "pipeline/reconstruct/session_reconstruction.h"
 #include "clients/cli/simulate_job.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/calibration_io.h"
@@ -132,17 +132,17 @@ int SpeakingFace(const fs::path& out) {
 
   std::printf("[2/3] reconstruct every 3D frame of the session\n");
   std::fflush(stdout);
-  SessionJob pictures;
+  reconstruct::SessionJob pictures;
   pictures.session = session.string();
   pictures.output_dir = frames.string();
   pictures.formats = {"png"};
-  auto rec = ReconstructSession(pictures);
+  auto rec = reconstruct::ReconstructSession(pictures);
   if (!rec) return Fail(rec.message());
-  SessionJob every10 = pictures;
+  reconstruct::SessionJob every10 = pictures;
   every10.output_dir = clouds.string();
   every10.formats = {"pcd", "ply"};
   every10.every = 10;
-  auto rec10 = ReconstructSession(every10);
+  auto rec10 = reconstruct::ReconstructSession(every10);
   if (!rec10) return Fail(rec10.message());
   Score score;
   for (uint64_t g = 0; g < sim->groups; g += 10) {

@@ -6,7 +6,7 @@
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/reconstruct_job.h"
-#include "clients/cli/reconstruct_session.h"
+#include "pipeline/reconstruct/session_reconstruction.h"
 #include "pipeline/io/calibration_io.h"
 #include "pipeline/io/output_files.h"
 
@@ -35,7 +35,7 @@ int Fail(const std::string& message) {
 }
 
 int ReconstructSessionCommand(const Args& args) {
-  SessionJob job;
+  reconstruct::SessionJob job;
   job.session = args.positional[0];
   if (args.All("-o").size() != 1) return Fail("session mode needs exactly one -o DIR");
   job.output_dir = args.Get("-o");
@@ -48,7 +48,7 @@ int ReconstructSessionCommand(const Args& args) {
     for (std::string f; std::getline(list, f, ',');)
       if (!f.empty()) job.formats.push_back(f);
   }
-  auto summary = ReconstructSession(job);
+  auto summary = reconstruct::ReconstructSession(job);
   if (!summary) return Fail(summary.message());
   if (!summary->warning.empty()) std::fprintf(stderr, "articula reconstruct: warning: %s\n", summary->warning.c_str());
   std::printf("%llu 3D frames reconstructed of %llu complete groups (%llu dropped), mean valid %.1f%%, "

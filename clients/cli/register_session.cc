@@ -8,12 +8,13 @@
 #include <optional>
 
 #include "clients/cli/register_preview.h"
-#include "drivers/replay/session_depth.h"
+#include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/mcap_writer.h"
 #include "pipeline/io/proto_schema.h"
 #include "pipeline/io/session.h"
 #include "pipeline/register/registration_proto.h"
+#include "pipeline/register/sequence_registrar.h"
 
 namespace articula::cli {
 
@@ -22,6 +23,8 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+// Log time between the last message of one session and the first of the next.
+constexpr uint64_t kSessionGapNs = 1'000'000'000;
 
 // One rig: the depth fields of every session lie on the same pinhole grid
 // and the markers were painted on for it.
@@ -49,7 +52,7 @@ Expected<uint16_t> AddChannel(io::mcap::Writer* w, const char* topic) {
 
 // The reference frame of its session, reconstructed.
 Expected<DepthField> ReadFrame(const std::string& path, const io::RigDescription& rig, int64_t frame) {
-  auto depth = drivers::ReadDepthFrame(path, rig, Triangulator::Options(), static_cast<uint64_t>(frame));
+  auto depth = reconstruct::ReadDepthFrame(path, rig, Triangulator::Options(), static_cast<uint64_t>(frame));
   if (!depth) return Status::Error("--reference: " + depth.message());
   return depth;
 }
@@ -64,11 +67,11 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
   std::string error;
   if (!job.options.IsValid(&error)) return Status::Error(error);
   const std::string ref_path = job.reference_session.empty() ? job.sessions.front() : job.reference_session;
-  auto ref_rig = drivers::ReadRig(ref_path);
+  auto ref_rig = reconstruct::ReadRig(ref_path);
   if (!ref_rig) return ref_rig.status();
   std::vector<io::RigDescription> rigs;
   for (const auto& s : job.sessions) {
-    auto rig = drivers::ReadRig(s);
+    auto rig = reconstruct::ReadRig(s);
     if (!rig) return rig.status();
     if (Status st = SameRig(s, *rig, ref_path, *ref_rig); !st) return st;
     rigs.push_back(std::move(*rig));
@@ -117,46 +120,35 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
   cv::Mat1b crop = ref.image.valid.clone();
   uint32_t sequence = 0;
   double valid_sum = 0;
+  // The reference goes first at log time 0, each session's frames after it
+  // (and after the sessions before), the crop last.
+  uint64_t session_base = kSessionGapNs, log_time = 0;
   reg::FrameRegistration reg;
   for (size_t si = 0; si < job.sessions.size(); ++si) {
     const std::string& path = job.sessions[si];
     SessionRegistered done;
     done.session = path;
-    std::unique_ptr<reg::Registrar> registrar;
+    reg::SequenceRegistrar registrar(ref, job.options);
     const auto t_session = Clock::now();
-    auto stats = drivers::ForEachDepthField(
-        path, rigs[si], Triangulator::Options(), nullptr, [&](const drivers::DepthFrame& f, bool*) -> Status {
+    bool have_first = false;
+    int64_t first_time_ns = 0;
+    auto stats = reconstruct::ForEachDepthField(
+        path, rigs[si], Triangulator::Options(), nullptr, [&](const reconstruct::DepthFrame& f, bool*) -> Status {
           ++done.frames;
           const DepthField& depth = *f.depth;
-          // Markers: located by matching the reference's constellation in
-          // the first frame, and again whenever tracking has lost too many
-          // of the rigid ones to trust the pose.
-          const auto acquire = [&]() -> Status {
-            auto start = reg::AcquireMarkers(ref, depth, job.options);
-            if (!start) return start.status();
-            if (!registrar) registrar = std::make_unique<reg::Registrar>(ref, job.options, std::move(*start));
-            else registrar->Restart(std::move(*start));
-            return Status::Ok();
-          };
-          Status s = Status::Ok();
-          if (!registrar) {
-            s = acquire();
-          } else if (registrar->rigid_markers_followed() < job.options.min_rigid_followed) {
-            s = acquire();
-            if (s) ++done.reacquired;
+          if (!have_first) {
+            first_time_ns = f.id.sensor_time_ns;
+            have_first = true;
           }
-          if (s) s = registrar->Register(depth, &reg);
-          if (!s && registrar) {
-            // Lost: find the markers afresh in this frame and try once more.
-            if (Status a = acquire(); a) {
-              ++done.reacquired;
-              s = registrar->Register(depth, &reg);
-            }
-          }
+          // Log time: the session's own camera time after the sessions
+          // before it, so file order and log-time order agree.
+          log_time = session_base + static_cast<uint64_t>(std::max<int64_t>(0, f.id.sensor_time_ns - first_time_ns));
+          const Status s = registrar.Register(depth, &reg);
+          done.reacquired = registrar.reacquired();
           if (!s) {
             ++done.failed;
             if (done.first_failure.empty())
-              done.first_failure = "3D frame " + std::to_string(f.index) + ": " + s.message();
+              done.first_failure = "3D frame " + std::to_string(f.id.index) + ": " + s.message();
             return Status::Ok();  // reported, not fatal: the next frame may register
           }
           ++done.registered;
@@ -167,20 +159,19 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
                              summary.mean_ms.map_ms + reg.times.map_ms, summary.mean_ms.flow_ms + reg.times.flow_ms,
                              summary.mean_ms.sample_ms + reg.times.sample_ms};
           const std::string bytes =
-              reg::FrameToProto(ref, reg, static_cast<uint32_t>(si), f.index, f.time_ns, false).SerializeAsString();
-          const uint64_t t = static_cast<uint64_t>(std::max<int64_t>(0, f.time_ns));
-          if (Status w = (*writer)->WriteMessage(*ch_frame, sequence++, t, t, bytes); !w) return w;
+              reg::FrameToProto(ref, reg, static_cast<uint32_t>(si), f.id, false).SerializeAsString();
+          if (Status w = (*writer)->WriteMessage(*ch_frame, sequence++, log_time, log_time, bytes); !w) return w;
           if (preview) {
             preview->Track(si, reg);
-            if (f.index % static_cast<uint64_t>(job.preview_every) == 0)
-              if (Status p = preview->Frame(si, f.index, depth, reg); !p) return p;
+            if (f.id.index % static_cast<uint64_t>(job.preview_every) == 0)
+              if (Status p = preview->Frame(si, f.id.index, depth, reg); !p) return p;
           }
           if (!job.quiet && done.registered % 25 == 0) {
             const double s_elapsed = std::chrono::duration<double>(Clock::now() - t_session).count();
             std::fprintf(stderr,
                          "articula register: session %zu/%zu, 3D frame %llu, %.1f frames/s, %d of %zu vertices "
                          "placed, %llu failed\n",
-                         si + 1, job.sessions.size(), static_cast<unsigned long long>(f.index),
+                         si + 1, job.sessions.size(), static_cast<unsigned long long>(f.id.index),
                          static_cast<double>(done.frames) / s_elapsed,
                          reg.valid_vertices, summary.vertices, static_cast<unsigned long long>(done.failed));
           }
@@ -190,13 +181,15 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
     if (done.frames == 0) return Status::Error(path + ": session has no complete 3D frames");
     if (done.registered == 0)
       return Status::Error(path + ": no 3D frame registered (" + done.first_failure + ")");
+    session_base = log_time + kSessionGapNs;
     summary.registered += done.registered;
     summary.failed += done.failed;
     summary.sessions.push_back(done);
   }
   const auto crop_msg = reg::CropToProto(ref, crop, static_cast<uint32_t>(summary.registered));
   summary.vertices_in_crop = crop_msg.vertices_in_crop();
-  if (Status s = (*writer)->WriteMessage(*ch_crop, 0, 0, 0, crop_msg.SerializeAsString()); !s) return s;
+  const uint64_t crop_time = log_time + kSessionGapNs;
+  if (Status s = (*writer)->WriteMessage(*ch_crop, 0, crop_time, crop_time, crop_msg.SerializeAsString()); !s) return s;
   if (Status s = (*writer)->Close(); !s) return Status::Error(job.output + ": " + s.message());
   if (preview)
     if (Status s = preview->Finish(crop); !s) return s;

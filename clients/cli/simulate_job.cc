@@ -10,7 +10,6 @@
 #include "clients/cli/background_writer.h"
 #include "clients/cli/ground_truth_writer.h"
 #include "clients/cli/speech_script.h"
-#include "drivers/sim/sim_frame_source.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/session.h"
 #include "pipeline/sim/rig_simulator.h"
@@ -61,10 +60,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
   if (groups == 0) return Status::Error("--seconds is shorter than one pattern group");
   const uint64_t frames = groups * static_cast<uint64_t>(n);
 
-  io::RigDescription description;
-  description.rig_id = "virtual-rig";
-  description.calibration = rig.calibration();
-  description.codec = rig.codec();
+  const io::RigDescription description = rig.Description("virtual-rig");
   auto writer = io::SessionWriter::Create(session_file.temp_path(), description);
   if (!writer) return writer.status();
   for (const io::TranscriptEntry& e : script->transcript)
@@ -72,7 +68,6 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
 
   // Compression and file writes overlap the rendering of the next frames.
   BackgroundWriter background(16);
-  drivers::SimFrameSource source(&rig, {frames, false});
   const int rate = script->audio.sample_rate_hz;
   const size_t block = static_cast<size_t>(std::llround(kAudioBlockS * rate));
   size_t audio_next = 0;
@@ -97,14 +92,24 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
                rig.codec().name.c_str(), n);
   CameraFrame frame;
   for (uint64_t i = 0; i < frames; ++i) {
-    if (Status s = source.Next(&frame); !s) return s;
+    rig.RenderFrame(i, &frame);
     // Audio blocks up to this frame's time, in time order with the frames.
     if (Status s = write_audio(frame.sensor_time_ns); !s) return s;
-    // The frame is copied: the source reuses its buffer for the next one.
+    // The frame is copied: the renderer reuses its buffer for the next one.
     auto copy = std::make_shared<CameraFrame>(frame);
     copy->image = frame.image.clone();
-    if (Status s = background.Submit([&w = **writer, trigger = source.last_trigger(), copy] {
-          if (Status t = w.WriteTrigger(trigger); !t) return t;
+    // In the order a host receives them: the projector is triggered by each
+    // exposure (same counter, time and pattern), and by the time a frame is
+    // delivered (its exposure over) the next frame's trigger has fired.
+    std::vector<TriggerEvent> triggers;
+    const auto trigger_of = [&](uint64_t k) {
+      return TriggerEvent{k, rig.FrameTimeNs(k), static_cast<int>(k % static_cast<uint64_t>(n))};
+    };
+    if (i == 0) triggers.push_back(trigger_of(0));
+    if (i + 1 < frames) triggers.push_back(trigger_of(i + 1));
+    if (Status s = background.Submit([&w = **writer, triggers = std::move(triggers), copy] {
+          for (const TriggerEvent& t : triggers)
+            if (Status e = w.WriteTrigger(t); !e) return e;
           return w.WriteFrame(*copy);
         });
         !s)

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "clients/cli/festival.h"
+#include "pipeline/speech/festival.h"
 
 namespace articula::cli {
 
@@ -28,7 +28,7 @@ Expected<SpeechScript> BuildSpeechScript(const std::vector<std::string>& sentenc
   for (size_t i = 0; i < sentences.size(); ++i) {
     if (seconds > 0 && t >= seconds) break;
     if (progress) progress(static_cast<int>(i), sentences[i]);
-    auto u = Synthesize(sentences[i]);
+    auto u = speech::Synthesize(sentences[i]);
     if (!u) return Status::Error("sentence " + std::to_string(i + 1) + ": " + u.message());
     if (u->audio.channels != 1) return Status::Error("festival: expected mono audio");
     if (s.audio.sample_rate_hz == 0) s.audio.sample_rate_hz = u->audio.sample_rate_hz;

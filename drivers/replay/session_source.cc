@@ -11,12 +11,14 @@ class Probe final : public io::SessionVisitor {
  public:
   explicit Probe(std::atomic<bool>* cancel) : cancel_(cancel) {}
   void OnFrame(const CameraFrame& f) override {
+    if (times_.empty()) first_sequence_ = f.sequence;
     times_.push_back(f.sensor_time_ns);
     if (times_.size() >= 16) *cancel_ = true;
   }
   void OnTrigger(const TriggerEvent&) override { triggers_ = true; }
   bool triggers() const { return triggers_; }
   size_t frames() const { return times_.size(); }
+  uint64_t first_sequence() const { return first_sequence_; }
   // The median difference of the first sensor times (0 with fewer than two).
   int64_t period_ns() const {
     std::vector<int64_t> d;
@@ -29,6 +31,7 @@ class Probe final : public io::SessionVisitor {
  private:
   std::atomic<bool>* cancel_;
   std::vector<int64_t> times_;
+  uint64_t first_sequence_ = 0;
   bool triggers_ = false;
 };
 
@@ -165,6 +168,11 @@ Expected<std::unique_ptr<SessionSource>> SessionSource::Open(const std::string& 
   s->rig_ = header->rig;
   s->has_triggers_ = probe.triggers();
   if (probe.period_ns() > 0) s->frame_period_ns_ = probe.period_ns();
+  // Replaying numbers 3D frames as the recording did: from the origin of
+  // the stream it was taken from, or (older sessions) its first frame.
+  s->sequence_origin_ = header->rig.sync.sequence_origin.value_or(probe.first_sequence());
+  s->rig_.sync.sequence_origin = s->sequence_origin_;
+  s->rig_.sync.patterns.frame_period_ns = s->frame_period_ns_;
   const int n = options.buffered_frames;
   s->buffers_.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
@@ -290,22 +298,10 @@ Status SessionSource::Next(CameraFrame* frame) {
     frame->host_time_ns = src.host_time_ns;
     frame->pattern_index = src.pattern_index;
     ++delivered_;
+    // The triggers that came before the frame in the file came with it: a
+    // session holds frames and triggers in the order the host received them.
     std::lock_guard<std::mutex> lock(mu_);
     free_buffers_.push_back(e.buffer);
-    // A camera delivers a frame once its exposure is over, one frame period
-    // after it began, while the trigger device reports each trigger as it
-    // fires: the triggers fired by then (the next frame's, just ahead in
-    // the file) come with this frame.
-    while (count_ > 0 && events_[head_].kind == Event::Kind::kTrigger &&
-           events_[head_].trigger.time_ns <= frame->sensor_time_ns + frame_period_ns_) {
-      if (pending_triggers_.size() < kPendingTriggers) {
-        pending_triggers_.push_back(events_[head_].trigger);
-      } else {
-        triggers_dropped_.fetch_add(1);
-      }
-      head_ = (head_ + 1) % events_.size();
-      --count_;
-    }
     cv_.notify_all();
     return Status::Ok();
   }

@@ -1,6 +1,7 @@
 // A recorded session (pipeline/io/session.h) behind the FrameSource
-// interface: its camera frames in recorded order with the projector
-// triggers recorded around them, played at the session's own rate (the
+// interface: its camera frames in recorded order, each with the projector
+// triggers recorded before it (a session holds both in the order the host
+// received them), played at the session's own rate (the
 // sensor clock), faster or slower, or as fast as it reads (rate 0, for
 // lossless replay), once or looped. Looping continues the sensor sequence,
 // the trigger counter and the sensor clock across passes, as a camera
@@ -51,10 +52,16 @@ class SessionSource final : public FrameSource, public AudioSource {
   SessionSource(const SessionSource&) = delete;
   SessionSource& operator=(const SessionSource&) = delete;
 
-  const io::RigDescription& rig() const { return rig_; }
+  // The session's rig description; its sync's origin and frame period are
+  // the ones this source replays with.
+  const io::RigDescription& rig() const override { return rig_; }
   const std::string& path() const { return path_; }
   // The median sensor-time step of the session's first frames.
-  int64_t frame_period_ns() const { return frame_period_ns_; }
+  int64_t frame_period_ns() const override { return frame_period_ns_; }
+  // The recorded stream origin, or the session's first frame.
+  uint64_t sequence_origin() const override { return sequence_origin_; }
+  SourceCounters counters() const override { return {triggers_dropped(), audio_dropped()}; }
+  AudioSource* audio() override { return this; }
 
   Status Next(CameraFrame* frame) override;
   bool has_triggers() const override { return has_triggers_; }
@@ -90,6 +97,7 @@ class SessionSource final : public FrameSource, public AudioSource {
   io::RigDescription rig_;
   bool has_triggers_ = false;
   int64_t frame_period_ns_ = 5'000'000;
+  uint64_t sequence_origin_ = 0;
 
   std::mutex mu_;
   std::condition_variable cv_;

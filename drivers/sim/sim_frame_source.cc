@@ -1,11 +1,29 @@
 #include "drivers/sim/sim_frame_source.h"
 
+#include <optional>
 #include <thread>
 
 namespace articula::drivers {
 
-SimFrameSource::SimFrameSource(sim::RigSimulator* simulator, const SimFrameSourceOptions& options)
-    : simulator_(simulator), options_(options), start_(std::chrono::steady_clock::now()) {}
+Expected<std::unique_ptr<SimFrameSource>> SimFrameSource::Create(const VirtualRigOptions& options) {
+  auto performance = std::make_unique<sim::Performance>(std::nullopt, sim::HeadMotionOptions(), options.seed);
+  sim::RigSimulatorOptions rig_options;
+  rig_options.codec.name = options.codec;
+  rig_options.seed = options.seed;
+  auto rig = sim::RigSimulator::Create(rig_options, performance.get());
+  if (!rig) return Status::Error("codec: " + rig.message());
+  const uint64_t frames =
+      options.seconds > 0 ? static_cast<uint64_t>(options.seconds * rig_options.frame_rate_hz) : UINT64_MAX;
+  std::unique_ptr<SimFrameSource> s(new SimFrameSource(rig->get(), {frames, options.paced}, options.rig_id));
+  s->performance_ = std::move(performance);
+  s->owned_ = std::move(*rig);
+  return s;
+}
+
+SimFrameSource::SimFrameSource(sim::RigSimulator* simulator, const SimFrameSourceOptions& options,
+                               const std::string& rig_id)
+    : simulator_(simulator), options_(options), rig_(simulator->Description(rig_id)),
+      start_(std::chrono::steady_clock::now()) {}
 
 Status SimFrameSource::Next(CameraFrame* frame) {
   if (next_ >= options_.frame_count)

@@ -20,11 +20,20 @@ Expected<uint16_t> AddProtoChannel(mcap::Writer* w, const char* topic) {
 }
 
 std::map<std::string, std::string> RigMetadata(const RigDescription& rig) {
-  return {{"rig_id", rig.rig_id},
-          {"codec", rig.codec.name},
-          {"codec.periods", std::to_string(rig.codec.periods)},
-          {"codec.bits", std::to_string(rig.codec.bits)},
-          {"codec.threshold", std::to_string(rig.codec.threshold)}};
+  const sync::PatternAssignerOptions& p = rig.sync.patterns;
+  std::map<std::string, std::string> m = {{"rig_id", rig.rig_id},
+                                          {"codec", rig.codec.name},
+                                          {"codec.periods", std::to_string(rig.codec.periods)},
+                                          {"codec.bits", std::to_string(rig.codec.bits)},
+                                          {"codec.threshold", std::to_string(rig.codec.threshold)},
+                                          {"sync.pattern_source", sync::PatternSourceName(p.mode)},
+                                          {"sync.frame_period_ns", std::to_string(p.frame_period_ns)},
+                                          {"sync.tolerance_ns", std::to_string(p.tolerance_ns)},
+                                          {"sync.trigger_offset_ns", std::to_string(p.trigger_offset_ns)},
+                                          {"sync.sequence_phase", std::to_string(p.sequence_phase)},
+                                          {"sync.wait_frames", std::to_string(rig.sync.max_wait_frames)}};
+  if (rig.sync.sequence_origin) m["sync.sequence_origin"] = std::to_string(*rig.sync.sequence_origin);
+  return m;
 }
 
 }  // namespace
@@ -214,7 +223,39 @@ class Decoder final : public mcap::Visitor {
     } catch (const std::exception&) {
       Fail("metadata " + std::string(kRigMetadata) + " has non-numeric codec options");
     }
+    ReadSync(m.entries);
     rig_metadata_ = true;
+  }
+  // The sync.* keys; each one absent keeps its default (older sessions).
+  void ReadSync(const std::map<std::string, std::string>& entries) {
+    sync::GroupSyncOptions& s = info_->rig.sync;
+    for (const auto& [key, value] : entries) {
+      if (key.rfind("sync.", 0) != 0) continue;
+      const std::string what = "metadata " + std::string(kRigMetadata) + " " + key + " '" + value + "'";
+      if (key == "sync.pattern_source") {
+        auto mode = sync::ParsePatternSource(value);
+        if (!mode) return Fail(what + ": " + mode.message());
+        s.patterns.mode = *mode;
+        continue;
+      }
+      size_t used = 0;
+      long long n = 0;
+      try {
+        n = std::stoll(value, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != value.size()) return Fail(what + ": expected an integer");
+      if (key == "sync.frame_period_ns") s.patterns.frame_period_ns = n;
+      else if (key == "sync.tolerance_ns") s.patterns.tolerance_ns = n;
+      else if (key == "sync.trigger_offset_ns") s.patterns.trigger_offset_ns = n;
+      else if (key == "sync.sequence_phase") s.patterns.sequence_phase = static_cast<int>(n);
+      else if (key == "sync.wait_frames") s.max_wait_frames = static_cast<int>(n);
+      else if (key == "sync.sequence_origin") {
+        if (n < 0) return Fail(what + ": expected a camera sequence >= 0");
+        s.sequence_origin = static_cast<uint64_t>(n);
+      }
+    }
   }
   void OnAttachment(const mcap::Attachment& a) override {
     if (a.name != kCalibrationAttachment) return;

@@ -8,7 +8,8 @@
 //   /audio              articula.proto.AudioChunk (16-bit PCM)
 //   /transcript         articula.proto.Transcript
 // The rig description travels as MCAP metadata "articula.rig" (rig id, codec
-// and its options) and the attachment "calibration.yml" (OpenCV FileStorage).
+// and its options, pattern sync and the stream's sequence origin) and the
+// attachment "calibration.yml" (OpenCV FileStorage).
 #pragma once
 
 #include <cstdint>
@@ -25,6 +26,7 @@
 #include "pipeline/core/trigger_event.h"
 #include "pipeline/io/mcap_reader.h"
 #include "pipeline/io/mcap_writer.h"
+#include "pipeline/sync/group_sync.h"
 
 namespace articula::io {
 
@@ -40,6 +42,12 @@ struct RigDescription {
   std::string rig_id;
   Calibration calibration;
   codec::CodecOptions codec;  // projector_size equals the calibration's
+  // How the rig's camera frames became pattern groups and how 3D frames are
+  // numbered (sync::GroupSync): the daemon records what it ran, so offline
+  // tools group a recording as it was grouped live. pattern_count is the
+  // codec's (set by whoever builds the codec). Sessions written before it
+  // existed: frame tags, numbered from their first frame.
+  sync::GroupSyncOptions sync;
 };
 
 using TriggerEvent = ::articula::TriggerEvent;  // pipeline/core, so that sync need not depend on io

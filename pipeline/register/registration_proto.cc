@@ -63,12 +63,13 @@ proto::RegistrationReference ReferenceToProto(const ReferenceFace& ref, const Re
 }
 
 proto::RegisteredFrame FrameToProto(const ReferenceFace& ref, const FrameRegistration& f, uint32_t session_index,
-                                    uint64_t frame_index, int64_t time_ns, bool compact, double unit_mm) {
+                                    const sync::FrameIdentity& id, bool compact, double unit_mm) {
   proto::RegisteredFrame m;
   m.set_schema_version(1);
   m.set_session_index(session_index);
-  m.set_frame_index(frame_index);
-  m.set_time_ns(time_ns);
+  m.set_frame_index(id.index);
+  m.set_first_sequence(id.first_sequence);
+  m.set_time_ns(id.sensor_time_ns);
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) m.add_rotation(f.pose.rotation(r, c));
     m.add_translation(f.pose.translation[r]);

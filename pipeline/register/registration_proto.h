@@ -6,6 +6,7 @@
 
 #include "articula/registration.pb.h"
 #include "pipeline/register/registration.h"
+#include "pipeline/sync/frame_identity.h"
 
 namespace articula::reg {
 
@@ -14,7 +15,7 @@ proto::RegistrationReference ReferenceToProto(const ReferenceFace& reference, co
 // Files carry the full shape; `compact` (articulad) carries int16
 // displacements from the reference vertices instead (unit_mm each).
 proto::RegisteredFrame FrameToProto(const ReferenceFace& reference, const FrameRegistration& frame,
-                                    uint32_t session_index, uint64_t frame_index, int64_t time_ns, bool compact,
+                                    uint32_t session_index, const sync::FrameIdentity& id, bool compact,
                                     double unit_mm = 0.01);
 proto::RegistrationCrop CropToProto(const ReferenceFace& reference, const cv::Mat1b& crop, uint32_t frames);
 

@@ -59,6 +59,18 @@ double RigSimulator::GroupTimeS(int64_t group) const {
   return group < 0 ? 0.0 : (GroupTimeNs(static_cast<uint64_t>(group)) - options_.start_time_ns) * 1e-9;
 }
 
+io::RigDescription RigSimulator::Description(const std::string& rig_id) const {
+  io::RigDescription d;
+  d.rig_id = rig_id;
+  d.calibration = options_.calibration;
+  d.codec = options_.codec;
+  d.sync.patterns.mode = sync::PatternAssignerOptions::Mode::kTrigger;
+  d.sync.patterns.pattern_count = pattern_count();
+  d.sync.patterns.frame_period_ns = frame_period_ns();
+  d.sync.sequence_origin = 0;
+  return d;
+}
+
 int64_t RigSimulator::FrameTimeNs(uint64_t index) const {
   return options_.start_time_ns + std::llround(static_cast<double>(index) * 1e9 / options_.frame_rate_hz);
 }

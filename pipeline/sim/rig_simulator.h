@@ -26,7 +26,9 @@
 // including the next, or, without motion, a group.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <string>
 #include <map>
 #include <memory>
 #include <vector>
@@ -37,6 +39,7 @@
 #include "pipeline/core/calibration.h"
 #include "pipeline/core/camera_frame.h"
 #include "pipeline/core/status.h"
+#include "pipeline/io/session.h"
 #include "pipeline/sim/head_height_map.h"
 #include "pipeline/sim/head_renderer.h"
 #include "pipeline/sim/performance.h"
@@ -79,6 +82,11 @@ class RigSimulator {
   int pattern_count() const { return static_cast<int>(patterns_.size()); }
   const Calibration& calibration() const { return options_.calibration; }
   const codec::CodecOptions& codec() const { return options_.codec; }
+  // The rig as a session describes it: calibration, codec, and pattern sync
+  // from the projector's triggers (one per frame, as RenderFrame's tags),
+  // frames numbered from sequence 0.
+  io::RigDescription Description(const std::string& rig_id) const;
+  int64_t frame_period_ns() const { return std::llround(1e9 / options_.frame_rate_hz); }
   const HeadModel& head() const { return head_; }
   int64_t FrameTimeNs(uint64_t index) const;
   int64_t GroupTimeNs(uint64_t group) const;

@@ -1,35 +1,72 @@
 #include "pipeline/sync/group_assembler.h"
 
+#include <utility>
+
 namespace articula::sync {
 
-bool GroupAssembler::Options::IsValid(std::string* error) const {
-  if (pattern_count < 1 || pattern_count > 64) {
-    if (error) *error = "sync: pattern_count must be 1..64, got " + std::to_string(pattern_count);
-    return false;
+namespace {
+GroupSyncOptions FrameTags(int pattern_count) {
+  GroupSyncOptions o;
+  o.patterns.mode = PatternAssignerOptions::Mode::kFrameTag;
+  o.patterns.pattern_count = pattern_count;
+  return o;
+}
+}  // namespace
+
+GroupAssembler::GroupAssembler(int pattern_count) : sync_(FrameTags(pattern_count)) {}
+
+void GroupAssembler::Push(const CameraFrame& frame, const GroupSink& on_group) {
+  CameraFrame copy;
+  if (!spare_.empty()) {
+    copy.image = std::move(spare_.back());
+    spare_.pop_back();
   }
-  return true;
+  frame.image.copyTo(copy.image);
+  copy.sequence = frame.sequence;
+  copy.sensor_time_ns = frame.sensor_time_ns;
+  copy.host_time_ns = frame.host_time_ns;
+  copy.pattern_index = frame.pattern_index;
+  frames_.push_back(std::move(copy));
+  Drain(false, on_group);
 }
 
-std::optional<PatternGroup> GroupAssembler::Push(const CameraFrame& frame) {
-  const GroupTracker::Result r = tracker_.Push(frame.sequence, frame.pattern_index);
-  if (r.discarded > 0) partial_.frames.clear();
-  if (r.step == GroupTracker::Step::kDropped) return std::nullopt;
-  if (partial_.frames.empty()) {  // this frame starts a group
-    partial_.first_sequence = frame.sequence;
-    partial_.sensor_time_ns = frame.sensor_time_ns;
-  }
-  CameraFrame copy = frame;
-  copy.image = frame.image.clone();
-  partial_.frames.push_back(std::move(copy));
-  if (r.step != GroupTracker::Step::kCompleted) return std::nullopt;
-  PatternGroup done = std::move(partial_);
-  partial_ = PatternGroup();
-  return done;
-}
-
-void GroupAssembler::Finish() {
-  tracker_.Finish();
+void GroupAssembler::Finish(const GroupSink& on_group) {
+  Drain(true, on_group);
+  sync_.Finish();
   partial_.frames.clear();
+}
+
+void GroupAssembler::Drain(bool ended, const GroupSink& on_group) {
+  using Step = GroupSync::Placement::Step;
+  const auto pop = [this](TriggerEvent* t) {
+    if (triggers_.empty()) return false;
+    *t = triggers_.front();
+    triggers_.pop_front();
+    return true;
+  };
+  while (!frames_.empty()) {
+    CameraFrame& frame = frames_.front();
+    sync_.TakeTriggers(frame.sensor_time_ns, pop);
+    const GroupSync::Placement p =
+        ended ? sync_.Decide(frame) : sync_.Offer(frame, static_cast<int>(frames_.size()) - 1);
+    if (p.step == Step::kWait) return;
+    if (p.discarded > 0) {
+      for (CameraFrame& f : partial_.frames) spare_.push_back(std::move(f.image));
+      partial_.frames.clear();
+    }
+    if (p.step == Step::kDropped) {
+      spare_.push_back(std::move(frame.image));
+    } else {
+      partial_.frames.push_back(std::move(frame));
+    }
+    frames_.pop_front();
+    if (p.step != Step::kCompleted) continue;
+    partial_.id = p.group;
+    on_group(partial_);
+    for (CameraFrame& f : partial_.frames)
+      if (!f.image.empty()) spare_.push_back(std::move(f.image));
+    partial_.frames.clear();
+  }
 }
 
 }  // namespace articula::sync

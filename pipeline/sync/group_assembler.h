@@ -1,44 +1,54 @@
-// Pattern synchronisation: turns the camera's frame stream into complete
-// pattern groups (one 3D frame each). A group is `pattern_count` frames with
-// pattern indices 0..N-1 and consecutive sensor sequence numbers; anything
-// else (a dropped frame, a desynchronised projector) breaks the group, which
-// is dropped whole and counted, never half-decoded. Identity comes from the
-// frames themselves (sequence, pattern index), not from arrival order.
+// Pattern groups offline: a recording's camera frames and projector
+// triggers, in the order the daemon read them (file order), through the
+// same GroupSync as the daemon's sync stage, so a recording groups, drops
+// and numbers exactly as it did live. Frames are copied while they wait to
+// complete a group; a complete group is handed to the caller.
 #pragma once
 
 #include <cstdint>
-#include <optional>
-#include <string>
+#include <deque>
+#include <functional>
 #include <vector>
 
 #include "pipeline/core/camera_frame.h"
-#include "pipeline/sync/group_tracker.h"
+#include "pipeline/sync/group_sync.h"
 
 namespace articula::sync {
 
 struct PatternGroup {
   std::vector<CameraFrame> frames;  // pattern order
-  uint64_t first_sequence = 0;
-  int64_t sensor_time_ns = 0;       // of the first frame
+  FrameIdentity id;
 };
 
 class GroupAssembler {
  public:
-  struct Options {
-    int pattern_count = 5;
-    bool IsValid(std::string* error) const;
-  };
-  explicit GroupAssembler(const Options& options) : options_(options), tracker_(options.pattern_count) {}
+  // options valid (GroupSyncOptions::IsValid).
+  explicit GroupAssembler(const GroupSyncOptions& options) : sync_(options) {}
+  // Tagged frames, numbered from the first frame (tests, simple streams).
+  explicit GroupAssembler(int pattern_count);
 
-  // Takes a frame (its image is copied); returns a group when this frame completes one.
-  std::optional<PatternGroup> Push(const CameraFrame& frame);
-  // Ends the stream: a partial group left over is counted as dropped.
-  void Finish();
-  const GroupStats& stats() const { return tracker_.stats(); }
+  // Called for each complete group, in order; the group is the assembler's
+  // (its frames may be moved out).
+  using GroupSink = std::function<void(PatternGroup& group)>;
+  // A trigger, in arrival order.
+  void AddTrigger(const TriggerEvent& trigger) { triggers_.push_back(trigger); }
+  // A frame (its image is copied), in arrival order, after the triggers
+  // that arrived before it.
+  void Push(const CameraFrame& frame, const GroupSink& on_group);
+  // The stream ended: frames still waiting are decided, a partial group is
+  // counted as dropped.
+  void Finish(const GroupSink& on_group);
+
+  const GroupStats& stats() const { return sync_.group_stats(); }
+  const PatternAssignerCounters& pattern_counters() const { return sync_.pattern_counters(); }
 
  private:
-  Options options_;
-  GroupTracker tracker_;  // the decisions; this class keeps the frames
+  void Drain(bool ended, const GroupSink& on_group);
+
+  GroupSync sync_;
+  std::deque<TriggerEvent> triggers_;  // arrived, not yet taken by sync
+  std::deque<CameraFrame> frames_;     // arrived, not yet decided (the first may wait for its trigger)
+  std::vector<cv::Mat1b> spare_;       // images of decided frames, reused for the next copies
   PatternGroup partial_;
 };
 

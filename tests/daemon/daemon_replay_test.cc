@@ -59,9 +59,9 @@ const Clean& CleanSession() {
     auto rig = sim::RigSimulator::Create(o, &still);
     EXPECT_TRUE(rig) << rig.message();
     drivers::SimFrameSource source(rig->get(), {kGroups * kPatterns, false});
-    c->rig.rig_id = "replay-faults";
-    c->rig.calibration = (*rig)->calibration();
-    c->rig.codec = (*rig)->codec();
+    // The stream began at sequence 0: a recording of it keeps that origin
+    // however late it starts (3D frame k is sequences 5k..5k+4).
+    c->rig = (*rig)->Description("replay-faults");
     CameraFrame f;
     while (source.Next(&f)) {
       CameraFrame copy = f;

@@ -34,7 +34,7 @@ TEST(Dataflow, LosslessDeliversEveryThreeDFrameInOrder) {
   options.frame_slots = 16;
   auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
                                [&](const DepthItem& item, const OutputTiming& t) {
-                                 out.push_back({item.first_sequence, item.depth.CountValid(), t.latency_ms()});
+                                 out.push_back({item.id.first_sequence, item.depth.CountValid(), t.latency_ms()});
                                },
                                options);
   ASSERT_TRUE(flow) << flow.message();
@@ -65,7 +65,7 @@ TEST(Dataflow, PacedAtTheCameraRateEveryFrameIsAccountedFor) {
   drivers::SimFrameSource source(rig->get(), {200, true});  // 1 s at 200 Hz
   std::vector<uint64_t> firsts;
   auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
-                               [&](const DepthItem& item, const OutputTiming&) { firsts.push_back(item.first_sequence); },
+                               [&](const DepthItem& item, const OutputTiming&) { firsts.push_back(item.id.first_sequence); },
                                DataflowOptions());
   ASSERT_TRUE(flow) << flow.message();
   (*flow)->Start();
@@ -114,6 +114,9 @@ namespace {
 class PrerenderedSource final : public drivers::FrameSource {
  public:
   PrerenderedSource(std::vector<CameraFrame> frames, int repeats) : frames_(std::move(frames)), repeats_(repeats) {}
+  const io::RigDescription& rig() const override { return rig_; }
+  int64_t frame_period_ns() const override { return 5'000'000; }
+  uint64_t sequence_origin() const override { return 0; }
   Status Next(CameraFrame* frame) override {
     if (next_ >= frames_.size() * repeats_) return Status::Error("prerendered source: end");
     const CameraFrame& f = frames_[next_ % frames_.size()];
@@ -136,6 +139,7 @@ class PrerenderedSource final : public drivers::FrameSource {
   }
 
  private:
+  io::RigDescription rig_;
   TriggerEvent trigger_;
   bool have_trigger_ = false;
   std::vector<CameraFrame> frames_;
@@ -168,7 +172,7 @@ void ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode mode, 
   uint64_t out = 0, at_warm = 0, at_end = 0;
   DataflowOptions options;
   options.lossless = true;
-  options.patterns.mode = mode;
+  options.sync.patterns.mode = mode;
   MeshStage mesh(MeshStageOptions{});
   mesh.WarmUp((*rig)->calibration().camera_size);
   auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,

@@ -45,18 +45,19 @@ TEST(DecodeStage, TheDaemonsDepthFieldsAreTheOfflineOnes) {
   auto offline_rig = sim::RigSimulator::Create(options, &still);
   ASSERT_TRUE(offline_rig) << offline_rig.message();
   Pipeline offline(**offline_rig);
-  sync::GroupAssembler assembler({5});
+  sync::GroupAssembler assembler(5);
   std::map<uint64_t, DepthField> expected;
+  const auto reconstruct = [&](sync::PatternGroup& group) {
+    std::vector<cv::Mat> images;
+    for (const auto& g : group.frames) images.push_back(g.image);
+    codec::DecodedGroup decoded;
+    ASSERT_TRUE(offline.codec->Decode(images, &decoded));
+    ASSERT_TRUE(offline.triangulator->Triangulate(&decoded, &expected[group.id.first_sequence]));
+  };
   for (uint64_t i = 0; i < kFrames; ++i) {
     CameraFrame f;
     (*offline_rig)->RenderFrame(i, &f);
-    auto group = assembler.Push(f);
-    if (!group) continue;
-    std::vector<cv::Mat> images;
-    for (const auto& g : group->frames) images.push_back(g.image);
-    codec::DecodedGroup decoded;
-    ASSERT_TRUE(offline.codec->Decode(images, &decoded));
-    ASSERT_TRUE(offline.triangulator->Triangulate(&decoded, &expected[group->first_sequence]));
+    assembler.Push(f, reconstruct);
   }
   ASSERT_EQ(expected.size(), kGroups);
 
@@ -85,7 +86,7 @@ TEST(DecodeStage, TheDaemonsDepthFieldsAreTheOfflineOnes) {
     int slot = -1;
     if (to_next.TryPop(&slot)) {  // the next stage: compare, free the slot
       const DepthItem& item = depths.item(slot);
-      const auto it = expected.find(item.first_sequence);
+      const auto it = expected.find(item.id.first_sequence);
       identical += it != expected.end() && SameBytes(item.depth.points_mm, it->second.points_mm) &&
                    SameBytes(item.depth.valid, it->second.valid) && SameBytes(item.depth.texture, it->second.texture);
       ++received;
@@ -119,7 +120,7 @@ TEST(DecodeStage, TheNewestGroupWinsWhenDecodeIsBehind) {
   for (uint64_t g = 0; g < 3; ++g) {
     SlotGroup group;
     group.count = 5;
-    group.first_sequence = 5 * g;
+    group.id.first_sequence = 5 * g;
     for (int j = 0; j < 5; ++j) {
       group.slots[static_cast<size_t>(j)] = frames.TryAcquire();
       (*rig)->RenderFrame(5 * g + j, &frames.frame(group.slots[static_cast<size_t>(j)]));
@@ -132,7 +133,7 @@ TEST(DecodeStage, TheNewestGroupWinsWhenDecodeIsBehind) {
   EXPECT_EQ(decode.counters().skipped_behind.load(), 2u);
   int slot = -1;
   ASSERT_TRUE(to_next.TryPop(&slot));
-  EXPECT_EQ(depths.item(slot).first_sequence, 10u);  // the newest
+  EXPECT_EQ(depths.item(slot).id.first_sequence, 10u);  // the newest
   EXPECT_GT(depths.item(slot).depth.CountValid(), 50000);  // the face, reconstructed
   EXPECT_EQ(back.size(), 3u);  // all three groups' frames handed back
 }

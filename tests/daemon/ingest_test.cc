@@ -19,6 +19,9 @@ const cv::Size kSize(64, 48);
 class CountingSource final : public drivers::FrameSource {
  public:
   explicit CountingSource(uint64_t count) : count_(count) {}
+  const io::RigDescription& rig() const override { return rig_; }
+  int64_t frame_period_ns() const override { return 5'000'000; }
+  uint64_t sequence_origin() const override { return 0; }
   Status Next(CameraFrame* frame) override {
     if (next_ == count_) return Status::Error("counting source: end after " + std::to_string(count_) + " frames");
     frame->image.create(kSize);
@@ -31,6 +34,7 @@ class CountingSource final : public drivers::FrameSource {
 
  private:
   uint64_t count_, next_ = 0;
+  io::RigDescription rig_;
 };
 
 TEST(Ingest, EveryFrameReachesSyncInOrderWhenItKeepsUp) {

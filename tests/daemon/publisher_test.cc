@@ -86,7 +86,7 @@ TEST(Publisher, ASubscriberDecodesEveryDepthField) {
   proto::DepthFieldHeader h0;
   ASSERT_TRUE(h0.ParseFromString(first[1]));
   for (uint64_t k = 1; k <= 20; ++k) {
-    item.first_sequence = 5 * k;
+    item.id.first_sequence = 5 * k;
     ASSERT_TRUE((*pub)->PublishDepth(item, k));
   }
   uint64_t expected_sequence = h0.publish_sequence() + 1;
@@ -215,7 +215,7 @@ TEST(Publisher, TheStagesPublishEveryThreeDFrameOfTheVirtualRig) {
   Status publish_error = Status::Ok();
   auto flow = Dataflow::Create((*rig)->calibration(), (*rig)->codec(), &source,
                                [&](const DepthItem& item, const OutputTiming&) {
-                                 if (Status s = (*pub)->PublishDepth(item, item.first_sequence / 5); !s) publish_error = s;
+                                 if (Status s = (*pub)->PublishDepth(item, item.id.first_sequence / 5); !s) publish_error = s;
                                },
                                flow_options);
   ASSERT_TRUE(flow);

@@ -38,10 +38,10 @@ struct Rig {
       for (int j = 0; j < g.count; ++j) {  // never a mixed group
         const CameraFrame& f = pool.frame(g.slots[j]);
         EXPECT_EQ(f.pattern_index, j);
-        EXPECT_EQ(f.sequence, g.first_sequence + j);
+        EXPECT_EQ(f.sequence, g.id.first_sequence + j);
       }
-      EXPECT_EQ(g.last_host_time_ns, static_cast<int64_t>(g.first_sequence + 4) * 5'000'000);
-      firsts.push_back(g.first_sequence);
+      EXPECT_EQ(g.last_host_time_ns, static_cast<int64_t>(g.id.first_sequence + 4) * 5'000'000);
+      firsts.push_back(g.id.first_sequence);
       EXPECT_TRUE(done.TryPush(g));
     }
     return firsts;
@@ -133,8 +133,8 @@ TEST(SyncStage, ABacklogOfTriggersAfterAStallLosesNothing) {
   SpscRing<int> in(64);
   SpscRing<SlotGroup> out(16), done(32);
   SpscRing<TriggerEvent> triggers(512);
-  sync::PatternAssignerOptions o;
-  o.mode = sync::PatternAssignerOptions::Mode::kTrigger;
+  sync::GroupSyncOptions o;
+  o.patterns.mode = sync::PatternAssignerOptions::Mode::kTrigger;
   SyncStage stage(o, &pool, &in, &out, &done, /*lossless=*/true, &triggers);
   for (uint64_t s = 240; s < 240 + 256; ++s)
     ASSERT_TRUE(triggers.TryPush({s, static_cast<int64_t>(s) * 5'000'000, static_cast<int>(s % 5)}));
@@ -151,8 +151,8 @@ TEST(SyncStage, ABacklogOfTriggersAfterAStallLosesNothing) {
     if (!stage.Step() && !stage.Flush() && in.size() == 0) break;
     SlotGroup g;
     while (out.TryPop(&g)) {
-      for (int j = 0; j < g.count; ++j) EXPECT_EQ(pool.frame(g.slots[j]).sequence, g.first_sequence + j);
-      firsts.push_back(g.first_sequence);
+      for (int j = 0; j < g.count; ++j) EXPECT_EQ(pool.frame(g.slots[j]).sequence, g.id.first_sequence + j);
+      firsts.push_back(g.id.first_sequence);
       EXPECT_TRUE(done.TryPush(g));
     }
   }

@@ -9,15 +9,15 @@
 #include "pipeline/io/wav_io.h"
 #include "pipeline/speech/phone_timeline.h"
 
-namespace articula::cli {
+namespace articula::speech {
 
 struct Utterance {
   std::string text;
   io::Audio audio;
-  std::vector<speech::Phone> phones;
+  std::vector<Phone> phones;
 };
 
 // Runs `festival --batch` in a scratch directory (removed afterwards).
 Expected<Utterance> Synthesize(const std::string& text);
 
-}  // namespace articula::cli
+}  // namespace articula::speech

@@ -1,6 +1,6 @@
 // What a recorded session holds for speech alignment: its audio channel as
-// one track, its transcript, and the time span of each 3D frame (pattern
-// groups found as session_depth finds them, same indices, nothing decoded).
+// one track, its transcript, and the time span of each 3D frame (grouped and
+// numbered as session_depth groups them, nothing decoded).
 #pragma once
 
 #include <cstdint>
@@ -12,7 +12,7 @@
 #include "pipeline/io/wav_io.h"
 #include "pipeline/speech/frame_labels.h"
 
-namespace articula::drivers {
+namespace articula::reconstruct {
 
 struct SessionSpeech {
   io::Audio audio;          // the /audio blocks placed by first_sample; gaps are zeros
@@ -29,4 +29,4 @@ struct SessionSpeech {
 // count changes.
 Expected<SessionSpeech> ReadSessionSpeech(const std::string& path);
 
-}  // namespace articula::drivers
+}  // namespace articula::reconstruct

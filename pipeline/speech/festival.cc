@@ -1,4 +1,4 @@
-#include "clients/cli/festival.h"
+#include "pipeline/speech/festival.h"
 
 #include <unistd.h>
 
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace articula::cli {
+namespace articula::speech {
 
 namespace fs = std::filesystem;
 
@@ -72,4 +72,4 @@ Expected<Utterance> Synthesize(const std::string& text) {
   return u;
 }
 
-}  // namespace articula::cli
+}  // namespace articula::speech

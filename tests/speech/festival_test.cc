@@ -3,10 +3,10 @@
 
 #include <gtest/gtest.h>
 
-#include "clients/cli/festival.h"
+#include "pipeline/speech/festival.h"
 #include "pipeline/speech/coarticulation.h"
 
-namespace articula::cli {
+namespace articula::speech {
 namespace {
 
 TEST(Festival, SpeaksAHarvardSentenceWithPhoneTimings) {
@@ -38,4 +38,4 @@ TEST(Festival, EmptyTextIsAnError) {
 }
 
 }  // namespace
-}  // namespace articula::cli
+}  // namespace articula::speech

@@ -1,22 +1,20 @@
-// articula reconstruct SESSION -o DIR: every 3D frame of a recorded session
-// (or every Nth) into files named by 3D frame index, plus DIR/summary.json.
+#include "pipeline/reconstruct/session_reconstruction.h"
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include "clients/cli/reconstruct_session.h"
 #include "pipeline/core/json_string.h"
-#include "drivers/replay/session_depth.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/output_files.h"
 #include "pipeline/io/session.h"
 #include "pipeline/mesh/grid_mesh.h"
-#include "pipeline/sync/group_assembler.h"
+#include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/triangulate/triangulator.h"
 
-namespace articula::cli {
+namespace articula::reconstruct {
 
 namespace fs = std::filesystem;
 
@@ -24,7 +22,7 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   if (job.every < 1) return Status::Error("--every: expected a positive integer");
   for (const auto& f : job.formats)
     if (f != "pcd" && f != "ply" && f != "png") return Status::Error("--format: unknown format '" + f + "' (expected pcd, ply, png)");
-  auto rig = drivers::ReadRig(job.session);
+  auto rig = ReadRig(job.session);
   if (!rig) return rig.status();
   std::error_code ec;
   fs::create_directories(job.output_dir, ec);
@@ -33,12 +31,12 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
   double valid_sum = 0;
   uint64_t written = 0;
-  auto stats = drivers::ForEachDepthField(
+  auto stats = ForEachDepthField(
       job.session, *rig, job.triangulator, [&](uint64_t index) { return index % static_cast<uint64_t>(job.every) == 0; },
-      [&](const drivers::DepthFrame& frame, bool*) -> Status {
+      [&](const DepthFrame& frame, bool*) -> Status {
         const DepthField& depth = *frame.depth;
         char stem[32];
-        std::snprintf(stem, sizeof stem, "%06llu", static_cast<unsigned long long>(frame.index));
+        std::snprintf(stem, sizeof stem, "%06llu", static_cast<unsigned long long>(frame.id.index));
         std::vector<std::string> outputs;
         for (const auto& ext : job.formats) outputs.push_back((fs::path(job.output_dir) / (stem + ("." + ext))).string());
         if (!outputs.empty())
@@ -46,7 +44,7 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
         valid_sum += static_cast<double>(depth.CountValid()) / (depth.width() * depth.height());
         if (++written % 50 == 0)
           std::fprintf(stderr, "articula reconstruct: %llu 3D frames done (index %llu)\n",
-                       static_cast<unsigned long long>(written), static_cast<unsigned long long>(frame.index));
+                       static_cast<unsigned long long>(written), static_cast<unsigned long long>(frame.id.index));
         return Status::Ok();
       });
   if (!stats) return stats.status();
@@ -58,6 +56,11 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   s.groups_dropped = stats->groups.groups_dropped;
   s.frames_dropped = stats->groups.frames_dropped;
   s.sequence_gaps = stats->groups.sequence_gaps;
+  s.frames_without_pattern = stats->patterns.unknown;
+  s.trigger_glitches = stats->patterns.trigger_glitches;
+  s.duplicate_triggers = stats->patterns.duplicate_triggers;
+  s.timestamp_jumps = stats->patterns.timestamp_jumps;
+  s.pattern_sync = sync::PatternSourceName(rig->sync.patterns.mode);
   s.reconstructed = stats->reconstructed;
   s.valid_fraction = s.reconstructed ? valid_sum / static_cast<double>(s.reconstructed) : 0.0;
   s.compute_ms = stats->compute_ms;
@@ -65,9 +68,12 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   const io::SessionInfo* info = &stats->info;
 
   std::ostringstream j;
-  j << "{\n  \"session\": " << JsonString(job.session) << ",\n  \"codec\": " << JsonString(rig->codec.name) << ",\n  \"frames\": " << s.frames
+  j << "{\n  \"session\": " << JsonString(job.session) << ",\n  \"codec\": " << JsonString(rig->codec.name) << ",\n  \"pattern_sync\": " << JsonString(s.pattern_sync) << ",\n  \"frames\": " << s.frames
     << ",\n  \"groups\": " << s.groups << ",\n  \"groups_dropped\": " << s.groups_dropped << ",\n  \"frames_dropped\": "
-    << s.frames_dropped << ",\n  \"sequence_gaps\": " << s.sequence_gaps << ",\n  \"every\": " << job.every
+    << s.frames_dropped << ",\n  \"sequence_gaps\": " << s.sequence_gaps
+    << ",\n  \"frames_without_pattern\": " << s.frames_without_pattern << ",\n  \"trigger_glitches\": "
+    << s.trigger_glitches << ",\n  \"duplicate_triggers\": " << s.duplicate_triggers
+    << ",\n  \"timestamp_jumps\": " << s.timestamp_jumps << ",\n  \"every\": " << job.every
     << ",\n  \"reconstructed\": " << s.reconstructed << ",\n  \"valid_fraction_mean\": " << s.valid_fraction
     << ",\n  \"decode_triangulate_ms_per_frame\": " << (s.reconstructed ? s.compute_ms / s.reconstructed : 0.0)
     << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"complete_file\": " << (info->file.complete ? "true" : "false")
@@ -76,4 +82,4 @@ Expected<SessionSummary> ReconstructSession(const SessionJob& job) {
   return s;
 }
 
-}  // namespace articula::cli
+}  // namespace articula::reconstruct

@@ -1,4 +1,6 @@
-// Whole-session reconstruction behind `articula reconstruct SESSION -o DIR`.
+// Whole-session reconstruction behind `articula reconstruct SESSION -o DIR`:
+// every 3D frame (or every Nth) into files named by its index, and
+// DIR/summary.json with the grouping's counts.
 #pragma once
 
 #include <string>
@@ -8,7 +10,7 @@
 #include "pipeline/mesh/grid_mesh.h"
 #include "pipeline/triangulate/triangulator.h"
 
-namespace articula::cli {
+namespace articula::reconstruct {
 
 struct SessionJob {
   std::string session, output_dir;
@@ -20,6 +22,8 @@ struct SessionJob {
 
 struct SessionSummary {
   uint64_t frames = 0, groups = 0, groups_dropped = 0, frames_dropped = 0, sequence_gaps = 0, reconstructed = 0;
+  uint64_t frames_without_pattern = 0, trigger_glitches = 0, duplicate_triggers = 0, timestamp_jumps = 0;
+  std::string pattern_sync;  // the recorded pattern source: frame, trigger or timestamp
   double valid_fraction = 0, compute_ms = 0, wall_ms = 0;
   std::string warning;
 };
@@ -27,4 +31,4 @@ struct SessionSummary {
 // Uses the session's own rig description (calibration, codec and options).
 Expected<SessionSummary> ReconstructSession(const SessionJob& job);
 
-}  // namespace articula::cli
+}  // namespace articula::reconstruct

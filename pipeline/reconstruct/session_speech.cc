@@ -1,10 +1,10 @@
-#include "drivers/replay/session_speech.h"
+#include "pipeline/reconstruct/session_speech.h"
 
-#include "drivers/replay/session_depth.h"
+#include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/codec/codec_factory.h"
 #include "pipeline/sync/group_assembler.h"
 
-namespace articula::drivers {
+namespace articula::reconstruct {
 
 namespace {
 
@@ -12,19 +12,16 @@ constexpr double kMaxGapS = 600;
 
 class SpeechReader final : public io::SessionVisitor {
  public:
-  SpeechReader(SessionSpeech* out, int pattern_count) : out_(out), assembler_({pattern_count}) {}
+  SpeechReader(SessionSpeech* out, const sync::GroupSyncOptions& grouping)
+      : out_(out), assembler_(grouping), on_group_([this](sync::PatternGroup& g) {
+          out_->frames.push_back({g.id.index, g.id.sensor_time_ns, g.frames.back().sensor_time_ns});
+        }) {}
 
+  void OnTrigger(const TriggerEvent& trigger) override { assembler_.AddTrigger(trigger); }
   void OnFrame(const CameraFrame& frame) override {
-    if (!have_first_) {
-      first_sequence_ = frame.sequence;
-      have_first_ = true;
-    }
     CameraFrame identity = frame;
     identity.image = cv::Mat1b();  // only the identity is needed
-    auto group = assembler_.Push(identity);
-    if (!group) return;
-    const uint64_t index = (group->first_sequence - first_sequence_) / static_cast<uint64_t>(out_->pattern_count);
-    out_->frames.push_back({index, group->frames.front().sensor_time_ns, group->frames.back().sensor_time_ns});
+    assembler_.Push(identity, on_group_);
   }
 
   void OnAudio(const io::AudioBlock& block) override {
@@ -72,14 +69,14 @@ class SpeechReader final : public io::SessionVisitor {
 
   void OnTranscript(const io::TranscriptEntry& entry) override { out_->transcript.push_back(entry); }
 
-  void Finish() { assembler_.Finish(); }
+  void Finish() { assembler_.Finish(on_group_); }
   const std::string& error() const { return error_; }
 
  private:
   SessionSpeech* out_;
   sync::GroupAssembler assembler_;
-  bool have_first_ = false;
-  uint64_t first_sequence_ = 0, first_sample_ = 0;
+  sync::GroupAssembler::GroupSink on_group_;
+  uint64_t first_sample_ = 0;
   std::string error_;
 };
 
@@ -92,7 +89,9 @@ Expected<SessionSpeech> ReadSessionSpeech(const std::string& path) {
   if (!codec) return Status::Error(path + ": " + codec.message());
   SessionSpeech out;
   out.pattern_count = (*codec)->PatternCount();
-  SpeechReader reader(&out, out.pattern_count);
+  auto grouping = SessionGrouping(path, *rig, out.pattern_count);
+  if (!grouping) return grouping.status();
+  SpeechReader reader(&out, *grouping);
   auto info = io::ReadSession(path, &reader);
   if (!info) return info.status();
   reader.Finish();
@@ -103,4 +102,4 @@ Expected<SessionSpeech> ReadSessionSpeech(const std::string& path) {
   return out;
 }
 
-}  // namespace articula::drivers
+}  // namespace articula::reconstruct

@@ -1,7 +1,7 @@
-// A session's speech for `articula align` (drivers/replay/session_speech.h):
+// A session's speech for `articula align` (pipeline/reconstruct/session_speech.h):
 // the audio channel as one track on the session clock, the transcript, the
 // 3D frames' spans; bad audio blocks named.
-#include "drivers/replay/session_speech.h"
+#include "pipeline/reconstruct/session_speech.h"
 
 #include <filesystem>
 
@@ -9,7 +9,7 @@
 
 #include "tests/support/test_rig.h"
 
-namespace articula::drivers {
+namespace articula::reconstruct {
 namespace {
 
 io::RigDescription Rig() { return ::articula::testing::DistortedPs32Rig("speech-test"); }
@@ -75,4 +75,4 @@ TEST(SessionSpeech, ABadAudioBlockIsNamed) {
 }
 
 }  // namespace
-}  // namespace articula::drivers
+}  // namespace articula::reconstruct
