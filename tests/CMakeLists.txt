@@ -53,7 +53,8 @@ articula_test(reconstruct_test SOURCES reconstruct/session_speech_test.cc recons
 articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
   articula_driver_sim)
 articula_test(daemon_replay_test SOURCES daemon/daemon_replay_test.cc LIBS articula_daemon articula_stream_client
-  articula_sim articula_codec articula_triangulate PkgConfig::ZMQ)
+  articula_reconstruct articula_sim articula_codec articula_triangulate PkgConfig::ZMQ)
+add_dependencies(daemon_replay_test articula)
 articula_test(articulad_test SOURCES daemon/articulad_test.cc daemon/articulad_record_test.cc
   LIBS articula_stream_client articula_io PkgConfig::ZMQ)
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
@@ -69,6 +70,14 @@ articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.c
 target_compile_definitions(daemon_registration_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>")
 add_dependencies(daemon_registration_test articulad articula)
 articula_test(service_test SOURCES daemon/service_notify_test.cc daemon/liveness_test.cc LIBS articula_daemon_service)
+
+# The layering law (docs/ARCHITECTURE.md): which folder may include which.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering.includes COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py
+  ${PROJECT_SOURCE_DIR})
+add_test(NAME layering.self_test COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py
+  --self-test)
+set_tests_properties(layering.includes layering.self_test PROPERTIES TIMEOUT 60)
 
 # The deploy files (deploy/): shell checks run by ctest, not GoogleTest; exit
 # 77 is a skip (the tool they need is missing). docs/SERVICE.md, "Tests".

@@ -27,10 +27,14 @@
 #include "daemon/daemon.h"
 #include "drivers/sim/sim_frame_source.h"
 #include "pipeline/codec/codec_factory.h"
+#include "pipeline/io/depth_encoding.h"
 #include "pipeline/io/session.h"
+#include "pipeline/reconstruct/session_depth.h"
+#include "pipeline/reconstruct/session_speech.h"
 #include "pipeline/sim/performance.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
+#include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
 
 namespace articula::daemon {
@@ -96,10 +100,16 @@ constexpr uint64_t kConflictingTrigger = 77;  // 3D frame 15: a second trigger, 
 constexpr uint64_t kLateTrigger = 88;        // 3D frame 17: trigger 2 ms late (tolerance 1.25 ms)
 constexpr uint64_t kTimestampJump = 101;     // 3D frame 20: the sensor clock jumps 2 ms for one frame
 constexpr uint64_t kGlitchedTrigger = 112;   // 3D frame 22: the trigger reports the wrong pattern
+constexpr uint64_t kStalledTrigger = 70;     // 3D frame 14: triggers 70 and 71 reach the host with frame 72
 
-std::string WriteFaultySession(const fs::path& dir) {
+struct Faults {
+  bool inject = true;          // the faults above (else a clean recording from kMidCycleStart on)
+  bool scramble_tags = false;  // frame tags that say nothing (a camera without pattern tags)
+};
+
+std::string WriteFaultySession(const fs::path& dir, const Faults& faults = {}, const std::string& name = "faulty.mcap") {
   const Clean& c = CleanSession();
-  const std::string path = (dir / "faulty.mcap").string();
+  const std::string path = (dir / name).string();
   auto w = io::SessionWriter::Create(path, c.rig);
   EXPECT_TRUE(w) << w.message();
   EXPECT_TRUE((*w)->WriteTranscript({"the birch canoe", 0, 700'000'000}));
@@ -115,11 +125,21 @@ std::string WriteFaultySession(const fs::path& dir) {
       for (int k = 0; k < 1600; ++k) a.samples.push_back(static_cast<int16_t>((a.first_sample + k) * 7));
       EXPECT_TRUE((*w)->WriteAudio(a));
     }
+    if (faults.scramble_tags) f.pattern_index = static_cast<int>((i * 3 + 1) % kPatterns);
+    if (!faults.inject) {
+      EXPECT_TRUE((*w)->WriteTrigger(c.triggers[i]));
+      EXPECT_TRUE((*w)->WriteFrame(f));
+      continue;
+    }
     TriggerEvent t = c.triggers[i];
     if (i == kLateTrigger) t.time_ns += 2'000'000;
     if (i == kGlitchedTrigger) t.pattern_index = (t.pattern_index + 1) % kPatterns;
     if (i == kTimestampJump) f.sensor_time_ns += 2'000'000;
-    EXPECT_TRUE((*w)->WriteTrigger(t));
+    if (i == kStalledTrigger + 2) {
+      EXPECT_TRUE((*w)->WriteTrigger(c.triggers[kStalledTrigger]));
+      EXPECT_TRUE((*w)->WriteTrigger(c.triggers[kStalledTrigger + 1]));
+    }
+    if (i != kStalledTrigger && i != kStalledTrigger + 1) EXPECT_TRUE((*w)->WriteTrigger(t));
     if (i == kDuplicateTrigger) {
       EXPECT_TRUE((*w)->WriteTrigger(t));
     }
@@ -141,6 +161,8 @@ std::string WriteFaultySession(const fs::path& dir) {
 // while the daemon runs (control requests).
 struct DaemonRun {
   std::map<uint64_t, DepthField> fields;  // by 3D frame index
+  std::map<uint64_t, std::string> payloads;  // the depth payload on the wire, by 3D frame index
+  std::map<uint64_t, uint64_t> first_sequences;  // each header's
   std::vector<uint64_t> order;
   uint64_t publish_gaps = 0;
   proto::DaemonStatus status;
@@ -177,6 +199,8 @@ DaemonRun RunDaemon(Config config, const std::function<void(Daemon&)>& during = 
     last = h.publish_sequence();
     run.order.push_back(h.frame_index());
     run.fields[h.frame_index()] = depth;
+    run.payloads[h.frame_index()] = parts[2];
+    run.first_sequences[h.frame_index()] = h.first_sequence();
   }
   stop = true;
   main_loop.join();
@@ -381,6 +405,150 @@ TEST(DaemonReplay, ControlErrorsNameTheProblemAndTheDaemonGoesOn) {
   // frames come is not fixed in real time: the newest wins when behind.)
   EXPECT_GE(run.fields.size(), 5u);
   ExpectAllMatchClean(run);
+}
+
+// A session offline, grouped and numbered as `articula reconstruct` does:
+// each 3D frame's first camera sequence and its depth payload as the
+// publisher encodes it (the wire's bytes).
+struct Offline {
+  std::map<uint64_t, std::string> payloads;
+  std::map<uint64_t, uint64_t> first_sequences;
+  reconstruct::SessionDepthStats stats;
+};
+
+Offline ReconstructOffline(const std::string& path) {
+  Offline o;
+  auto rig = reconstruct::ReadRig(path);
+  EXPECT_TRUE(rig) << rig.message();
+  if (!rig) return o;
+  const cv::Matx33d& k = rig->calibration.camera_matrix;
+  const io::DepthEncoding encoding{rig->calibration.camera_size.width, rig->calibration.camera_size.height, 0.02,
+                                   k(0, 0), k(1, 1), k(0, 2), k(1, 2)};
+  auto stats = reconstruct::ForEachDepthField(path, *rig, Triangulator::Options(), nullptr,
+                                              [&](const reconstruct::DepthFrame& f, bool*) {
+                                                std::vector<uint8_t> payload;
+                                                EXPECT_TRUE(io::EncodeDepth(*f.depth, encoding, &payload));
+                                                o.payloads[f.id.index] = std::string(payload.begin(), payload.end());
+                                                o.first_sequences[f.id.index] = f.id.first_sequence;
+                                                return Status::Ok();
+                                              });
+  EXPECT_TRUE(stats) << stats.message();
+  if (stats) o.stats = *stats;
+  return o;
+}
+
+// Starts a recording once `frames` camera frames are in (an arbitrary
+// point of the stream, usually mid-cycle).
+std::function<void(Daemon&)> RecordFrom(uint64_t frames, const std::string& endpoint, const std::string& path) {
+  return [=](Daemon& d) {
+    while (d.flow_status().frames < frames && !d.finished()) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    stream::ControlClient ctl(endpoint, 5000);
+    proto::ControlRequest start;
+    start.mutable_record_start()->set_path(path);
+    auto reply = ctl.Request(start);
+    ASSERT_TRUE(reply) << reply.message();
+    EXPECT_TRUE(reply->ok()) << reply->error();
+  };
+}
+
+// The recording's 3D frames are the live ones: same index, same first
+// camera sequence, the same depth payload byte for byte; and every live 3D
+// frame within the recording's span is in it. A live source in real time
+// may drop groups when behind (counted); the recording still holds them.
+void ExpectRecordingMatchesLive(const DaemonRun& run, const Offline& off, bool live_may_drop = false) {
+  ASSERT_GE(off.payloads.size(), 3u) << "the recording began too late to hold 3D frames";
+  for (const auto& [index, payload] : off.payloads) {
+    if (live_may_drop && !run.payloads.count(index)) continue;
+    ASSERT_TRUE(run.payloads.count(index)) << "3D frame " << index << " offline, not live";
+    EXPECT_EQ(off.first_sequences.at(index), run.first_sequences.at(index)) << "3D frame " << index;
+    EXPECT_EQ(index, off.first_sequences.at(index) / kPatterns) << "numbered from the stream's sequence 0";
+    EXPECT_TRUE(payload == run.payloads.at(index)) << "3D frame " << index << ": depth differs";
+  }
+  const uint64_t first = off.payloads.begin()->first, last = off.payloads.rbegin()->first;
+  for (const auto& [index, payload] : run.payloads)
+    if (index >= first && index <= last) EXPECT_TRUE(off.payloads.count(index)) << "3D frame " << index << " live only";
+}
+
+TEST(DaemonReplay, ARecordingBegunMidStreamKeepsTheStreamsFrameNumbers) {
+  const fs::path dir = testing::TempDir("daemon_identity_replay");
+  const Config c = ReplayConfig(dir, WriteFaultySession(dir, {.inject = false}, "clean.mcap"));
+  const std::string recording = (dir / "mid.mcap").string();
+  const DaemonRun run = RunDaemon(c, RecordFrom(37, c.control_endpoint, recording));
+  EXPECT_EQ(Indices(run), AllBut({0}));  // 3D frame 0 lacks its first 3 frames
+  const Offline off = ReconstructOffline(recording);
+  ExpectRecordingMatchesLive(run, off);
+  EXPECT_GT(off.payloads.begin()->first, 0u);
+  // The recording's frame labels (what `articula align SESSION` labels)
+  // carry the same indices.
+  auto speech = reconstruct::ReadSessionSpeech(recording);
+  ASSERT_TRUE(speech) << speech.message();
+  std::vector<uint64_t> labelled, reconstructed;
+  for (const auto& f : speech->frames) labelled.push_back(f.index);
+  for (const auto& [index, payload] : off.payloads) reconstructed.push_back(index);
+  EXPECT_EQ(labelled, reconstructed);
+}
+
+TEST(DaemonReplay, ARecordingOfTheVirtualRigBegunLateKeepsTheStreamsFrameNumbers) {
+  const fs::path dir = testing::TempDir("daemon_identity_sim");
+  Config c = ReplayConfig(dir, "");
+  c.source = "sim";  // in real time (a live source cannot wait)
+  c.lossless = false;
+  c.sim_seconds = 1.2;  // 240 frames, 48 3D frames
+  c.sim_seed = 4;
+  const std::string recording = (dir / "late.mcap").string();
+  const DaemonRun run = RunDaemon(c, RecordFrom(43, c.control_endpoint, recording));
+  const proto::DaemonStatus& s = run.status;
+  EXPECT_EQ(run.fields.size() + s.groups_dropped_behind() + s.decode_skipped_behind() + s.decode_dropped_no_output(),
+            48u);
+  const Offline off = ReconstructOffline(recording);
+  ExpectRecordingMatchesLive(run, off, /*live_may_drop=*/true);
+  EXPECT_GT(off.payloads.begin()->first, 8u);
+  EXPECT_GE(off.payloads.size(), 20u);
+}
+
+TEST(DaemonReplay, WithTriggersOnlyLiveAndOfflineGroupAlike) {
+  // The frames' tags are noise: only the triggers (with a duplicate, a
+  // conflicting one, one off in time, one reporting the wrong pattern, and
+  // two that reach the host two frames late) say which pattern each frame saw.
+  const fs::path dir = testing::TempDir("daemon_triggers_only");
+  const std::string source = WriteFaultySession(dir, {.inject = true, .scramble_tags = true}, "untagged.mcap");
+  Config c = ReplayConfig(dir, source);
+  c.record_path = (dir / "recorded.mcap").string();
+  const DaemonRun run = RunDaemon(c);
+  EXPECT_EQ(Indices(run), AllBut({0, 10, 15, 17, 20, 22}));
+  ExpectAllMatchClean(run);
+
+  // `articula reconstruct` on the same session and on the daemon's recording of it.
+  for (const std::string& session : {source, c.record_path}) {
+    SCOPED_TRACE(session);
+    const fs::path out = dir / (fs::path(session).stem().string() + "_out");
+    const auto cli = ::articula::testing::RunCli("reconstruct " + session + " -o " + out.string() + " --format pcd", dir);
+    ASSERT_EQ(cli.code, 0) << cli.err;
+    std::set<uint64_t> files;
+    for (const auto& e : fs::directory_iterator(out))
+      if (e.path().extension() == ".pcd") files.insert(std::stoull(e.path().stem().string()));
+    EXPECT_EQ(files, Indices(run));
+    const std::string summary = ::articula::testing::Slurp(out / "summary.json");
+    const proto::DaemonStatus& s = run.status;
+    const auto has = [&](const std::string& key, uint64_t value) {
+      EXPECT_NE(summary.find("\"" + key + "\": " + std::to_string(value) + ","), std::string::npos)
+          << key << " " << value << " in " << summary;
+    };
+    EXPECT_NE(summary.find("\"pattern_sync\": \"trigger\""), std::string::npos) << summary;
+    has("groups", s.groups());
+    has("groups_dropped", s.groups_broken());
+    has("frames_without_pattern", s.frames_without_pattern());
+    has("trigger_glitches", s.trigger_glitches());
+    has("duplicate_triggers", s.duplicate_triggers());
+    has("sequence_gaps", s.sequence_gaps());
+
+    const Offline off = ReconstructOffline(session);
+    ASSERT_EQ(off.payloads.size(), run.payloads.size());
+    for (const auto& [index, payload] : off.payloads) {
+      ASSERT_TRUE(run.payloads.count(index)) << index;
+      EXPECT_TRUE(payload == run.payloads.at(index)) << "3D frame " << index << ": depth differs";
+    }
+  }
 }
 
 }  // namespace
