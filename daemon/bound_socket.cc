@@ -1,5 +1,7 @@
 #include "daemon/bound_socket.h"
 
+#include <chrono>
+
 #include <zmq.h>
 
 namespace articula::daemon {
@@ -25,9 +27,19 @@ Expected<std::unique_ptr<BoundSocket>> BoundSocket::Bind(int type, const std::st
   return s;
 }
 
-BoundSocket::~BoundSocket() {
-  if (socket_) zmq_close(socket_);
+double BoundSocket::Close(int linger_ms) {
+  if (!socket_ && !context_) return 0;
+  const auto start = std::chrono::steady_clock::now();
+  if (socket_) {
+    zmq_setsockopt(socket_, ZMQ_LINGER, &linger_ms, sizeof linger_ms);
+    zmq_close(socket_);
+    socket_ = nullptr;
+  }
   if (context_) zmq_ctx_term(context_);
+  context_ = nullptr;
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
+
+BoundSocket::~BoundSocket() { (void)Close(0); }
 
 }  // namespace articula::daemon

@@ -1,6 +1,6 @@
 // A ZeroMQ context with one socket bound to an endpoint (the daemon's PUB
-// and control sockets), closed together. Linger is 0: a daemon stopping
-// never waits for a peer to take what is queued.
+// and control sockets), closed together. Linger is 0 unless Close says
+// otherwise: destroying it never waits for a peer to take what is queued.
 #pragma once
 
 #include <functional>
@@ -22,6 +22,11 @@ class BoundSocket {
   BoundSocket& operator=(const BoundSocket&) = delete;
 
   void* get() const { return socket_; }
+  // Closes the socket with ZMQ_LINGER linger_ms and terminates the context,
+  // which returns once ZeroMQ has handed everything queued to the peers'
+  // connections, or discarded the rest when linger_ms ran out. Returns how
+  // long that took (ms); later calls do nothing and return 0.
+  double Close(int linger_ms);
   // The endpoint bound (a "*" port resolved).
   const std::string& endpoint() const { return endpoint_; }
 

@@ -97,6 +97,7 @@ const std::map<std::string, Field>& Fields() {
       {"trigger_wait_frames", Number(&Config::trigger_wait_frames)},
       {"publish_endpoint", Text(&Config::publish_endpoint)},
       {"publish_hwm", Number(&Config::publish_hwm)},
+      {"publish_linger_s", Number(&Config::publish_linger_s)},
       {"publish_texture", Flag(&Config::publish_texture)},
       {"publish_mesh", Flag(&Config::publish_mesh)},
       {"mesh_step", Number(&Config::mesh_step)},
@@ -130,6 +131,7 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--trigger-wait-frames", "trigger_wait_frames"},
       {"--publish", "publish_endpoint"},
       {"--hwm", "publish_hwm"},
+      {"--linger", "publish_linger_s"},
       {"--texture", "publish_texture"},
       {"--mesh", "publish_mesh"},
       {"--mesh-step", "mesh_step"},
@@ -232,6 +234,8 @@ Status Validate(const Config& c) {
     return s;
   if (Status s = Expect(c.sim_seconds >= 0 && c.sim_seconds <= 1e7, "sim_seconds", "0 (endless) to 1e7"); !s) return s;
   if (Status s = Expect(c.publish_hwm >= 1, "publish_hwm", ">= 1"); !s) return s;
+  if (Status s = Expect(c.publish_linger_s >= 0 && c.publish_linger_s <= 60, "publish_linger_s", "0..60 seconds"); !s)
+    return s;
   if (Status s = Expect(!c.publish_endpoint.empty(), "publish_endpoint", "a ZeroMQ endpoint"); !s) return s;
   if (Status s = Expect(c.status_interval_s > 0 && c.status_interval_s <= 3600, "status_interval_s", "> 0 and <= 3600");
       !s)
@@ -276,6 +280,7 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("trigger_wait_frames", a.trigger_wait_frames != b.trigger_wait_frames);
   cmp("publish_endpoint", a.publish_endpoint != b.publish_endpoint);
   cmp("publish_hwm", a.publish_hwm != b.publish_hwm);
+  cmp("publish_linger_s", a.publish_linger_s != b.publish_linger_s);
   cmp("publish_texture", a.publish_texture != b.publish_texture);
   cmp("publish_mesh", a.publish_mesh != b.publish_mesh);
   cmp("mesh_step", a.mesh_step != b.mesh_step);

@@ -37,7 +37,11 @@ struct Config {
   // on arrival, for trigger devices that always report before the frame.
   int trigger_wait_frames = 2;
   std::string publish_endpoint = "tcp://127.0.0.1:5555";
-  int publish_hwm = 8;           // messages queued per subscriber before ZeroMQ drops for it
+  int publish_hwm = 8;           // messages queued per subscriber before ZeroMQ drops for it (lossless: waits)
+  // At the end of the source or on SIGTERM, subscribers get this long in
+  // all to take what is in flight and queued for them; then it is
+  // discarded, with one log line (daemon/publisher.h).
+  double publish_linger_s = 5;
   bool publish_texture = false;
   bool publish_mesh = true;
   int mesh_step = 4;             // mesh on every 4th pixel and row: 160x120 vertices
@@ -47,7 +51,9 @@ struct Config {
   // frame then reaches them (a PUB socket sends nothing to no one).
   int wait_subscribers = 0;
   std::string record_path;       // non-empty: record from the start to this file
-  bool lossless = false;         // every group processed, the source waiting (replay only)
+  // Every group processed, the source waiting (replay only); the publisher
+  // then waits for each subscriber's queue instead of dropping for it.
+  bool lossless = false;
   double status_interval_s = 1;  // the status topic and systemd's STATUS this often
   double log_interval_s = 10;    // a status line to the log this often
   // Live registration (daemon/registration_stage.h): a session (.mcap)

@@ -169,6 +169,8 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   PublisherOptions publish;
   publish.endpoint = config.publish_endpoint;
   publish.send_hwm = config.publish_hwm;
+  publish.lossless = config.lossless;
+  publish.linger_s = config.publish_linger_s;
   publish.texture = config.publish_texture;
   publish.mesh = config.publish_mesh;
   publish.rig_id = d->rig_.rig_id;
@@ -298,6 +300,7 @@ void Daemon::Tick(int timeout_ms) {
 }
 
 Status Daemon::Shutdown() {
+  publisher_->StartLinger();  // subscribers get publish_linger_s from now for what is in flight and queued
   if (!waiter_.joinable()) {
     if (recorder_->status().active) (void)recorder_->Stop();
     return end_;
@@ -314,6 +317,7 @@ Status Daemon::Shutdown() {
       Log(r.message());
     }
   }
+  if (const std::string lost = publisher_->Close(); !lost.empty()) Log(lost);
   return end_;
 }
 

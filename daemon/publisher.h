@@ -12,16 +12,27 @@
 //           reference mesh first. ZeroMQ matches topics by prefix: a
 //           subscriber to "registration" gets both and tells them apart by
 //           the exact topic (the first part).
-// Sends never block: a PUB socket drops a message for a subscriber whose
-// queue (send_hwm messages) is full, so a slow or dead subscriber never
+// By default sends never block: ZeroMQ drops a message for a subscriber
+// whose queue (send_hwm messages) is full, so a slow or dead subscriber never
 // slows the pipeline, and it sees the gap in publish_sequence (per topic).
-// Depth and mesh come from the output thread, status from the main thread:
-// the socket is behind a mutex that only those two take. The socket is an
-// XPUB, so the daemon also sees each subscription arrive (a replay can wait
-// for its subscribers before it starts).
+// Lossless (options.lossless, for lossless replay): the socket never drops
+// (ZMQ_XPUB_NODROP); a depth, mesh or registration message waits until every
+// subscriber it goes to has room, so the slowest subscriber paces the
+// pipeline. Status and the registration reference never wait: a status
+// message a full queue refuses is skipped for everyone (a jump in its
+// publish_sequence), a refused reference is retried at the next poll.
+// Depth and mesh come from the output thread, registration from its stage's,
+// status and subscriptions from the main thread: the socket is behind a
+// mutex, which a waiting send releases between tries.
+// The socket is an XPUB, so the daemon also sees each subscription arrive (a
+// replay can wait for its subscribers before it starts).
+// Shutdown: StartLinger, then Close. From StartLinger on, subscribers get
+// linger_s in all: a waiting send gives up at the end of it (its message
+// counted unsent), and Close gives what is still queued the rest of it.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -44,7 +55,9 @@ namespace articula::daemon {
 
 struct PublisherOptions {
   std::string endpoint = "tcp://127.0.0.1:5555";  // any ZeroMQ endpoint; port "*" picks a free one
-  int send_hwm = 8;            // messages queued per subscriber before ZeroMQ drops for it
+  int send_hwm = 8;            // messages queued per subscriber before ZeroMQ drops for it (lossless: waits)
+  bool lossless = false;       // data sends wait for room rather than drop (see above)
+  double linger_s = 5;         // at shutdown, the bound on waiting for subscribers
   bool texture = false;        // send the grey texture with each depth field
   bool mesh = true;            // publish the mesh topic
   bool mesh_grey = true;       // with a grey value per vertex
@@ -91,10 +104,33 @@ class Publisher {
   uint64_t meshes_published() const { return mesh_sequence_.load(); }
   uint64_t registrations_published() const { return registration_sequence_.load(); }
   uint64_t references_sent() const { return references_sent_; }  // the polling thread only
+  // Lossless data messages given up because a subscriber's queue stayed
+  // full past the shutdown bound (each still took its publish_sequence).
+  uint64_t unsent() const { return unsent_.load(); }
+  // Status messages skipped because a subscriber's queue was full (lossless).
+  uint64_t status_skipped() const { return status_skipped_.load(); }
+
+  // Starts the shutdown bound (linger_s from now); see above. Idempotent.
+  void StartLinger();
+  // Closes the socket (ZMQ_LINGER: what the bound has left) and waits for
+  // ZeroMQ to hand what is queued to the subscribers' connections or to
+  // discard it when the bound runs out. Returns one line for the log when
+  // the bound ran out (messages discarded or never sent), else empty. Later
+  // publishes fail. Starts the bound if StartLinger was not called.
+  std::string Close();
 
  private:
+  using Clock = std::chrono::steady_clock;
   Publisher() = default;
-  Status Send(const void* data, size_t size, bool more);  // with mu_ held
+  // Takes mu_ (into `lock`) and sends `topic`, the first part of a message.
+  // A lossless data message (`data`) waits while a subscriber's queue is
+  // full, releasing mu_ between tries, until the shutdown bound; anything
+  // else a full queue refuses is not sent. *sent: the topic went, the rest
+  // must follow; when not, `sequence` still advances.
+  Status Begin(std::unique_lock<std::mutex>& lock, const char* topic, bool data, std::atomic<uint64_t>* sequence,
+               bool* sent);
+  Status Send(const void* data, size_t size, bool more);  // a later part, with mu_ held
+  void SendPendingReferences();                            // with mu_ held
 
   PublisherOptions options_;
   io::DepthEncoding encoding_;
@@ -107,7 +143,12 @@ class Publisher {
   void* socket_ = nullptr;  // bound_'s
   std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0}, registration_sequence_{0};
   uint64_t references_sent_ = 0;
+  int references_pending_ = 0;  // subscriptions still owed the reference
+  std::atomic<uint64_t> unsent_{0}, status_skipped_{0};
   std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true};
+  std::atomic<bool> broken_{false};  // a message was left half-sent: no more sends
+  std::atomic<bool> lingering_{false};
+  std::atomic<Clock::rep> linger_until_{Clock::time_point::max().time_since_epoch().count()};
   int subscriptions_ = 0;
 };
 

@@ -20,7 +20,8 @@ codec: "ps3+2"          # the sim's: ps3+2, ps2x3, ps3, gray; a session carries 
 replay_path: ""         # a session (.mcap) from `articula simulate` or a recording
 replay_rate: 1          # 1: the recorded 200 Hz; 2: twice as fast; 0 (with lossless): unpaced
 replay_loop: 0          # 1: loop, continuing sequence numbers and the clock
-lossless: 0             # replay only: as fast as possible, every group processed
+lossless: 0             # replay only: as fast as possible, every group processed; the
+                        # publisher waits for the slowest subscriber instead of dropping
 
 # --- Pattern sync -------------------------------------------------------
 # Where each frame's pattern index comes from: "trigger" (the projector's
@@ -36,9 +37,15 @@ trigger_wait_frames: 2  # a frame waits for a late or conflicting trigger (costs
 # ZeroMQ PUB socket, topics "depth", "mesh", "status" (and with registration
 # on "registration", "registration_reference") (docs/FORMATS.md,
 # "Meshes, status and control on the wire"). Slow subscribers are dropped per subscriber
-# after publish_hwm messages and never slow the pipeline.
+# after publish_hwm messages and never slow the pipeline; with lossless on,
+# depth, mesh and registration messages instead wait until every subscriber
+# has room (status messages never wait: skipped for all while one is full).
 publish_endpoint: "tcp://127.0.0.1:5555"
 publish_hwm: 8
+# At the source's end or on SIGTERM, subscribers get this long in all
+# (0..60 s) to take what is in flight and queued; the rest is discarded with
+# one log line. Keep it under the unit's TimeoutStopSec (15 s).
+publish_linger_s: 5
 publish_texture: 0      # 1: the grey texture with each depth field (about 7 MB/s more)
 publish_mesh: 1
 mesh_step: 4            # the mesh on every 4th pixel and row (160x120 vertices); 1: full

@@ -1,10 +1,16 @@
 // Publisher: real ZeroMQ sockets on loopback. A subscriber decodes every
 // depth field back (header, sizes, depth within half a unit, consecutive
 // publish sequence); a subscriber that stops reading never blocks the
-// publisher and sees gaps; a bad endpoint gives one clear error.
+// publisher and sees gaps; a bad endpoint gives one clear error. Lossless:
+// a slow subscriber gets every field while status still goes out, what is
+// queued at Close still reaches it, and a stalled one holds a send only
+// until the shutdown bound.
 #include "daemon/publisher.h"
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -48,8 +54,10 @@ DepthItem Plane(const Calibration& c, double z0) {
 struct Subscriber {
   void* context = zmq_ctx_new();
   void* socket = zmq_socket(context, ZMQ_SUB);
-  explicit Subscriber(const std::string& endpoint, int receive_hwm = 1000) {
+  // receive_buffer: the kernel's (SO_RCVBUF), 0 for the system's default.
+  explicit Subscriber(const std::string& endpoint, int receive_hwm = 1000, int receive_buffer = 0) {
     zmq_setsockopt(socket, ZMQ_RCVHWM, &receive_hwm, sizeof receive_hwm);
+    if (receive_buffer > 0) zmq_setsockopt(socket, ZMQ_RCVBUF, &receive_buffer, sizeof receive_buffer);
     zmq_setsockopt(socket, ZMQ_SUBSCRIBE, "depth", 5);
     EXPECT_EQ(zmq_connect(socket, endpoint.c_str()), 0) << zmq_strerror(zmq_errno());
   }
@@ -151,6 +159,185 @@ TEST(Publisher, AStalledSubscriberNeverBlocksAndSeesGaps) {
               static_cast<unsigned long long>(kFields), static_cast<unsigned long long>(gaps));
   EXPECT_LT(received, static_cast<int>(kFields / 2));
   EXPECT_GE(gaps + (last < (*pub)->published() - 1 ? 1 : 0), 1u);
+}
+
+// What a subscriber that takes `per_message` for each depth field received.
+struct Received {
+  int fields = 0;
+  uint64_t gaps = 0;           // jumps in publish_sequence
+  bool in_order = true;        // frame indices rising by one
+  uint64_t first_index = 0, last_index = 0;
+};
+
+// Reads depth fields until none comes for quiet_ms, sleeping per_message
+// after each (a slow consumer: its queues fill and stay full).
+Received ReadSlowly(Subscriber& sub, std::chrono::milliseconds per_message, int quiet_ms) {
+  Received r;
+  uint64_t last_sequence = 0;
+  for (std::vector<std::string> parts; !(parts = sub.Receive(quiet_ms)).empty();) {
+    proto::DepthFieldHeader h;
+    EXPECT_TRUE(h.ParseFromString(parts.at(1)));
+    if (r.fields == 0) {
+      r.first_index = h.frame_index();
+    } else {
+      if (h.publish_sequence() != last_sequence + 1) ++r.gaps;
+      if (h.frame_index() != r.last_index + 1) r.in_order = false;
+    }
+    last_sequence = h.publish_sequence();
+    r.last_index = h.frame_index();
+    ++r.fields;
+    std::this_thread::sleep_for(per_message);
+  }
+  return r;
+}
+
+// Until the publisher has seen `n` data subscriptions (it then reaches them).
+void WaitForSubscribers(Publisher& pub, int n) {
+  for (int tries = 0; tries < 1000 && pub.PollSubscriptions() < n; ++tries)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(pub.PollSubscriptions(), n);
+}
+
+// A field of about 300 kB (an incompressible texture), so that the kernel's
+// socket buffers hold only a few and the publisher's queue (hwm 8) fills.
+DepthItem NoisyField(const Calibration& calib) {
+  DepthItem item = Plane(calib, 600);
+  cv::randu(item.depth.texture, 0, 256);
+  return item;
+}
+
+PublisherOptions LosslessOptions() {
+  PublisherOptions o = LoopbackOptions();
+  o.lossless = true;
+  o.send_hwm = 8;
+  o.texture = true;
+  o.mesh = false;
+  return o;
+}
+
+// 96 fields published as fast as the publisher goes to a subscriber taking
+// 10 ms for each, with its own queue of 1: every one arrives, in order, no
+// gap; meanwhile status keeps being sent from another thread (a waiting
+// depth send does not hold the socket).
+TEST(Publisher, LosslessWaitsForASlowSubscriberAndDropsNothing) {
+  constexpr int kFields = 96;
+  const Calibration calib = sim::DefaultRigCalibration();
+  auto pub = Publisher::Create(LosslessOptions(), calib);
+  ASSERT_TRUE(pub) << pub.message();
+  Subscriber sub((*pub)->endpoint(), 1, 64 * 1024);
+  WaitForSubscribers(**pub, 1);
+  const DepthItem item = NoisyField(calib);
+  std::atomic<bool> publishing{true};
+  std::atomic<int> statuses{0};
+  Status depth_error = Status::Ok(), status_error = Status::Ok();
+  std::thread status_thread([&] {
+    while (publishing.load()) {
+      proto::DaemonStatus st;
+      if (Status s = (*pub)->PublishStatus(&st); !s) status_error = s;
+      ++statuses;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
+  std::thread depth_thread([&] {
+    for (int k = 0; k < kFields; ++k)
+      if (Status s = (*pub)->PublishDepth(item, static_cast<uint64_t>(k)); !s) depth_error = s;
+    publishing = false;
+  });
+  const Received got = ReadSlowly(sub, std::chrono::milliseconds(10), 3000);
+  depth_thread.join();
+  status_thread.join();
+  std::printf("lossless, slow subscriber: %d of %d fields, %llu gaps; %d status sends meanwhile\n", got.fields,
+              kFields, static_cast<unsigned long long>(got.gaps), statuses.load());
+  EXPECT_TRUE(depth_error) << depth_error.message();
+  EXPECT_TRUE(status_error) << status_error.message();
+  EXPECT_EQ(got.fields, kFields);
+  EXPECT_EQ(got.gaps, 0u);
+  EXPECT_TRUE(got.in_order);
+  EXPECT_EQ(got.first_index, 0u);
+  EXPECT_EQ((*pub)->published(), static_cast<uint64_t>(kFields));
+  EXPECT_EQ((*pub)->unsent(), 0u);
+  // The depth sends waited about 1 s in all; status was never held that long.
+  EXPECT_GE(statuses.load(), 10);
+}
+
+// Everything is published (the last ones queued in the publisher and the
+// sockets' buffers), then the publisher is closed and destroyed at once
+// while the subscriber is still far behind: what was queued still reaches
+// it within the linger, and Close reports nothing lost.
+TEST(Publisher, MessagesQueuedAtCloseStillReachASlowSubscriber) {
+  constexpr int kFields = 64;
+  const Calibration calib = sim::DefaultRigCalibration();
+  PublisherOptions options = LosslessOptions();
+  options.linger_s = 30;  // far more than the ~1 s it needs
+  auto pub = Publisher::Create(options, calib);
+  ASSERT_TRUE(pub) << pub.message();
+  Subscriber sub((*pub)->endpoint(), 1, 64 * 1024);
+  WaitForSubscribers(**pub, 1);
+  const DepthItem item = NoisyField(calib);
+  Received got;
+  std::thread reader([&] { got = ReadSlowly(sub, std::chrono::milliseconds(10), 3000); });
+  for (int k = 0; k < kFields; ++k) ASSERT_TRUE((*pub)->PublishDepth(item, static_cast<uint64_t>(k)));
+  const std::string lost = (*pub)->Close();
+  EXPECT_EQ(lost, "");
+  pub->reset();
+  reader.join();
+  EXPECT_EQ(got.fields, kFields);
+  EXPECT_EQ(got.gaps, 0u);
+  EXPECT_TRUE(got.in_order);
+}
+
+// A subscriber that never reads: a lossless send waits for it, but only
+// until the shutdown bound (StartLinger, from another thread, as the
+// daemon's Shutdown does); the message given up is counted and Close says
+// so in one line. A status send meanwhile is skipped, not held. Close with
+// no subscriber returns well within the linger.
+TEST(Publisher, AStalledSubscriberHoldsALosslessSendOnlyUntilTheShutdownBound) {
+  const Calibration calib = sim::DefaultRigCalibration();
+  PublisherOptions options = LosslessOptions();
+  options.linger_s = 0.5;
+  auto pub = Publisher::Create(options, calib);
+  ASSERT_TRUE(pub) << pub.message();
+  Subscriber stalled((*pub)->endpoint(), 1, 64 * 1024);
+  zmq_setsockopt(stalled.socket, ZMQ_SUBSCRIBE, "status", 6);
+  WaitForSubscribers(**pub, 1);
+  const DepthItem item = NoisyField(calib);
+  std::atomic<int> done{0};
+  std::thread depth_thread([&] {
+    for (int k = 0; k < 64; ++k) {
+      EXPECT_TRUE((*pub)->PublishDepth(item, static_cast<uint64_t>(k)));
+      ++done;
+    }
+  });
+  // Until the queues are full and a send waits.
+  for (int last = -1; last != done.load();) {
+    last = done.load();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  EXPECT_LT(done.load(), 64);
+  // Status never waits: refused by the full queue, it is skipped.
+  proto::DaemonStatus status;
+  EXPECT_TRUE((*pub)->PublishStatus(&status));
+  EXPECT_EQ((*pub)->status_skipped(), 1u);
+  (*pub)->StartLinger();
+  depth_thread.join();  // every wait gives up once the 0.5 s are over
+  EXPECT_GE((*pub)->unsent(), 1u);
+  EXPECT_EQ((*pub)->published(), 64u);  // given-up messages take their sequence too
+  const std::string lost = (*pub)->Close();
+  std::printf("stalled lossless subscriber, at close: %s\n", lost.c_str());
+  EXPECT_NE(lost.find("ran out"), std::string::npos) << lost;
+  EXPECT_NE(lost.find(std::to_string((*pub)->unsent()) + " depth/mesh/registration message(s) never sent"),
+            std::string::npos)
+      << lost;
+  EXPECT_FALSE((*pub)->PublishDepth(item, 64));  // closed
+
+  PublisherOptions alone = LosslessOptions();
+  alone.linger_s = 30;
+  auto quiet = Publisher::Create(alone, calib);
+  ASSERT_TRUE(quiet);
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE((*quiet)->PublishDepth(item, static_cast<uint64_t>(k)));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ((*quiet)->Close(), "");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
 }
 
 TEST(Publisher, ABadEndpointGivesOneClearError) {
