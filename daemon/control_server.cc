@@ -10,7 +10,9 @@ namespace articula::daemon {
 Expected<std::unique_ptr<ControlServer>> ControlServer::Create(const std::string& endpoint) {
   std::unique_ptr<ControlServer> c(new ControlServer());
   auto socket = BoundSocket::Bind(ZMQ_REP, endpoint, "control", [](void* socket) {
-    const int64_t max_size = 64 * 1024;
+    // Well above kMaxRequestBytes, so that an oversized request still gets
+    // its reply (ZeroMQ drops a peer that exceeds it, unanswered).
+    const int64_t max_size = kMaxMessageBytes;
     zmq_setsockopt(socket, ZMQ_MAXMSGSIZE, &max_size, sizeof max_size);
   });
   if (!socket) return socket.status();
@@ -47,7 +49,12 @@ bool ControlServer::AnswerOne(const Handler& handler) {
   }
   proto::ControlRequest request;
   proto::ControlReply reply;
-  if (parts.size() != 1) {
+  size_t bytes_in = 0;
+  for (const std::string& p : parts) bytes_in += p.size();
+  if (bytes_in > kMaxRequestBytes) {
+    reply.set_error("control: the request is " + std::to_string(bytes_in) + " bytes, over the limit of " +
+                    std::to_string(kMaxRequestBytes) + " bytes (64 KiB); not read");
+  } else if (parts.size() != 1) {
     reply.set_error("control: expected a request of one part (an articula.proto.ControlRequest), got " +
                     std::to_string(parts.size()) + " parts");
   } else if (!request.ParseFromString(parts[0])) {

@@ -3,11 +3,15 @@
 // control.proto) per message and sending one ControlReply. What does not
 // parse as a request (several parts, bad bytes, no request set) gets a
 // reply with ok = false and an error saying what was expected; the handler
-// sees only well-formed requests. Requests over 64 KiB are refused by
-// ZeroMQ itself (the peer is disconnected). Used from one thread only (the
-// daemon's main thread), between its other duties.
+// sees only well-formed requests. A request over kMaxRequestBytes gets
+// ok = false and an error naming its size and the limit, unparsed; one over
+// kMaxMessageBytes is refused by ZeroMQ itself (the peer is disconnected and
+// gets no reply). Used from one thread only (the daemon's main thread),
+// between its other duties.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -17,6 +21,11 @@
 #include "pipeline/core/status.h"
 
 namespace articula::daemon {
+
+// The largest request answered (its parts together); no request needs more.
+inline constexpr size_t kMaxRequestBytes = 64 * 1024;
+// The largest message ZeroMQ takes from a peer (ZMQ_MAXMSGSIZE).
+inline constexpr int64_t kMaxMessageBytes = 16 * 1024 * 1024;
 
 class ControlServer {
  public:

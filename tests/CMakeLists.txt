@@ -49,7 +49,7 @@ add_dependencies(cli_test articula)
 articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc drivers/session_source_test.cc
   drivers/session_speech_test.cc
   LIBS articula_driver_sim articula_driver_replay articula_replay_speech)
-articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
+articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_test.cc daemon/ingest_test.cc daemon/sync_stage_test.cc daemon/decode_stage_test.cc daemon/dataflow_test.cc daemon/publisher_test.cc daemon/control_server_test.cc LIBS articula_daemon_core articula_daemon_net articula_stream_client
   articula_driver_sim)
 articula_test(daemon_replay_test SOURCES daemon/daemon_replay_test.cc LIBS articula_daemon articula_stream_client
   articula_sim articula_codec articula_triangulate PkgConfig::ZMQ)

@@ -10,9 +10,9 @@
 //    way of taking pattern indices (triggers, timestamps, frame tags);
 //  - recording while replaying as fast as the pipeline goes: the recording
 //    holds every frame and trigger of the source, byte for byte;
-//  - the control socket: malformed requests get errors, a recording to a
-//    path that cannot be written is refused naming it, and the daemon goes
-//    on publishing.
+//  - the control socket: malformed requests and one of 100 KiB (over the
+//    64 KiB limit) get errors, a recording to a path that cannot be written
+//    is refused naming it, and the daemon goes on answering and publishing.
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -350,6 +350,11 @@ TEST(DaemonReplay, ControlErrorsNameTheProblemAndTheDaemonGoesOn) {
     ASSERT_TRUE(empty);
     EXPECT_FALSE(empty->ok());
     EXPECT_NE(empty->error().find("sets none of"), std::string::npos) << empty->error();
+    auto big = ctl.RequestBytes(std::string(100 * 1024, '\x0a'));
+    ASSERT_TRUE(big) << big.message();
+    EXPECT_FALSE(big->ok());
+    EXPECT_NE(big->error().find("102400 bytes, over the limit of 65536"), std::string::npos) << big->error();
+    EXPECT_TRUE(big->has_status());  // the reply still carries the status
 
     proto::ControlRequest bad_path;
     bad_path.mutable_record_start()->set_path("/proc/articula/cannot.mcap");
