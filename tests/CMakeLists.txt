@@ -54,6 +54,7 @@ articula_test(daemon_test SOURCES daemon/spsc_ring_test.cc daemon/frame_pool_tes
 articula_test(daemon_replay_test SOURCES daemon/daemon_replay_test.cc LIBS articula_daemon articula_stream_client
   articula_sim articula_codec articula_triangulate PkgConfig::ZMQ)
 articula_test(articulad_test SOURCES daemon/articulad_test.cc daemon/articulad_record_test.cc
+  daemon/articulad_stream_test.cc
   LIBS articula_stream_client articula_io PkgConfig::ZMQ)
 target_compile_definitions(articulad_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")

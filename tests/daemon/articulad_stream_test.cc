@@ -1,0 +1,164 @@
+// articulad as a process, tried as its subscribers and its `articula ctl`
+// users would:
+//  - lossless replay with a slow subscriber (20 ms per depth field, queues
+//    of 8 at the daemon and 1 at the subscriber): every 3D frame arrives,
+//    in order, with no gap, including those still queued when the source
+//    ended and the daemon exited; on SIGTERM every 3D frame the daemon put
+//    out reaches it too;
+//  - a control request over 64 KiB is refused naming its size, and the
+//    daemon goes on answering; `articula ctl` with nobody at the endpoint
+//    fails with one line naming it within its timeout.
+#include <chrono>
+#include <csignal>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <zmq.h>
+
+#include "articula/stream.pb.h"
+#include "clients/stream/depth_stream.h"
+#include "tests/daemon/daemon_process.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using TempDir = articula::testing::ScratchDir;
+using articula::testing::Read;
+using articula::testing::RunCli;
+using articula::testing::Start;
+using articula::testing::WaitExit;
+
+const std::string& Session() { return articula::testing::HelloSession(); }
+std::string Ipc(const TempDir& dir, const std::string& name) { return "ipc://" + (dir.path / name).string(); }
+
+// A depth subscriber that takes 20 ms over each field, with a receive
+// queue of one and a small kernel buffer: the daemon's queue fills.
+struct SlowSubscriber {
+  void* context = zmq_ctx_new();
+  void* socket = zmq_socket(context, ZMQ_SUB);
+  int fields = 0;
+  uint64_t gaps = 0, first_index = 0, last_index = 0, last_sequence = 0;
+  bool consecutive = true;  // frame indices rising by one
+  explicit SlowSubscriber(const std::string& endpoint) {
+    const int hwm = 1, buffer = 64 * 1024;
+    zmq_setsockopt(socket, ZMQ_RCVHWM, &hwm, sizeof hwm);
+    zmq_setsockopt(socket, ZMQ_RCVBUF, &buffer, sizeof buffer);
+    zmq_setsockopt(socket, ZMQ_SUBSCRIBE, "depth", 5);
+    EXPECT_EQ(zmq_connect(socket, endpoint.c_str()), 0);
+  }
+  ~SlowSubscriber() {
+    const int linger = 0;
+    zmq_setsockopt(socket, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_close(socket);
+    zmq_ctx_term(context);
+  }
+  // Reads one field (waiting up to timeout_ms), then takes 20 ms over it.
+  bool ReadOne(int timeout_ms) {
+    const std::vector<std::string> parts = articula::stream::ReceiveMessage(socket, timeout_ms);
+    if (parts.empty()) return false;
+    articula::proto::DepthFieldHeader h;
+    EXPECT_TRUE(h.ParseFromString(parts.at(1)));
+    if (fields == 0) {
+      first_index = h.frame_index();
+    } else {
+      if (h.publish_sequence() != last_sequence + 1) ++gaps;
+      if (h.frame_index() != last_index + 1) consecutive = false;
+    }
+    last_sequence = h.publish_sequence();
+    last_index = h.frame_index();
+    ++fields;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return true;
+  }
+};
+
+// "stopped: F frames, N 3D frames out" from the daemon's log; -1 if absent.
+long FramesOut(const std::string& log) {
+  std::smatch m;
+  if (!std::regex_search(log, m, std::regex("stopped: \\d+ frames, (\\d+) 3D frames out"))) return -1;
+  return std::stol(m[1]);
+}
+
+TEST(ArticuladReplay, LosslessReplayReachesASlowSubscriberWholeAndEndsCleanly) {
+  TempDir dir("_slow_lossless");
+  const std::string pub = Ipc(dir, "pub");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--lossless", "1", "--wait-subscribers", "1",
+                           "--hwm", "8", "--mesh", "0", "--publish", pub},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  SlowSubscriber sub(pub);
+  // The first waits for the daemon's start; then 5 s of silence is the end.
+  for (int timeout_ms = 30000; sub.ReadOne(timeout_ms);) timeout_ms = 5000;
+  EXPECT_EQ(WaitExit(pid, 20), 0) << Read(dir.path / "daemon.txt");
+  const std::string log = Read(dir.path / "daemon.txt");
+  std::printf("slow subscriber, lossless replay to its end: %d depth fields, %llu gaps\n", sub.fields,
+              static_cast<unsigned long long>(sub.gaps));
+  EXPECT_EQ(sub.fields, 40) << log;  // the session's 40 3D frames
+  EXPECT_EQ(FramesOut(log), 40) << log;
+  EXPECT_EQ(sub.gaps, 0u);
+  EXPECT_TRUE(sub.consecutive);
+  EXPECT_EQ(sub.first_index, 0u);
+  EXPECT_EQ(log.find("ran out"), std::string::npos) << log;
+}
+
+TEST(ArticuladReplay, OnSigtermASlowLosslessSubscriberGetsEveryThreeDFrameOut) {
+  TempDir dir("_slow_sigterm");
+  const std::string pub = Ipc(dir, "pub");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--lossless", "1",
+                           "--wait-subscribers", "1", "--hwm", "8", "--mesh", "0", "--publish", pub},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  SlowSubscriber sub(pub);
+  ASSERT_TRUE(sub.ReadOne(30000)) << Read(dir.path / "daemon.txt");
+  while (sub.fields < 50 && sub.ReadOne(10000)) {
+  }
+  ASSERT_EQ(sub.fields, 50) << Read(dir.path / "daemon.txt");
+  kill(pid, SIGTERM);
+  while (sub.ReadOne(5000)) {
+  }
+  EXPECT_EQ(WaitExit(pid, 20), 0) << Read(dir.path / "daemon.txt");
+  const std::string log = Read(dir.path / "daemon.txt");
+  std::printf("slow subscriber, SIGTERM after 50: %d depth fields of %ld 3D frames out, %llu gaps\n", sub.fields,
+              FramesOut(log), static_cast<unsigned long long>(sub.gaps));
+  EXPECT_EQ(sub.fields, FramesOut(log)) << log;
+  EXPECT_EQ(sub.gaps, 0u);
+  EXPECT_TRUE(sub.consecutive);
+  EXPECT_EQ(log.find("ran out"), std::string::npos) << log;
+}
+
+TEST(Articulad, AControlRequestOver64KiBIsRefusedNamingItsSizeAndTheDaemonGoesOn) {
+  TempDir dir("_big_request");
+  const std::string pub = Ipc(dir, "pub"), ctl = Ipc(dir, "ctl");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", pub, "--control",
+                           ctl},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  // Until it answers at all (a loaded machine starts it slowly).
+  for (int tries = 0; tries < 40 && RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "up.txt") != 0;)
+    ++tries;
+  ASSERT_EQ(RunCli({"ctl", ctl, "status"}, dir.path / "up.txt"), 0) << Read(dir.path / "up.txt");
+  // A record_start whose path makes the request about 100 KiB.
+  const std::string path = (dir.path / std::string(100 * 1024, 'p')).string();
+  EXPECT_EQ(RunCli({"ctl", ctl, "record", "start", path}, dir.path / "big.txt"), 1) << Read(dir.path / "big.txt");
+  const std::string big = Read(dir.path / "big.txt");
+  EXPECT_TRUE(std::regex_search(big, std::regex("refused: control: the request is 1\\d{5} bytes, over the limit of "
+                                                "65536 bytes")))
+      << big.substr(0, 400);
+  EXPECT_EQ(RunCli({"ctl", ctl, "status"}, dir.path / "after.txt"), 0) << Read(dir.path / "after.txt");
+  EXPECT_NE(Read(dir.path / "after.txt").find("camera"), std::string::npos);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+}
+
+TEST(Articulad, CtlWithNobodyAtTheEndpointFailsWithOneLineNamingIt) {
+  TempDir dir("_ctl_nobody");
+  const std::string ctl = Ipc(dir, "nobody");
+  EXPECT_EQ(RunCli({"ctl", ctl, "status", "--timeout", "0.5"}, dir.path / "ctl.txt"), 2);
+  EXPECT_EQ(Read(dir.path / "ctl.txt"),
+            "articula ctl: error: control: no reply from " + ctl + " within 0.5 s (is articulad running there?)\n");
+}
+
+}  // namespace
