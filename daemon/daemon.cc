@@ -136,6 +136,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   std::optional<reg::ReferenceFace> reference;
   if (!config.registration_reference.empty()) {
     registration_options.registration = reg::RegistrationOptionsForCell(config.registration_cell_mm);
+    registration_options.lossless = config.lossless;
     if (!registration_options.IsValid(&error)) return Status::Error("registration: " + error);
     auto ref = LoadReference(config, d->rig_, registration_options.registration);
     if (!ref) return ref.status();

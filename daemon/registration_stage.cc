@@ -101,7 +101,11 @@ void RegistrationStage::Start() {
 
 void RegistrationStage::Offer(const DepthItem& item) {
   offered_.fetch_add(1, std::memory_order_relaxed);
-  const int slot = jobs_.TryAcquire();
+  int slot = jobs_.TryAcquire();
+  while (slot < 0 && options_.lossless) {
+    std::this_thread::sleep_for(kIdle);
+    slot = jobs_.TryAcquire();
+  }
   if (slot < 0) {
     dropped_behind_.fetch_add(1, std::memory_order_relaxed);
     return;
@@ -137,7 +141,7 @@ bool RegistrationStage::Step() {
   int slot = -1, newer = -1;
   if (!waiting_.TryPop(&slot)) return false;
   // Newest wins: what waited behind a slow registration is stale.
-  while (waiting_.TryPop(&newer)) {
+  while (!options_.lossless && waiting_.TryPop(&newer)) {
     jobs_.Release(slot);
     dropped_behind_.fetch_add(1, std::memory_order_relaxed);
     slot = newer;

@@ -43,6 +43,10 @@ struct RegistrationStageOptions {
   // depth/mesh publishing take the CPU first and registration the rest:
   // its drops are counted, a late depth field is not.
   int nice = 10;
+  // Every frame registered, in order (lossless replay): Offer waits for a
+  // free slot instead of dropping, and nothing waiting is skipped, so the
+  // results are `articula register`'s on the same frames.
+  bool lossless = false;
   bool IsValid(std::string* error) const;
 };
 
@@ -80,8 +84,8 @@ class RegistrationStage {
   const reg::RegistrationOptions& registration_options() const { return options_.registration; }
 
   void Start();
-  // The output thread only; never waits: the field is copied into a free
-  // slot, or counted dropped when every slot is in use.
+  // The output thread only; never waits (unless lossless): the field is
+  // copied into a free slot, or counted dropped when every slot is in use.
   void Offer(const DepthItem& item);
   // After the last Offer: the newest waiting frame is registered (older ones
   // dropped, counted), then the thread ends. Idempotent.

@@ -67,7 +67,7 @@ target_compile_definitions(articulad_timing_test PRIVATE ARTICULA_DAEMON="$<TARG
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_timing_test articulad articula)
 articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.cc LIBS articula_daemon
-  articula_stream_client PkgConfig::ZMQ)
+  articula_reconstruct articula_register_io articula_stream_client PkgConfig::ZMQ)
 target_compile_definitions(daemon_registration_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>")
 add_dependencies(daemon_registration_test articulad articula)
 articula_test(service_test SOURCES daemon/service_notify_test.cc daemon/liveness_test.cc LIBS articula_daemon_service)

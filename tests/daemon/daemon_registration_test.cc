@@ -24,6 +24,9 @@
 #include "articula/registration.pb.h"
 #include "clients/stream/depth_stream.h"
 #include "daemon/daemon.h"
+#include "pipeline/reconstruct/session_depth.h"
+#include "pipeline/register/registration_proto.h"
+#include "pipeline/register/sequence_registrar.h"
 #include "tests/daemon/daemon_process.h"
 
 namespace articula::daemon {
@@ -51,7 +54,7 @@ struct Received {
   proto::DaemonStatus status;
 };
 
-Received RunWithRegistration(const fs::path& dir) {
+Received RunWithRegistration(const fs::path& dir, bool lossless = false) {
   Received got;
   Config c;
   c.source = "replay";
@@ -63,6 +66,7 @@ Received RunWithRegistration(const fs::path& dir) {
   // registered). The full-rate figure is the daemon benchmark's
   // (docs/PERFORMANCE.md).
   c.replay_rate = 0.25;
+  c.lossless = lossless;  // every 3D frame registered, in order, as fast as it goes
   c.publish_mesh = true;
   c.publish_endpoint = "ipc://" + (dir / "pub").string();
   c.control_endpoint = "ipc://" + (dir / "ctl").string();
@@ -246,6 +250,46 @@ TEST(DaemonRegistration, BadRegistrationConfigIsRefusedNamingTheField) {
   // The session's own frame 0: valid, and the log names the reference.
   EXPECT_EQ(RunDaemon(with({"--registration-reference", session, "--registration-frame", "0"}), log), 0) << Read(log);
   EXPECT_NE(Read(log).find("registration: reference " + session + " 3D frame 0: "), std::string::npos) << Read(log);
+}
+
+TEST(DaemonRegistration, LosslessLiveRegistrationIsTheOfflineOne) {
+  // Live: lossless replay, so every 3D frame is registered, in order.
+  TempDir dir("_registration_lossless");
+  const Received got = RunWithRegistration(dir.path, /*lossless=*/true);
+  ASSERT_EQ(got.status.registration_dropped_behind(), 0u);
+  ASSERT_EQ(got.frames.size(), 40u) << got.status.registration_error();
+
+  // Offline: the same frames of the same session through the same policy
+  // (reg::SequenceRegistrar) with the daemon's default 1 mm grid.
+  const reg::RegistrationOptions options = reg::RegistrationOptionsForCell(1.0);
+  auto rig = reconstruct::ReadRig(Session());
+  ASSERT_TRUE(rig) << rig.message();
+  auto ref_depth = reconstruct::ReadDepthFrame(Session(), *rig, Triangulator::Options(), 0);
+  ASSERT_TRUE(ref_depth) << ref_depth.message();
+  auto reference = reg::MakeReference(*ref_depth, rig->calibration.camera_matrix, options);
+  ASSERT_TRUE(reference) << reference.message();
+  reg::SequenceRegistrar registrar(*reference, options);
+  std::vector<proto::RegisteredFrame> offline;
+  reg::FrameRegistration r;
+  auto stats = reconstruct::ForEachDepthField(Session(), *rig, Triangulator::Options(), nullptr,
+                                              [&](const reconstruct::DepthFrame& f, bool*) {
+                                                const Status s = registrar.Register(*f.depth, &r);
+                                                EXPECT_TRUE(s) << s.message();
+                                                if (s) offline.push_back(reg::FrameToProto(*reference, r, 0, f.id, true));
+                                                return Status::Ok();
+                                              });
+  ASSERT_TRUE(stats) << stats.message();
+  ASSERT_EQ(offline.size(), got.frames.size());
+  for (size_t k = 0; k < offline.size(); ++k) {
+    proto::RegisteredFrame live = got.frames[k];
+    // What only the live stream has: when it was sent and its place on the topic.
+    live.clear_published_ns();
+    live.clear_publish_sequence();
+    live.clear_last_frame_arrival_ns();
+    EXPECT_EQ(live.frame_index(), offline[k].frame_index());
+    EXPECT_TRUE(live.SerializeAsString() == offline[k].SerializeAsString())
+        << "3D frame " << offline[k].frame_index() << ": live and offline registrations differ";
+  }
 }
 
 }  // namespace
