@@ -19,7 +19,7 @@ target_link_libraries(articula_daemon_registration PUBLIC articula_daemon_core a
 
 # The daemon assembled (sources, sockets, recorder, registration), used by
 # main and tests.
-add_library(articula_daemon STATIC daemon.cc)
+add_library(articula_daemon STATIC daemon.cc config_options.cc output_stage.cc status_report.cc)
 target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_sources
   articula_daemon_registration articula_reconstruct articula_register_io)
 

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <optional>
 
+#include "daemon/clock.h"
+#include "daemon/config_options.h"
 #include "drivers/open_source.h"
 #include "pipeline/io/proto_schema.h"
 #include "pipeline/reconstruct/session_depth.h"
@@ -18,10 +20,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 Clock::duration Seconds(double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); }
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
-}
 
 // The registration reference the config names: its session's 3D frame,
 // reconstructed with that session's rig description and made a reference
@@ -67,17 +65,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   if (Status s = Validate(config); !s) return Status::Error("config: " + s.message());
   std::unique_ptr<Daemon> d(new Daemon());
   d->config_ = config;
-  drivers::SourceOptions source;
-  source.kind = config.source;
-  source.lossless = config.lossless;
-  source.rig_id = config.rig_id;
-  source.codec = config.codec;
-  source.sim_seed = static_cast<uint64_t>(config.sim_seed);
-  source.sim_seconds = config.sim_seconds;
-  source.replay_path = config.replay_path;
-  source.replay_rate = config.replay_rate;
-  source.replay_loop = config.replay_loop;
-  auto opened = drivers::OpenSource(source);
+  auto opened = drivers::OpenSource(SourceOptionsOf(config));
   if (!opened) return Status::Error(config.source == "sim" ? "config: " + opened.message() : opened.message());
   d->source_ = std::move(*opened);
   d->rig_ = d->source_->rig();
@@ -91,40 +79,20 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
     d->pattern_count_ = (*codec)->PatternCount();
   }
 
-  MeshStageOptions mesh_options;
-  mesh_options.step = config.mesh_step;
-  std::string error;
-  if (!mesh_options.IsValid(&error)) return Status::Error("config: " + error);
-  d->mesh_ = std::make_unique<MeshStage>(mesh_options);
+  auto mesh_options = MeshOptionsOf(config);
+  if (!mesh_options) return mesh_options.status();
+  d->mesh_ = std::make_unique<MeshStage>(*mesh_options);
   d->mesh_->WarmUp(d->rig_.calibration.camera_size);
 
   DataflowOptions flow_options;
   flow_options.lossless = config.lossless;
-  sync::GroupSyncOptions& grouping = flow_options.sync;
-  using Mode = sync::PatternAssignerOptions::Mode;
-  if (config.pattern_sync == "auto") {
-    grouping.patterns.mode = d->source_->has_triggers() ? Mode::kTrigger : Mode::kTimestamp;
-  } else {
-    auto mode = sync::ParsePatternSource(config.pattern_sync);
-    if (!mode) return Status::Error("config: pattern_sync: " + mode.message());
-    grouping.patterns.mode = *mode;
-  }
-  if (grouping.patterns.mode == Mode::kTrigger && !d->source_->has_triggers())
-    return Status::Error("config: pattern_sync is trigger but the source (" + d->source_name_ + ") has no triggers");
-  grouping.patterns.pattern_count = d->pattern_count_;
-  grouping.patterns.trigger_offset_ns = static_cast<int64_t>(config.trigger_offset_ms * 1e6);
-  grouping.patterns.tolerance_ns = static_cast<int64_t>(config.sync_tolerance_ms * 1e6);
-  // The frame period the source runs at (the sim's rate, or measured from
-  // the session's sensor times): triggers and timestamps are checked on it.
-  grouping.patterns.frame_period_ns = d->source_->frame_period_ns();
-  grouping.max_wait_frames = config.trigger_wait_frames;
-  grouping.sequence_origin = d->source_->sequence_origin();
-  d->pattern_sync_ = sync::PatternSourceName(grouping.patterns.mode);
-  std::string pattern_error;
-  if (!grouping.IsValid(&pattern_error)) return Status::Error("config: " + pattern_error);
+  auto grouping = GroupingOf(config, *d->source_, d->pattern_count_, d->source_name_);
+  if (!grouping) return grouping.status();
+  flow_options.sync = *grouping;
+  d->pattern_sync_ = sync::PatternSourceName(grouping->patterns.mode);
   // A recording says how this stream was grouped and numbered, so offline
   // tools group it as it was grouped here.
-  d->rig_.sync = grouping;
+  d->rig_.sync = *grouping;
   if (!config.record_path.empty()) {
     const std::filesystem::path dir = std::filesystem::absolute(config.record_path).parent_path();
     if (!std::filesystem::is_directory(dir) || access(dir.c_str(), W_OK) != 0)
@@ -135,9 +103,9 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   std::string reference_bytes;
   std::optional<reg::ReferenceFace> reference;
   if (!config.registration_reference.empty()) {
-    registration_options.registration = reg::RegistrationOptionsForCell(config.registration_cell_mm);
-    registration_options.lossless = config.lossless;
-    if (!registration_options.IsValid(&error)) return Status::Error("registration: " + error);
+    auto options = RegistrationOptionsOf(config);
+    if (!options) return options.status();
+    registration_options = *options;
     auto ref = LoadReference(config, d->rig_, registration_options.registration);
     if (!ref) return ref.status();
     reference_bytes = reg::ReferenceToProto(*ref, registration_options.registration, config.registration_reference,
@@ -154,14 +122,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   // may hold them).
   if (check_only) return d;
 
-  PublisherOptions publish;
-  publish.endpoint = config.publish_endpoint;
-  publish.send_hwm = config.publish_hwm;
-  publish.lossless = config.lossless;
-  publish.linger_s = config.publish_linger_s;
-  publish.texture = config.publish_texture;
-  publish.mesh = config.publish_mesh;
-  publish.rig_id = d->rig_.rig_id;
+  const PublisherOptions publish = PublisherOptionsOf(config, d->rig_.rig_id);
   auto publisher = Publisher::Create(publish, d->rig_.calibration);
   if (!publisher) return publisher.status();
   d->publisher_ = std::move(*publisher);
@@ -171,34 +132,20 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
 
   Daemon* self = d.get();
   if (reference) {
-    auto stage = RegistrationStage::Create(
-        std::move(*reference), registration_options, d->rig_.calibration.camera_size,
-        [self](const RegisteredItem& r) {
-          const RegistrationStage& stage = *self->registration_;
-          proto::RegisteredFrame m = reg::FrameToProto(stage.reference(), *r.registration, 0, r.id,
-                                                       /*compact=*/true);
-          m.set_last_frame_arrival_ns(r.last_frame_arrival_ns);
-          if (Status s = self->publisher_->PublishRegistration(&m); !s && self->publish_errors_.fetch_add(1) == 0)
-            self->Log(s.message());
-        });
+    // Its sink runs on its thread, which starts after output_ exists.
+    auto stage = RegistrationStage::Create(std::move(*reference), registration_options,
+                                           d->rig_.calibration.camera_size,
+                                           [self](const RegisteredItem& r) { self->output_->PublishRegistered(r); });
     if (!stage) return Status::Error("registration: " + stage.message());
     d->registration_ = std::move(*stage);
     d->publisher_->SetRegistrationReference(std::move(reference_bytes));
   }
+  d->output_ = std::make_unique<OutputStage>(d->publisher_.get(), d->mesh_.get(), d->registration_.get(),
+                                             [self](const Status& s) { self->Log(s.message()); });
 
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
-      [self](const DepthItem& item, const OutputTiming&) {
-        const uint64_t index = item.id.index;
-        // First, so that registration starts while depth and mesh are
-        // encoded and sent; it only copies the field (or counts a drop).
-        if (self->registration_) self->registration_->Offer(item);
-        Status s = self->publisher_->PublishDepth(item, index);
-        if (s && self->publisher_->mesh_enabled() && self->publisher_->streaming())
-          s = self->publisher_->PublishMesh(self->mesh_->Build(item.depth), item, index, self->mesh_->step());
-        if (!s && self->publish_errors_.fetch_add(1) == 0) self->Log(s.message());
-      },
-      flow_options);
+      [self](const DepthItem& item, const OutputTiming&) { self->output_->Process(item); }, flow_options);
   if (!flow) return flow.status();
   d->flow_ = std::move(*flow);
   d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_, d->source_->audio());
@@ -222,7 +169,8 @@ void Daemon::Start() {
     }
   }
   recorder_->Begin();
-  started_ = rate_time_ = Clock::now();
+  started_ = Clock::now();
+  rates_.Update(0, 0, 0);
   next_status_ = started_ + Seconds(config_.status_interval_s);
   next_log_ = started_ + Seconds(config_.log_interval_s);
   if (config_.wait_subscribers > 0) {
@@ -267,17 +215,9 @@ void Daemon::Tick(int timeout_ms) {
       decode_error_ = s.decode_error;
       Log("decode refused a group (" + std::to_string(s.decode_failed) + " so far): " + s.decode_error);
     }
-    const double dt = std::chrono::duration<double>(now - rate_time_).count();
-    if (dt > 0) {
-      camera_fps_ = static_cast<double>(s.frames - rate_frames_) / dt;
-      output_fps_ = static_cast<double>(s.out - rate_out_) / dt;
-    }
-    rate_time_ = now;
-    rate_frames_ = s.frames;
-    rate_out_ = s.out;
+    rates_.Update(std::chrono::duration<double>(now - started_).count(), s.frames, s.out);
     proto::DaemonStatus status = Report();
-    if (Status e = publisher_->PublishStatus(&status); !e && publish_errors_.fetch_add(1) == 0)
-      Log(e.message());
+    if (Status e = publisher_->PublishStatus(&status); !e && status_errors_++ == 0) Log(e.message());
     next_status_ = now + Seconds(config_.status_interval_s);
   }
   if (now >= next_log_) {
@@ -330,96 +270,30 @@ void Daemon::Reload(const Config& fresh) {
   }
 }
 
-std::string Daemon::StatusLine() {
-  const DataflowStatus s = flow_->status();
-  char line[512];
-  std::snprintf(line, sizeof line,
-                "%.1f frames/s in, %.1f 3D frames/s out; %llu frames, %llu 3D frames; dropped %llu frames (behind), "
-                "%llu groups broken, %llu groups behind; latency p50 %.1f ms p99 %.1f ms%s",
-                camera_fps_, output_fps_, static_cast<unsigned long long>(s.frames),
-                static_cast<unsigned long long>(s.out),
-                static_cast<unsigned long long>(s.frames_dropped_no_slot + s.frames_dropped_queue_full),
-                static_cast<unsigned long long>(s.groups_broken),
-                static_cast<unsigned long long>(s.groups_dropped_behind + s.decode_skipped_behind +
-                                                s.decode_dropped_no_output),
-                s.latency_p50_ms, s.latency_p99_ms, recorder_->status().active ? "; recording" : "");
-  std::string out = line;
-  if (registration_) {
-    const RegistrationStatus r = registration_->status();
-    std::snprintf(line, sizeof line,
-                  "; registered %llu, dropped %llu (behind), failed %llu; registration latency p50 %.1f ms p99 %.1f ms",
-                  static_cast<unsigned long long>(r.registered), static_cast<unsigned long long>(r.dropped_behind),
-                  static_cast<unsigned long long>(r.failed), r.latency_p50_ms, r.latency_p99_ms);
-    out += line;
-  }
-  return out;
+StatusInputs Daemon::Inputs() {
+  StatusInputs in;
+  in.rig_id = rig_.rig_id;
+  in.source = source_name_;
+  in.pattern_sync = pattern_sync_;
+  in.time_ns = NowNs();
+  in.uptime_s = std::chrono::duration<double>(Clock::now() - started_).count();
+  in.camera_fps = rates_.camera_fps();
+  in.output_fps = rates_.output_fps();
+  in.flow = flow_->status();
+  in.source_counters = source_->counters();
+  in.streaming = publisher_->streaming();
+  in.depth_published = publisher_->published();
+  in.mesh_published = publisher_->meshes_published();
+  in.registrations_published = publisher_->registrations_published();
+  in.recording = recorder_->status();
+  in.startup_recording_error = startup_recording_error_;
+  if (registration_) in.registration = registration_->status();
+  return in;
 }
 
-proto::DaemonStatus Daemon::Report() {
-  const DataflowStatus s = flow_->status();
-  proto::DaemonStatus p;
-  p.set_schema_version(1);
-  p.set_rig_id(rig_.rig_id);
-  p.set_time_ns(NowNs());
-  p.set_uptime_s(std::chrono::duration<double>(Clock::now() - started_).count());
-  p.set_source(source_name_);
-  p.set_streaming(publisher_->streaming());
-  p.set_pattern_sync(pattern_sync_);
-  p.set_frames(s.frames);
-  p.set_frames_dropped_no_slot(s.frames_dropped_no_slot);
-  p.set_frames_dropped_queue_full(s.frames_dropped_queue_full);
-  p.set_triggers(s.triggers);
-  const drivers::SourceCounters source = source_->counters();
-  p.set_triggers_dropped(s.triggers_dropped + source.triggers_dropped);
-  p.set_audio_dropped(source.audio_dropped);
-  p.set_groups(s.groups);
-  p.set_groups_broken(s.groups_broken);
-  p.set_groups_dropped_behind(s.groups_dropped_behind);
-  p.set_sequence_gaps(s.sequence_gaps);
-  p.set_frames_without_pattern(s.frames_without_pattern);
-  p.set_trigger_glitches(s.trigger_glitches);
-  p.set_duplicate_triggers(s.duplicate_triggers);
-  p.set_timestamp_jumps(s.timestamp_jumps);
-  p.set_decoded(s.decoded);
-  p.set_decode_skipped_behind(s.decode_skipped_behind);
-  p.set_decode_dropped_no_output(s.decode_dropped_no_output);
-  p.set_decode_failed(s.decode_failed);
-  p.set_decode_error(s.decode_error);
-  p.set_frames_out(s.out);
-  p.set_depth_published(publisher_->published());
-  p.set_mesh_published(publisher_->meshes_published());
-  p.set_camera_fps(camera_fps_);
-  p.set_output_fps(output_fps_);
-  p.set_sync_queue(static_cast<uint32_t>(s.sync_queue));
-  p.set_decode_queue(static_cast<uint32_t>(s.decode_queue));
-  p.set_output_queue(static_cast<uint32_t>(s.output_queue));
-  p.set_latency_p50_ms(s.latency_p50_ms);
-  p.set_latency_p99_ms(s.latency_p99_ms);
-  p.set_latency_max_ms(s.latency_max_ms);
-  const RecordingStatus r = recorder_->status();
-  p.set_recording(r.active);
-  p.set_recording_path(r.path);
-  p.set_recorded_frames(r.frames);
-  p.set_recording_dropped(r.dropped);
-  p.set_recording_error(r.error.empty() ? startup_recording_error_ : r.error);
-  if (registration_) {
-    const RegistrationStatus g = registration_->status();
-    p.set_registration(true);
-    p.set_registered(g.registered);
-    p.set_registration_dropped_behind(g.dropped_behind);
-    p.set_registration_failed(g.failed);
-    p.set_registration_error(g.last_error);
-    p.set_registration_reacquired(g.reacquired);
-    p.set_registration_in_stage(static_cast<uint32_t>(g.in_stage));
-    p.set_registration_latency_p50_ms(g.latency_p50_ms);
-    p.set_registration_latency_p99_ms(g.latency_p99_ms);
-    p.set_registration_latency_max_ms(g.latency_max_ms);
-    p.set_registration_compute_p50_ms(g.compute_p50_ms);
-    p.set_registration_compute_p99_ms(g.compute_p99_ms);
-    p.set_registration_published(publisher_->registrations_published());
-  }
-  return p;
-}
+std::string Daemon::StatusLine() { return ::articula::daemon::StatusLine(Inputs()); }
+
+proto::DaemonStatus Daemon::Report() { return StatusMessage(Inputs()); }
 
 void Daemon::Handle(const proto::ControlRequest& request, proto::ControlReply* reply) {
   reply->set_ok(true);

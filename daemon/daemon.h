@@ -1,9 +1,10 @@
-// articulad assembled: the frame source the config names (the virtual rig
-// or a replayed session), the dataflow over it, the mesh stage and the PUB
-// socket on its output thread, the optional registration stage fed from
-// that thread, the recorder at the ingest boundary, the control socket and
-// the status. The process (main.cc) owns signals and systemd; this class
-// owns everything else, so tests can run it in-process.
+// articulad wired: the frame source the config names (drivers/open_source),
+// the dataflow over it, the output stage on its output thread (mesh,
+// publish, offer to registration), the optional registration stage, the
+// recorder at the ingest boundary, the control socket and the status
+// (status_report). The options come from the config (config_options). The
+// process (main.cc) owns signals and systemd; this class owns everything
+// else, so tests can run it in-process.
 //
 // Threads: the dataflow's three, the registration stage's, the recorder's,
 // the replay reader's; the caller's thread runs Tick (control requests,
@@ -21,9 +22,11 @@
 #include "daemon/control_server.h"
 #include "daemon/dataflow.h"
 #include "daemon/mesh_stage.h"
+#include "daemon/output_stage.h"
 #include "daemon/publisher.h"
 #include "daemon/recorder.h"
 #include "daemon/registration_stage.h"
+#include "daemon/status_report.h"
 #include "drivers/frame_source.h"
 #include "pipeline/io/session.h"
 
@@ -67,7 +70,7 @@ class Daemon {
   const DataflowStatus flow_status() const { return flow_->status(); }
   const std::string& publish_endpoint() const { return publisher_->endpoint(); }
   const std::string& control_endpoint() const { return control_->endpoint(); }
-  uint64_t publish_errors() const { return publish_errors_.load(); }
+  uint64_t publish_errors() const { return (output_ ? output_->errors() : 0) + status_errors_; }
   // After Shutdown: the source came to its normal end (or was stopped),
   // rather than failing.
   bool source_failed() const { return finished_.load() && !source_->ended(); }
@@ -77,6 +80,7 @@ class Daemon {
   void Handle(const proto::ControlRequest& request, proto::ControlReply* reply);
   void Log(const std::string& line);
   void StartFlow();
+  StatusInputs Inputs();
   bool flow_started_ = false, waiting_ = false;
 
   Config config_;
@@ -89,18 +93,16 @@ class Daemon {
   // Before flow_: the output thread offers to it, so it outlives the flow;
   // after publisher_, which its thread publishes on.
   std::unique_ptr<RegistrationStage> registration_;
+  std::unique_ptr<OutputStage> output_;  // the dataflow's sink and the registration stage's
   std::unique_ptr<Dataflow> flow_;
   std::unique_ptr<Recorder> recorder_;
   int pattern_count_ = 5;
-  std::atomic<uint64_t> publish_errors_{0};
+  uint64_t status_errors_ = 0;  // the main thread's sends
   std::atomic<bool> finished_{false};
   std::thread waiter_;
   Status end_ = Status::Ok();
   std::chrono::steady_clock::time_point started_, next_status_, next_log_;
-  // Rates over the last status interval.
-  std::chrono::steady_clock::time_point rate_time_;
-  uint64_t rate_frames_ = 0, rate_out_ = 0;
-  double camera_fps_ = 0, output_fps_ = 0;
+  RateMeter rates_;  // over the last status interval
 };
 
 }  // namespace articula::daemon

@@ -1,5 +1,7 @@
 #include "daemon/dataflow.h"
 
+#include "daemon/clock.h"
+
 #include <algorithm>
 #include <chrono>
 
@@ -7,21 +9,9 @@ namespace articula::daemon {
 
 namespace {
 
-constexpr size_t kLatencyWindow = 4096;
 // How long an idle stage sleeps before looking again: short against the
 // 25 ms between 3D frames, long enough not to burn a core.
 constexpr auto kIdle = std::chrono::microseconds(100);
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 }  // namespace
 
@@ -66,7 +56,6 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
                                              d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
                                              d->to_output_.get(), options.lossless);
   d->decode_->WarmUp(d->codec_->PatternCount());
-  d->latencies_ms_.reserve(kLatencyWindow);
   return d;
 }
 
@@ -122,13 +111,7 @@ void Dataflow::Output() {
     timing.output_ns = NowNs();
     depths_->Release(slot);
     out_.fetch_add(1, std::memory_order_relaxed);
-    std::lock_guard<std::mutex> lock(latency_mu_);
-    if (latencies_ms_.size() < kLatencyWindow) {
-      latencies_ms_.push_back(timing.latency_ms());
-    } else {
-      latencies_ms_[latency_next_] = timing.latency_ms();
-      latency_next_ = (latency_next_ + 1) % kLatencyWindow;
-    }
+    latency_.Add(timing.latency_ms());
   }
 }
 
@@ -168,14 +151,10 @@ DataflowStatus Dataflow::status() const {
   s.sync_queue = to_sync_->size();
   s.decode_queue = to_decode_->size();
   s.output_queue = to_output_->size();
-  std::vector<double> window;
-  {
-    std::lock_guard<std::mutex> lock(latency_mu_);
-    window = latencies_ms_;
-  }
-  s.latency_p50_ms = Percentile(window, 0.5);
-  s.latency_p99_ms = Percentile(window, 0.99);
-  s.latency_max_ms = window.empty() ? 0 : *std::max_element(window.begin(), window.end());
+  const LatencySummary latency = latency_.Summary();
+  s.latency_p50_ms = latency.p50_ms;
+  s.latency_p99_ms = latency.p99_ms;
+  s.latency_max_ms = latency.max_ms;
   return s;
 }
 

@@ -23,6 +23,7 @@
 #include "daemon/decode_stage.h"
 #include "daemon/frame_pool.h"
 #include "daemon/ingest.h"
+#include "daemon/latency_window.h"
 #include "daemon/sync_stage.h"
 #include "drivers/frame_source.h"
 #include "pipeline/codec/codec_factory.h"
@@ -113,9 +114,7 @@ class Dataflow {
   Status capture_status_ = Status::Ok();
   std::atomic<bool> captured_{false}, processed_{false};
   std::atomic<uint64_t> out_{0};
-  mutable std::mutex latency_mu_;  // output thread and status readers only, never capture
-  std::vector<double> latencies_ms_;  // a ring of the last kLatencyWindow
-  size_t latency_next_ = 0;
+  LatencyWindow latency_;  // output thread and status readers only, never capture
   bool started_ = false, joined_ = false;
 };
 

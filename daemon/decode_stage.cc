@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "daemon/newest_wins.h"
+
 namespace articula::daemon {
 
 DecodeStage::DecodeStage(const codec::Codec* codec, const Triangulator* triangulator, FramePool* frames,
@@ -40,16 +42,16 @@ void DecodeStage::HandBack(const SlotGroup& g) {
 }
 
 bool DecodeStage::Step() {
-  SlotGroup group, next;
+  SlotGroup group;
   if (lossless_) {
     if (held_ < 0) held_ = depth_pool_->TryAcquire();
     if (held_ < 0) return false;  // wait for the next stage to free one
-  }
-  if (!in_->TryPop(&group)) return false;
-  while (!lossless_ && in_->TryPop(&next)) {  // newest wins
-    HandBack(group);
-    counters_.skipped_behind.fetch_add(1, std::memory_order_relaxed);
-    group = next;
+    if (!in_->TryPop(&group)) return false;
+  } else if (!TakeNewest(in_, &group, [this](const SlotGroup& stale) {
+               HandBack(stale);
+               counters_.skipped_behind.fetch_add(1, std::memory_order_relaxed);
+             })) {
+    return false;
   }
   if (held_ < 0) held_ = depth_pool_->TryAcquire();
   if (held_ < 0) {

@@ -1,5 +1,7 @@
 #include "daemon/ingest.h"
 
+#include "daemon/clock.h"
+
 #include <chrono>
 #include <thread>
 
@@ -42,8 +44,7 @@ Status Ingest::Run() {
       return stop_.load(std::memory_order_relaxed) ? Status::Ok() : s;
     }
     if (options_.stamp_arrival)
-      target->host_time_ns =
-          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+      target->host_time_ns = NowNs();
     counters_.frames.fetch_add(1, std::memory_order_relaxed);
     // Triggers first: sync may need a frame's trigger to place it.
     TakeTriggers();

@@ -1,5 +1,7 @@
 #include "daemon/publisher.h"
 
+#include "daemon/clock.h"
+
 #include <cerrno>
 #include <chrono>
 #include <algorithm>
@@ -24,12 +26,6 @@ constexpr char kReferenceTopic[] = "registration_reference";
 
 // A subscription to `prefix` receives `topic` (ZeroMQ matches by prefix).
 bool Receives(const std::string& prefix, const char* topic) { return std::string(topic).rfind(prefix, 0) == 0; }
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 
 }  // namespace
 

@@ -1,5 +1,8 @@
 #include "daemon/registration_stage.h"
 
+#include "daemon/clock.h"
+#include "daemon/newest_wins.h"
+
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -16,19 +19,6 @@ namespace {
 // How long the stage's thread sleeps when nothing waits: small next to the
 // 25 ms between 3D frames, and no busy loop on a 2-core machine.
 constexpr auto kIdle = std::chrono::microseconds(500);
-constexpr size_t kWindow = 4096;
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 // Into the slot's buffers (allocated at construction): no allocation while
 // the daemon runs.
@@ -81,8 +71,6 @@ RegistrationStage::RegistrationStage(reg::ReferenceFace reference, const Registr
       // Holds every slot, so a push after an acquire never fails.
       waiting_(static_cast<size_t>(options.slots)),
       registrar_(reference_, options_.registration) {
-  latencies_ms_.reserve(kWindow);
-  compute_ms_.reserve(kWindow);
   // Warm-up, as decode's: the reference registered to itself allocates the
   // result's buffers (and pages in the reference's) before the first live
   // frame, which would otherwise take several times longer. The registrar
@@ -138,13 +126,14 @@ void RegistrationStage::Run() {
 }
 
 bool RegistrationStage::Step() {
-  int slot = -1, newer = -1;
-  if (!waiting_.TryPop(&slot)) return false;
-  // Newest wins: what waited behind a slow registration is stale.
-  while (!options_.lossless && waiting_.TryPop(&newer)) {
-    jobs_.Release(slot);
-    dropped_behind_.fetch_add(1, std::memory_order_relaxed);
-    slot = newer;
+  int slot = -1;
+  if (options_.lossless) {
+    if (!waiting_.TryPop(&slot)) return false;
+  } else if (!TakeNewest(&waiting_, &slot, [this](int stale) {  // what waited behind a slow registration
+               jobs_.Release(stale);
+               dropped_behind_.fetch_add(1, std::memory_order_relaxed);
+             })) {
+    return false;
   }
   const Job& job = jobs_.item(slot);
   const auto t0 = std::chrono::steady_clock::now();
@@ -162,15 +151,8 @@ bool RegistrationStage::Step() {
   if (sink_) sink_(out);
   const double latency_ms = static_cast<double>(NowNs() - out.last_frame_arrival_ns) * 1e-6;
   registered_.fetch_add(1, std::memory_order_relaxed);
-  std::lock_guard<std::mutex> lock(mu_);
-  if (latencies_ms_.size() < kWindow) {
-    latencies_ms_.push_back(latency_ms);
-    compute_ms_.push_back(compute_ms);
-  } else {
-    latencies_ms_[next_] = latency_ms;
-    compute_ms_[next_] = compute_ms;
-    next_ = (next_ + 1) % kWindow;
-  }
+  latency_.Add(latency_ms);
+  compute_.Add(compute_ms);
   return true;
 }
 
@@ -192,18 +174,16 @@ RegistrationStatus RegistrationStage::status() const {
   r.offered = offered_.load();
   const uint64_t done = r.registered + r.dropped_behind + r.failed;
   r.in_stage = r.offered > done ? r.offered - done : 0;
-  std::vector<double> latency, compute;
   {
     std::lock_guard<std::mutex> lock(mu_);
     r.last_error = last_error_;
-    latency = latencies_ms_;
-    compute = compute_ms_;
   }
-  r.latency_p50_ms = Percentile(latency, 0.5);
-  r.latency_p99_ms = Percentile(latency, 0.99);
-  r.latency_max_ms = latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end());
-  r.compute_p50_ms = Percentile(compute, 0.5);
-  r.compute_p99_ms = Percentile(compute, 0.99);
+  const LatencySummary latency = latency_.Summary(), compute = compute_.Summary();
+  r.latency_p50_ms = latency.p50_ms;
+  r.latency_p99_ms = latency.p99_ms;
+  r.latency_max_ms = latency.max_ms;
+  r.compute_p50_ms = compute.p50_ms;
+  r.compute_p99_ms = compute.p99_ms;
   return r;
 }
 

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "daemon/depth_item.h"
+#include "daemon/latency_window.h"
 #include "daemon/slot_pool.h"
 #include "daemon/spsc_ring.h"
 #include "pipeline/register/registration.h"
@@ -113,8 +114,7 @@ class RegistrationStage {
   std::atomic<uint64_t> offered_{0}, registered_{0}, dropped_behind_{0}, failed_{0}, reacquired_{0};
   mutable std::mutex mu_;  // the stage thread and status readers only, never the output thread
   std::string last_error_;
-  std::vector<double> latencies_ms_, compute_ms_;  // rings of the last kWindow
-  size_t next_ = 0;
+  LatencyWindow latency_, compute_;  // the last 4096 registered frames
 };
 
 }  // namespace articula::daemon

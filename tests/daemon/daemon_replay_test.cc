@@ -139,7 +139,9 @@ std::string WriteFaultySession(const fs::path& dir, const Faults& faults = {}, c
       EXPECT_TRUE((*w)->WriteTrigger(c.triggers[kStalledTrigger]));
       EXPECT_TRUE((*w)->WriteTrigger(c.triggers[kStalledTrigger + 1]));
     }
-    if (i != kStalledTrigger && i != kStalledTrigger + 1) EXPECT_TRUE((*w)->WriteTrigger(t));
+    if (i != kStalledTrigger && i != kStalledTrigger + 1) {
+      EXPECT_TRUE((*w)->WriteTrigger(t));
+    }
     if (i == kDuplicateTrigger) {
       EXPECT_TRUE((*w)->WriteTrigger(t));
     }
@@ -471,7 +473,9 @@ void ExpectRecordingMatchesLive(const DaemonRun& run, const Offline& off, bool l
   }
   const uint64_t first = off.payloads.begin()->first, last = off.payloads.rbegin()->first;
   for (const auto& [index, payload] : run.payloads)
-    if (index >= first && index <= last) EXPECT_TRUE(off.payloads.count(index)) << "3D frame " << index << " live only";
+    if (index >= first && index <= last) {
+      EXPECT_TRUE(off.payloads.count(index)) << "3D frame " << index << " live only";
+    }
 }
 
 TEST(DaemonReplay, ARecordingBegunMidStreamKeepsTheStreamsFrameNumbers) {

@@ -1,0 +1,29 @@
+// The daemon's configuration turned into the options of the parts it wires:
+// the source, pattern sync, publisher, mesh and registration stages. Errors
+// name the config field at fault.
+#pragma once
+
+#include <string>
+
+#include "daemon/config.h"
+#include "daemon/mesh_stage.h"
+#include "daemon/publisher.h"
+#include "daemon/registration_stage.h"
+#include "drivers/frame_source.h"
+#include "drivers/open_source.h"
+#include "pipeline/core/status.h"
+#include "pipeline/sync/group_sync.h"
+
+namespace articula::daemon {
+
+drivers::SourceOptions SourceOptionsOf(const Config& config);
+// The source's pattern sync: `pattern_sync` ("auto": triggers when the
+// source has them, else timestamps), the trigger timing fields, the
+// source's frame period and sequence origin; pattern_count is the codec's.
+Expected<sync::GroupSyncOptions> GroupingOf(const Config& config, const drivers::FrameSource& source,
+                                            int pattern_count, const std::string& source_name);
+PublisherOptions PublisherOptionsOf(const Config& config, const std::string& rig_id);
+Expected<MeshStageOptions> MeshOptionsOf(const Config& config);
+Expected<RegistrationStageOptions> RegistrationOptionsOf(const Config& config);
+
+}  // namespace articula::daemon
