@@ -233,7 +233,8 @@ void BM_MapToCylinder(benchmark::State& state) {
   const double cpu0 = ProcessCpuMs();
   for (auto _ : state) {
     const FrameRegistration& f = rs.frames[next++ % rs.frames.size()];
-    MapToCylinder(f.depth, Inverse(f.pose), rs.reference->grid, options, &image);
+    const reg::RigidPose reference_from_frame = reg::Inverse(f.frame_from_reference);
+    MapToCylinder(f.depth, reference_from_frame, rs.reference->grid, options, &image);
     benchmark::DoNotOptimize(image.radius.data);
   }
   state.counters["cpu_ms"] = (ProcessCpuMs() - cpu0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));

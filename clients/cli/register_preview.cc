@@ -70,7 +70,7 @@ Status Preview::Frame(size_t session, uint64_t index, const DepthField& raw, con
   for (size_t i = 0; i < ref.vertex_cells.size(); ++i) {
     if (!f.vertex_valid[i]) continue;
     const Eigen::Vector3d s(f.shape[3 * i], f.shape[3 * i + 1], f.shape[3 * i + 2]);
-    const Eigen::Vector3d p = f.pose.rotation * s + f.pose.translation;
+    const Eigen::Vector3d p = f.frame_from_reference.rotation * s + f.frame_from_reference.translation;
     const int x = static_cast<int>(std::lround(k(0, 0) * p.x() / p.z() + k(0, 2)));
     const int y = static_cast<int>(std::lround(k(1, 1) * p.y() / p.z() + k(1, 2)));
     const uint8_t g = ref.mesh.grey[i];

@@ -49,10 +49,10 @@ bool CylinderMapOptions::IsValid(std::string* error) const {
   return true;
 }
 
-RigidPose Inverse(const RigidPose& pose) {
+RigidPose Inverse(const RigidPose& b_from_a) {
   RigidPose inv;
-  inv.rotation = pose.rotation.transpose();
-  inv.translation = -(inv.rotation * pose.translation);
+  inv.rotation = b_from_a.rotation.transpose();
+  inv.translation = -(inv.rotation * b_from_a.translation);
   return inv;
 }
 

@@ -91,7 +91,7 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
 // neighbouring cells are valid.
 bool SampleCylinder(const CylinderImage& image, double col, double row, double* radius, double* grey);
 
-// The inverse of a pose: reference_from_frame from frame_from_reference.
-RigidPose Inverse(const RigidPose& pose);
+// a_from_b from b_from_a.
+RigidPose Inverse(const RigidPose& b_from_a);
 
 }  // namespace articula::reg

@@ -17,7 +17,7 @@ using Points = Eigen::Matrix3Xd;
 struct Hypothesis {
   int score = 0;
   double sse = 0;  // over the markers it explains, mm^2: breaks ties
-  RigidPose pose;
+  RigidPose frame_from_reference;
 };
 
 Points ToMatrix(const std::vector<Eigen::Vector3d>& v) {
@@ -177,18 +177,18 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
           if (fc == fa || fc == fb || std::abs(df(fa, fc) - ac) > tol || std::abs(df(fb, fc) - bc) > tol) continue;
           dst << frm.col(fa), frm.col(fb), frm.col(fc);
           Hypothesis h;
-          h.pose = Umeyama(src, dst);
+          h.frame_from_reference = Umeyama(src, dst);
           // A pose that cannot reach ambiguity_ratio of the best so far is
           // neither the best nor a rival to it.
           // (Less a margin of two: the refined match may explain a little fewer.)
           const int needed = std::max(
               4, best < 0 ? 4 : static_cast<int>(std::floor(options.ambiguity_ratio * hypotheses[best].score)) - 2);
           ++tried;
-          h.score = Score(ref, frm, h.pose, tol2, needed, &h.sse);
+          h.score = Score(ref, frm, h.frame_from_reference, tol2, needed, &h.sse);
           if (h.score < needed) continue;
           // Three markers leave the pose tilted by their noise; refitted on
           // all it explains, it reaches the far markers too.
-          Nearest(ref, frm, h.pose, &near, &near_d2);
+          Nearest(ref, frm, h.frame_from_reference, &near, &near_d2);
           Points s(3, h.score), d(3, h.score);
           int k = 0;
           for (int i = 0; i < n; ++i)
@@ -197,8 +197,8 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
               d.col(k++) = frm.col(near[static_cast<size_t>(i)]);
             }
           Hypothesis refit;
-          refit.pose = Umeyama(s.leftCols(k), d.leftCols(k));
-          refit.score = Score(ref, frm, refit.pose, tol2, 0, &refit.sse);
+          refit.frame_from_reference = Umeyama(s.leftCols(k), d.leftCols(k));
+          refit.score = Score(ref, frm, refit.frame_from_reference, tol2, 0, &refit.sse);
           if (refit.score > h.score || (refit.score == h.score && refit.sse < h.sse)) h = refit;
           hypotheses.push_back(h);
           const int last = static_cast<int>(hypotheses.size()) - 1;
@@ -221,8 +221,8 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
   // Refined on mutually nearest pairs until the assignment settles.
   MarkerMatch r;
   r.hypotheses = tried;
-  r.pose = hypotheses[best].pose;
-  std::vector<int> assign = MutualNearest(ref, frm, r.pose, tol2);
+  r.frame_from_reference = hypotheses[best].frame_from_reference;
+  std::vector<int> assign = MutualNearest(ref, frm, r.frame_from_reference, tol2);
   RigidAlignOptions align;
   align.outlier_mm = tol;
   align.min_markers = 3;
@@ -235,8 +235,8 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
       }
     auto fit = AlignRigid(s, d, nullptr, align);
     if (!fit) return too_few(static_cast<int>(s.size()));
-    r.pose = fit->pose;
-    std::vector<int> next = MutualNearest(ref, frm, r.pose, tol2);
+    r.frame_from_reference = fit->frame_from_reference;
+    std::vector<int> next = MutualNearest(ref, frm, r.frame_from_reference, tol2);
     const bool settled = next == assign;
     assign = std::move(next);
     if (settled) break;
@@ -249,7 +249,7 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
     if (k < 0) continue;
     r.rigid[static_cast<size_t>(i)] = true;
     ++r.rigid_matched;
-    sum2 += (r.pose.rotation * ref.col(i) + r.pose.translation - frm.col(k)).squaredNorm();
+    sum2 += (r.frame_from_reference.rotation * ref.col(i) + r.frame_from_reference.translation - frm.col(k)).squaredNorm();
   }
   if (r.rigid_matched < options.min_matched) return too_few(r.rigid_matched);
   r.rms_mm = std::sqrt(sum2 / r.rigid_matched);
@@ -265,7 +265,7 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
   });
   for (int h : order) {
     const auto& hyp = hypotheses[static_cast<size_t>(h)];
-    Nearest(ref, frm, hyp.pose, &near, &near_d2);
+    Nearest(ref, frm, hyp.frame_from_reference, &near, &near_d2);
     int shared = 0;
     for (int i = 0; i < n; ++i)
       if (near_d2[static_cast<size_t>(i)] <= tol2 && near[static_cast<size_t>(i)] == assign[static_cast<size_t>(i)])
@@ -286,7 +286,7 @@ Expected<MarkerMatch> MatchMarkers(const std::vector<Eigen::Vector3d>& reference
   for (int i = 0; i < n; ++i)
     if (assign[static_cast<size_t>(i)] >= 0) r.reference_of_frame[static_cast<size_t>(assign[static_cast<size_t>(i)])] = i;
   if (options.nonrigid_radius_mm > 0) {
-    const Points posed = (r.pose.rotation * ref).colwise() + r.pose.translation;
+    const Points posed = (r.frame_from_reference.rotation * ref).colwise() + r.frame_from_reference.translation;
     const double inf = std::numeric_limits<double>::infinity();
     struct Candidate {
       int i, k;

@@ -91,7 +91,7 @@ struct MarkerMatch {
   std::vector<int> frame_of_reference;  // per reference marker: index into `frame`, or -1 (not found)
   std::vector<int> reference_of_frame;  // per frame marker: index into `reference`, or -1 (spurious or unknown)
   std::vector<bool> rigid;              // per reference marker: matched within tolerance_mm of the pose
-  RigidPose pose;                       // frame = R * reference + t, fitted on the rigid matches (AlignRigid)
+  RigidPose frame_from_reference;       // frame = R * reference + t, fitted on the rigid matches (AlignRigid)
   int matched = 0;                      // rigid and loose
   int rigid_matched = 0;
   double rms_mm = 0;                    // over the rigid matches

@@ -478,7 +478,7 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
       if (SampleCylinder(last_image_, cell.x + f[0], cell.y + f[1], &radius, &grey))
         at = ref.grid.PointAt(cell.x + f[0], cell.y + f[1], radius);
     }
-    predicted_[i] = Project(ref.camera_matrix, last_pose_.rotation * at + last_pose_.translation);
+    predicted_[i] = Project(ref.camera_matrix, last_frame_from_reference_.rotation * at + last_frame_from_reference_.translation);
   }
   before_.assign(n, cv::Point2d(NAN, NAN));
   for (size_t i = 0; i < n; ++i)
@@ -530,8 +530,8 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   auto rigid = AlignRigid(ref.marker_points, points, &usable, options_.rigid);
   if (!rigid) return Status::Error("registration: head pose: " + rigid.message());
   out->rigid = *rigid;
-  out->pose = rigid->pose;
-  last_pose_ = rigid->pose;
+  out->frame_from_reference = rigid->frame_from_reference;
+  last_frame_from_reference_ = rigid->frame_from_reference;
   have_pose_ = true;
   const auto t2 = Clock::now();
 
@@ -541,7 +541,7 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
     if (ref.roles.mouth[i])
       mouth.push_back(markers_[i].found
                           ? markers_[i].pixel
-                          : Project(ref.camera_matrix, out->pose.rotation * ref.marker_points[i] + out->pose.translation));
+                          : Project(ref.camera_matrix, out->frame_from_reference.rotation * ref.marker_points[i] + out->frame_from_reference.translation));
   out->mouth_rect = MouthRect(mouth, options_.mouth_margin_px, depth.valid.size());
   // Copied into the result's buffers, kept from frame to frame.
   depth.points_mm.copyTo(out->depth.points_mm);
@@ -554,7 +554,8 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   const auto t3 = Clock::now();
 
   // 4. Onto the reference grid, in the reference head frame.
-  MapToCylinder(out->depth, Inverse(out->pose), ref.grid, options_.map, &out->image);
+  const RigidPose reference_from_frame = Inverse(out->frame_from_reference);
+  MapToCylinder(out->depth, reference_from_frame, ref.grid, options_.map, &out->image);
   FlowImage(out->image, options_.radius_weight, options_.shading_sigma_cells, &out->flow_image);
   const auto t4 = Clock::now();
 
@@ -562,7 +563,7 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   // A marker followed into the last frame and lost in this one still
   // says where its skin went: its last move carried on at its last speed,
   // at less weight (RegistrationOptions::lost_marker_weight).
-  const auto measured = MarkerMoves(ref, Inverse(out->pose), out->depth, markers_);
+  const auto measured = MarkerMoves(ref, reference_from_frame, out->depth, markers_);
   std::vector<MarkerMove> moves;
   for (size_t i = 0; i < n; ++i) {
     if (measured[i]) {

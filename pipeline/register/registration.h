@@ -198,7 +198,7 @@ struct MarkerMove {
 };
 
 struct FrameRegistration {
-  RigidPose pose;                         // frame camera = R * reference head + t
+  RigidPose frame_from_reference;         // frame camera = R * reference head + t
   RigidAlignResult rigid;
   std::vector<TrackedMarker> markers;     // in reference marker order
   cv::Rect mouth_rect;
@@ -253,7 +253,7 @@ class Registrar {
   std::vector<cv::Point2d> patch_anchor_, last_seen_;
   std::vector<cv::Point2d> predicted_;
   bool have_pose_ = false;
-  RigidPose last_pose_;
+  RigidPose last_frame_from_reference_;
   // Each marker's move in the last frame and the one before (none: not measured).
   std::vector<std::optional<MarkerMove>> last_moves_, before_moves_;
   cv::Mat2f reference_image_;           // the reference's flow image with the markers' radius change

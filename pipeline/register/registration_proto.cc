@@ -71,8 +71,8 @@ proto::RegisteredFrame FrameToProto(const ReferenceFace& ref, const FrameRegistr
   m.set_first_sequence(id.first_sequence);
   m.set_time_ns(id.sensor_time_ns);
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) m.add_rotation(f.pose.rotation(r, c));
-    m.add_translation(f.pose.translation[r]);
+    for (int c = 0; c < 3; ++c) m.add_rotation(f.frame_from_reference.rotation(r, c));
+    m.add_translation(f.frame_from_reference.translation[r]);
   }
   m.set_rigid_markers(static_cast<uint32_t>(f.rigid.inliers));
   m.set_rigid_rms_mm(f.rigid.rms_mm);

@@ -55,12 +55,12 @@ Expected<RigidAlignResult> AlignRigid(const std::vector<Eigen::Vector3d>& refere
       dst.col(static_cast<Eigen::Index>(k)) = frame[kept[k]];
     }
     const Eigen::Matrix4d m = Eigen::umeyama(src, dst, /*with_scaling=*/false);
-    r.pose.rotation = m.topLeftCorner<3, 3>();
-    r.pose.translation = m.topRightCorner<3, 1>();
+    r.frame_from_reference.rotation = m.topLeftCorner<3, 3>();
+    r.frame_from_reference.translation = m.topRightCorner<3, 1>();
     double worst = -1, sum2 = 0;
     size_t worst_i = 0;
     for (size_t i : kept) {
-      const double e = (r.pose.rotation * reference[i] + r.pose.translation - frame[i]).norm();
+      const double e = (r.frame_from_reference.rotation * reference[i] + r.frame_from_reference.translation - frame[i]).norm();
       sum2 += e * e;
       if (e > worst) {
         worst = e;

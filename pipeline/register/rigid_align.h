@@ -25,14 +25,16 @@ struct RigidAlignOptions {
   bool IsValid(std::string* error) const;
 };
 
-// frame = rotation * reference + translation (mm, camera coordinates).
+// A rigid transform, b = rotation * a + translation (mm). Every pose is
+// named after its frames (frame_from_reference: a reference point into the
+// frame's camera coordinates), so an inversion shows in the name.
 struct RigidPose {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
 };
 
 struct RigidAlignResult {
-  RigidPose pose;
+  RigidPose frame_from_reference;
   std::vector<bool> inlier;  // per marker: used in the final fit
   int inliers = 0;
   double rms_mm = 0;  // over the inliers, after the fit

@@ -1,6 +1,6 @@
 // The cylinder map: a textured sphere seen by a pinhole camera, mapped onto
 // the grid, has the radius the geometry predicts at every cell; the same
-// sphere moved rigidly and mapped back through the inverse motion gives the
+// sphere moved rigidly and mapped back through the inverse b_from_a gives the
 // same image. Linear interpolation over the depth grid's ~0.6 mm triangles
 // departs from an 80 mm sphere by the sagitta l^2 / (8 R) < 0.001 mm, but
 // the radius is interpolated linearly in (angle, height), not along the
@@ -87,11 +87,12 @@ TEST(CylinderMap, ARigidlyMovedSurfaceMapsBackToTheSameImage) {
   CylinderImage ia, ib;
   MapToCylinder(a, RigidPose(), *grid, CylinderMapOptions(), &ia);
   // frame = R * reference + t: rotate 3 degrees about the sphere's centre, then move 4 mm.
-  RigidPose motion;
-  motion.rotation = Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
-  motion.translation = centre - motion.rotation * centre + Eigen::Vector3d(4, -2, 3);
-  const DepthField b = Sphere(motion.rotation * centre + motion.translation, motion.rotation);
-  MapToCylinder(b, Inverse(motion), *grid, CylinderMapOptions(), &ib);
+  RigidPose b_from_a;
+  b_from_a.rotation = Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  b_from_a.translation = centre - b_from_a.rotation * centre + Eigen::Vector3d(4, -2, 3);
+  const DepthField b = Sphere(b_from_a.rotation * centre + b_from_a.translation, b_from_a.rotation);
+  const RigidPose a_from_b = Inverse(b_from_a);
+  MapToCylinder(b, a_from_b, *grid, CylinderMapOptions(), &ib);
   int both = 0;
   double worst_r = 0, worst_g = 0;
   for (int r = 0; r < grid->rows; ++r)

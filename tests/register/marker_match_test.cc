@@ -140,11 +140,11 @@ Score Judge(const sim::HeadModel& head, const sim::HeadPose& pose, const Seen& r
     }
     (rigid ? s.matched_rigid : s.matched_moved)++;
   }
-  s.rotation_deg = RotationAngleDeg(match.pose.rotation, truth.rotation);
+  s.rotation_deg = RotationAngleDeg(match.frame_from_reference.rotation, truth.rotation);
   // The translation is judged at the face (the reference markers' centre).
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& x : ref.points) c += x / static_cast<double>(ref.points.size());
-  s.face_mm = ((match.pose.rotation * c + match.pose.translation) - (truth.rotation * c + truth.translation)).norm();
+  s.face_mm = ((match.frame_from_reference.rotation * c + match.frame_from_reference.translation) - (truth.rotation * c + truth.translation)).norm();
   return s;
 }
 
@@ -213,7 +213,7 @@ TEST(MarkerMatch, TwoSessionsOneTalkingEveryMatchIsRightAndTheRigidOnesAllFound)
   auto again = MatchMarkers(ref.points, frame.points, MarkerMatchOptions());
   ASSERT_TRUE(again);
   EXPECT_EQ(again->frame_of_reference, match->frame_of_reference);
-  EXPECT_EQ(again->pose.rotation, match->pose.rotation);
+  EXPECT_EQ(again->frame_from_reference.rotation, match->frame_from_reference.rotation);
 }
 
 TEST(MarkerMatch, ManyRandomPosesAreAllMatchedCorrectly) {

@@ -189,7 +189,7 @@ Evaluated Score(const Scorable& s, const sim::HeadModel& head, const sim::GroupT
     if (!reg.vertex_valid[i]) continue;
     ++e.placed;
     const Eigen::Vector3d shape(reg.shape[3 * i], reg.shape[3 * i + 1], reg.shape[3 * i + 2]);
-    const Eigen::Vector3d placed = reg.pose.rotation * shape + reg.pose.translation;
+    const Eigen::Vector3d placed = reg.frame_from_reference.rotation * shape + reg.frame_from_reference.translation;
     const Eigen::Vector3d truth_point = CamFromHead(truth, head.SkinToHead(s.material[j], truth.pose.head));
     e.errors_mm.push_back((placed - truth_point).norm());
   }
@@ -234,9 +234,9 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const sim::GroupTruth& t0, const 
     }
     ++out.frames;
     const RigidPose truth = TruePose(t0, t);
-    out.worst_rotation_deg = std::max(out.worst_rotation_deg, RotationAngleDeg(truth.rotation, reg.pose.rotation));
+    out.worst_rotation_deg = std::max(out.worst_rotation_deg, RotationAngleDeg(truth.rotation, reg.frame_from_reference.rotation));
     out.worst_translation_mm =
-        std::max(out.worst_translation_mm, ((reg.pose.rotation * centre + reg.pose.translation) -
+        std::max(out.worst_translation_mm, ((reg.frame_from_reference.rotation * centre + reg.frame_from_reference.translation) -
                                             (truth.rotation * centre + truth.translation)).norm());
     const Evaluated e = Score(scorable, rig.sim().head(), t, reg);
     // A vertex whose cell plus flow lands on no surface (a shadow's edge

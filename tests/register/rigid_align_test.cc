@@ -44,8 +44,8 @@ TEST(RigidAlign, RecoversAnExactPose) {
     const RigidPose truth = RandomPose(&rng, 15, 30);
     auto r = AlignRigid(ref, Moved(ref, truth), nullptr, RigidAlignOptions());
     ASSERT_TRUE(r) << r.message();
-    EXPECT_LT(RotationAngleDeg(r->pose.rotation, truth.rotation), 1e-6);
-    EXPECT_LT((r->pose.translation - truth.translation).norm(), 1e-6);
+    EXPECT_LT(RotationAngleDeg(r->frame_from_reference.rotation, truth.rotation), 1e-6);
+    EXPECT_LT((r->frame_from_reference.translation - truth.translation).norm(), 1e-6);
     EXPECT_EQ(r->inliers, 9);
     EXPECT_LT(r->rms_mm, 1e-9);
   }
@@ -66,11 +66,11 @@ TEST(RigidAlign, WithMarkerNoiseThePoseIsWithinTheIssuesBounds) {
     auto r = AlignRigid(ref, seen, nullptr, RigidAlignOptions());
     ASSERT_TRUE(r) << r.message();
     EXPECT_EQ(r->inliers, 9);  // 0.05 mm of noise is no outlier
-    worst_deg = std::max(worst_deg, RotationAngleDeg(r->pose.rotation, truth.rotation));
+    worst_deg = std::max(worst_deg, RotationAngleDeg(r->frame_from_reference.rotation, truth.rotation));
     // The translation is judged where it matters: at the face (the markers' centre).
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const auto& x : ref) c += x / static_cast<double>(ref.size());
-    worst_mm = std::max(worst_mm, ((r->pose.rotation * c + r->pose.translation) - (truth.rotation * c + truth.translation)).norm());
+    worst_mm = std::max(worst_mm, ((r->frame_from_reference.rotation * c + r->frame_from_reference.translation) - (truth.rotation * c + truth.translation)).norm());
   }
   std::printf("worst over 500 poses: %.3f degrees, %.3f mm at the face\n", worst_deg, worst_mm);
   EXPECT_LE(worst_deg, 0.2);
@@ -91,7 +91,7 @@ TEST(RigidAlign, MarkersThatDoNotMoveWithTheHeadAreRejected) {
   EXPECT_FALSE(r->inlier[0]);
   EXPECT_FALSE(r->inlier[6]);
   EXPECT_EQ(r->inliers, 7);
-  EXPECT_LT(RotationAngleDeg(r->pose.rotation, truth.rotation), 0.2);
+  EXPECT_LT(RotationAngleDeg(r->frame_from_reference.rotation, truth.rotation), 0.2);
   EXPECT_LT(r->rms_mm, 0.15);
 
   // A marker the tracker reported lost is not used at all.
@@ -101,7 +101,7 @@ TEST(RigidAlign, MarkersThatDoNotMoveWithTheHeadAreRejected) {
   r = AlignRigid(ref, seen, &usable, RigidAlignOptions());
   ASSERT_TRUE(r) << r.message();
   EXPECT_FALSE(r->inlier[3]);
-  EXPECT_LT(RotationAngleDeg(r->pose.rotation, truth.rotation), 0.2);
+  EXPECT_LT(RotationAngleDeg(r->frame_from_reference.rotation, truth.rotation), 0.2);
 }
 
 TEST(RigidAlign, TooFewAgreeingMarkersIsAnErrorNamingTheCounts) {
