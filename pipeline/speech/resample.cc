@@ -37,7 +37,10 @@ Expected<std::vector<int16_t>> ToMono(const io::Audio& audio, int rate_hz) {
       std::llround(static_cast<double>(frames) * rate_hz / static_cast<double>(audio.sample_rate_hz)));
   out.resize(length);
   size_t written = 0;
-  const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_INT16_I);
+  // No dither: libsoxr's TPDF dither on int16 output is seeded from time and
+  // address, so the same file would give different samples every run.
+  soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_INT16_I);
+  io.flags |= SOXR_NO_DITHER;
   const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
   const soxr_error_t error = soxr_oneshot(audio.sample_rate_hz, rate_hz, 1, mono.data(), frames, nullptr, out.data(),
                                           length, &written, &io, &quality, nullptr);

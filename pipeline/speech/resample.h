@@ -3,7 +3,7 @@
 // channels are averaged, then the rate converted with libsoxr (its
 // high-quality preset: passband to 91 % of the new Nyquist frequency, stop
 // band attenuated by over 100 dB), so nothing above 8 kHz aliases into the
-// speech band.
+// speech band. Without dither, so the same input gives the same samples.
 #pragma once
 
 #include <cstdint>

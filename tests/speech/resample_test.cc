@@ -77,6 +77,18 @@ TEST(Resample, TelephoneRateIsUpsampled) {
   EXPECT_NEAR(Rms(*out), 0.25 / std::sqrt(2.0), 0.005);
 }
 
+// Without dither: silence stays exact zeros, and a second conversion of the
+// same tone gives the same samples (libsoxr's dither is seeded by time).
+TEST(Resample, TheSameInputGivesTheSameSamples) {
+  const auto silence = ToMono(Tone(48000, 1, 0.5, 300, 0));
+  ASSERT_TRUE(silence) << silence.message();
+  EXPECT_EQ(*silence, std::vector<int16_t>(silence->size(), 0));
+  const auto first = ToMono(Tone(48000, 1, 0.5, 300, 0.5));
+  const auto second = ToMono(Tone(48000, 1, 0.5, 300, 0.5));
+  ASSERT_TRUE(first && second);
+  EXPECT_EQ(*first, *second);
+}
+
 TEST(Resample, BadAudioIsNamed) {
   io::Audio a = Tone(16000, 1, 0.1, 300, 0.5);
   a.channels = 0;
