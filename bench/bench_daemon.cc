@@ -25,6 +25,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -38,6 +39,7 @@
 
 #include "articula/control.pb.h"
 #include "articula/registration.pb.h"
+#include "articula/stream.pb.h"
 #include "clients/stream/control_client.h"
 #include "clients/stream/depth_stream.h"
 
@@ -68,6 +70,9 @@ struct Subscriber {
   std::atomic<bool> stop{false};
   std::atomic<uint64_t> depth{0}, mesh{0}, status{0}, gaps{0}, bytes{0};
   std::atomic<uint64_t> registration{0}, registration_gaps{0}, references{0};
+  // Each mesh's latency from its header (published - its group's last frame
+  // in, both host monotonic), in arrival order: the first second included.
+  std::vector<double> mesh_latency_ms;  // the subscriber thread's until it stops
   std::thread thread;
   explicit Subscriber(const std::string& endpoint) {
     thread = std::thread([this, endpoint] {
@@ -92,6 +97,9 @@ struct Subscriber {
           }
           ++depth;
         } else if (parts[0] == "mesh") {
+          articula::proto::MeshHeader h;
+          if (parts.size() > 1 && h.ParseFromString(parts[1]))
+            mesh_latency_ms.push_back(static_cast<double>(h.published_ns() - h.last_frame_arrival_ns()) * 1e-6);
           ++mesh;
         } else if (parts[0] == "status") {
           ++status;
@@ -116,7 +124,7 @@ struct Subscriber {
   }
   ~Subscriber() {
     stop = true;
-    thread.join();
+    if (thread.joinable()) thread.join();
   }
 };
 
@@ -130,7 +138,15 @@ struct Result {
   uint64_t sub_depth = 0, sub_mesh = 0, sub_gaps = 0, sub_registration = 0, sub_registration_gaps = 0,
            sub_references = 0;
   double sub_mb_per_s = 0;
+  std::vector<double> mesh_latency_ms;  // per mesh, in order
 };
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
 
 bool RunDaemon(const std::string& articulad, const std::vector<std::string>& extra, double seconds, const fs::path& dir,
                const std::string& name, Result* r) {
@@ -176,6 +192,9 @@ bool RunDaemon(const std::string& articulad, const std::vector<std::string>& ext
   r->sub_references = sub.references;
   r->sub_mb_per_s = static_cast<double>(sub.bytes) / 1e6 / r->wall_s;
   kill(pid, SIGTERM);
+  sub.stop = true;
+  sub.thread.join();
+  r->mesh_latency_ms = sub.mesh_latency_ms;
   int wstatus = 0;
   rusage usage{};
   wait4(pid, &wstatus, 0, &usage);
@@ -275,9 +294,21 @@ int main(int argc, char** argv) {
               "\"recording_mb\": %.1f,\n",
               rt.frames_at_stop, rt.recorded_at_stop, static_cast<unsigned long long>(s.recording_dropped()),
               recording_mb);
-  std::printf("    \"subscriber\": {\"depth\": %llu, \"mesh\": %llu, \"depth_gaps\": %llu, \"mb_per_s\": %.1f}%s\n",
+  std::printf("    \"subscriber\": {\"depth\": %llu, \"mesh\": %llu, \"depth_gaps\": %llu, \"mb_per_s\": %.1f},\n",
               static_cast<unsigned long long>(rt.sub_depth), static_cast<unsigned long long>(rt.sub_mesh),
-              static_cast<unsigned long long>(rt.sub_gaps), rt.sub_mb_per_s, registration ? "," : "");
+              static_cast<unsigned long long>(rt.sub_gaps), rt.sub_mb_per_s);
+  {
+    // Mesh latency as the subscriber saw it, every mesh of the run: the
+    // first second (40 3D frames) on its own, and the whole run with it.
+    const std::vector<double>& m = rt.mesh_latency_ms;
+    const std::vector<double> first(m.begin(), m.begin() + static_cast<std::ptrdiff_t>(std::min<size_t>(40, m.size())));
+    std::printf("    \"mesh_latency\": {\"meshes\": %zu, \"p50_ms\": %.2f, \"p99_ms\": %.2f, \"max_ms\": %.2f, "
+                "\"first_second_max_ms\": %.2f, \"first_five_ms\": [",
+                m.size(), Percentile(m, 0.5), Percentile(m, 0.99), m.empty() ? 0 : *std::max_element(m.begin(), m.end()),
+                first.empty() ? 0 : *std::max_element(first.begin(), first.end()));
+    for (size_t k = 0; k < 5 && k < m.size(); ++k) std::printf("%s%.1f", k ? ", " : "", m[k]);
+    std::printf("]}%s\n", registration ? "," : "");
+  }
   if (registration) {
     std::printf("    \"registration\": {\"frames_3d_out\": %llu, \"registered\": %llu, \"dropped_behind\": %llu, "
                 "\"failed\": %llu, \"in_stage\": %u, \"reacquired\": %llu,\n",

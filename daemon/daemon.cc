@@ -82,7 +82,6 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   auto mesh_options = MeshOptionsOf(config);
   if (!mesh_options) return mesh_options.status();
   d->mesh_ = std::make_unique<MeshStage>(*mesh_options);
-  d->mesh_->WarmUp(d->rig_.calibration.camera_size);
 
   DataflowOptions flow_options;
   flow_options.lossless = config.lossless;
@@ -145,7 +144,8 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
 
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
-      [self](const DepthItem& item, const OutputTiming&) { self->output_->Process(item); }, flow_options);
+      [self](const DepthItem& item, const OutputTiming&) { self->output_->Process(item); }, flow_options,
+      [self, size = d->rig_.calibration.camera_size] { self->output_->WarmUp(size); });
   if (!flow) return flow.status();
   d->flow_ = std::move(*flow);
   d->recorder_ = std::make_unique<Recorder>(d->flow_->record_tap(), d->rig_, d->source_->audio());

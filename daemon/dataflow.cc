@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <latch>
 
 namespace articula::daemon {
 
@@ -17,7 +18,8 @@ constexpr auto kIdle = std::chrono::microseconds(100);
 
 Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibration, const codec::CodecOptions& codec,
                                                      drivers::FrameSource* source, DepthSink sink,
-                                                     const DataflowOptions& options) {
+                                                     const DataflowOptions& options,
+                                                     std::function<void()> warm_output) {
   if (options.frame_slots < 1 || options.sync_ring < 1 || options.decode_ring < 1 || options.depth_slots < 1)
     return Status::Error("dataflow: frame_slots, sync_ring, decode_ring and depth_slots must be at least 1");
   if (options.trigger_ring < 1 || options.record_slots < 1)
@@ -34,6 +36,7 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
   if (!t) return t.status();
   d->triangulator_ = std::make_unique<Triangulator>(std::move(*t));
   d->sink_ = std::move(sink);
+  d->warm_output_ = std::move(warm_output);
   d->frames_ = std::make_unique<FramePool>(options.frame_slots, calibration.camera_size);
   d->source_ = source;
   d->record_tap_ = std::make_unique<RecordTap>(options.record_slots, calibration.camera_size);
@@ -55,7 +58,6 @@ Expected<std::unique_ptr<Dataflow>> Dataflow::Create(const Calibration& calibrat
   d->decode_ = std::make_unique<DecodeStage>(d->codec_.get(), d->triangulator_.get(), d->frames_.get(),
                                              d->to_decode_.get(), d->back_to_sync_.get(), d->depths_.get(),
                                              d->to_output_.get(), options.lossless);
-  d->decode_->WarmUp(d->codec_->PatternCount());
   return d;
 }
 
@@ -69,12 +71,22 @@ Dataflow::~Dataflow() {
 void Dataflow::Start() {
   if (started_) return;
   started_ = true;
+  std::latch warm(2);
+  process_ = std::thread([this, &warm] {
+    decode_->WarmUp(codec_->PatternCount());
+    warm.count_down();
+    Process();
+  });
+  output_ = std::thread([this, &warm] {
+    if (warm_output_) warm_output_();
+    warm.count_down();
+    Output();
+  });
+  warm.wait();
   capture_ = std::thread([this] {
     capture_status_ = ingest_->Run();
     captured_ = true;
   });
-  process_ = std::thread([this] { Process(); });
-  output_ = std::thread([this] { Output(); });
 }
 
 void Dataflow::Process() {

@@ -71,11 +71,18 @@ class Dataflow {
  public:
   // The codec and triangulator come from the rig's description (the
   // session's, or the live rig's), as in `articula reconstruct`.
+  // `warm_output` (optional) runs on the output thread before the source
+  // starts (the sink's buffers and thread state).
   static Expected<std::unique_ptr<Dataflow>> Create(const Calibration& calibration, const codec::CodecOptions& codec,
                                                     drivers::FrameSource* source, DepthSink sink,
-                                                    const DataflowOptions& options);
+                                                    const DataflowOptions& options,
+                                                    std::function<void()> warm_output = {});
   ~Dataflow();  // stops and joins
 
+  // Starts the process and output threads, lets each warm up (decode on
+  // the process thread: codec, triangulator, depth slots and its TBB
+  // arena; the sink's warm-up on the output thread), then starts capture:
+  // first-use costs are paid before the first frame, not by it.
   void Start();
   // From any thread: capture stops after its current frame; what is in
   // flight still goes out.
@@ -99,6 +106,7 @@ class Dataflow {
   std::unique_ptr<codec::Codec> codec_;
   std::unique_ptr<Triangulator> triangulator_;
   DepthSink sink_;
+  std::function<void()> warm_output_;
   std::unique_ptr<FramePool> frames_;
   drivers::FrameSource* source_ = nullptr;
   std::unique_ptr<RecordTap> record_tap_;

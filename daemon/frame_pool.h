@@ -11,9 +11,13 @@ namespace articula::daemon {
 
 class FramePool : public SlotPool<CameraFrame> {
  public:
-  // `slots` frames of `size` (8-bit grey), all free.
+  // `slots` frames of `size` (8-bit grey), all free; their pages are
+  // touched here, not by the first frames the camera delivers.
   FramePool(int slots, cv::Size size)
-      : SlotPool<CameraFrame>(slots, [size](CameraFrame& f) { f.image.create(size); }) {}
+      : SlotPool<CameraFrame>(slots, [size](CameraFrame& f) {
+          f.image.create(size);
+          f.image.setTo(0);
+        }) {}
   CameraFrame& frame(int slot) { return item(slot); }
   const CameraFrame& frame(int slot) const { return item(slot); }
 };

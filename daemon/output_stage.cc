@@ -9,6 +9,27 @@ void OutputStage::Fail(const Status& s) {
   if (errors_.fetch_add(1) == 0 && on_error_) on_error_(s);
 }
 
+void OutputStage::WarmUp(cv::Size size) {
+  mesh_->WarmUp(size);
+  // A plane 500 mm ahead, every pixel valid, grey noise: the largest
+  // payloads a field of this size gives.
+  DepthField depth;
+  depth.points_mm.create(size);
+  depth.texture.create(size);
+  depth.valid.create(size);
+  depth.proj_column.create(size);
+  depth.quality.create(size);
+  cv::randu(depth.texture, 0, 256);
+  depth.valid.setTo(1);
+  depth.proj_column.setTo(0);
+  depth.quality.setTo(1);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      depth.points_mm(y, x) = cv::Vec3f(static_cast<float>(x - size.width / 2), static_cast<float>(y - size.height / 2),
+                                        500.0f + static_cast<float>(depth.texture(y, x)) * 0.01f);
+  if (Status s = publisher_->WarmUp(depth, mesh_->Build(depth)); !s && on_error_) on_error_(s);
+}
+
 void OutputStage::Process(const DepthItem& item) {
   if (registration_) registration_->Offer(item);
   Status s = publisher_->PublishDepth(item, item.id.index);

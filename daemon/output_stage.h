@@ -25,6 +25,10 @@ class OutputStage {
   OutputStage(Publisher* publisher, MeshStage* mesh, RegistrationStage* registration, ErrorSink on_error)
       : publisher_(publisher), mesh_(mesh), registration_(registration), on_error_(std::move(on_error)) {}
 
+  // On the output thread before the source starts: the mesh stage's and
+  // the publisher's buffers allocated at their largest (every pixel of a
+  // `size` field valid), and this thread's TBB arena started.
+  void WarmUp(cv::Size size);
   // The dataflow's sink: one decoded 3D frame.
   void Process(const DepthItem& item);
   // The registration stage's sink: one registered 3D frame.

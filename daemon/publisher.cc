@@ -100,6 +100,16 @@ Status Publisher::Send(const void* data, size_t size, bool more) {
   return Status::Error("publisher: send on " + endpoint() + ": " + ZmqError());
 }
 
+Status Publisher::WarmUp(const DepthField& depth, const Mesh& mesh) {
+  if (Status s = encoder_.EncodeDepth(depth, encoding_, &depth_payload_); !s) return s;
+  if (!depth.texture.empty())
+    if (Status s = encoder_.EncodeTexture(depth.texture, &texture_payload_); !s) return s;
+  faces_.resize(3 * static_cast<size_t>(mesh.FaceCount()));
+  header_bytes_.reserve(256);
+  mesh_header_bytes_.reserve(256);
+  return Status::Ok();
+}
+
 Status Publisher::PublishDepth(const DepthItem& item, uint64_t frame_index) {
   if (!streaming_.load()) return Status::Ok();
   if (Status s = encoder_.EncodeDepth(item.depth, encoding_, &depth_payload_); !s) return s;

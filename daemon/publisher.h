@@ -75,6 +75,11 @@ class Publisher {
 
   // The endpoint bound (with a "*" port resolved).
   const std::string& endpoint() const { return bound_->endpoint(); }
+  // Before the source starts, on the thread that will publish: encodes
+  // `depth` (and its texture) and sizes the mesh buffers for `mesh`,
+  // sending nothing, so the first real 3D frame finds the encoder's
+  // context and every buffer allocated.
+  Status WarmUp(const DepthField& depth, const Mesh& mesh);
   // Encodes and sends one depth field (3D frame `frame_index`). Nothing is
   // sent (Ok) while streaming is off.
   Status PublishDepth(const DepthItem& item, uint64_t frame_index);
