@@ -73,6 +73,7 @@ void WriteSphereSession(const fs::path& path) {
 
 struct Registered {
   std::map<std::string, int> counts;
+  std::vector<std::pair<std::string, uint64_t>> log_times;  // topic and log time, in file order
   proto::RegistrationReference reference;
   std::vector<proto::RegisteredFrame> frames;
   proto::RegistrationCrop crop;
@@ -85,6 +86,7 @@ class Collect final : public io::mcap::Visitor {
   void OnMessage(const io::mcap::Message& m) override {
     const std::string& topic = topics_[m.channel_id];
     ++r_->counts[topic];
+    r_->log_times.emplace_back(topic, m.log_time);
     const std::string data(m.data);
     if (topic == "/registration/reference") {
       EXPECT_TRUE(r_->reference.ParseFromString(data));
@@ -152,6 +154,31 @@ TEST(RegisterCli, WritesTheRegisteredSequenceAndPictures) {
   EXPECT_LE(r.crop.vertices_in_crop(), n);
   for (const char* name : {"s0_f000000.png", "s0_f000004.png", "flow_s0_f000000.png", "markers.png", "crop.png"})
     EXPECT_TRUE(fs::is_regular_file(preview / name)) << name;
+}
+
+TEST(RegisterCli, SessionsPlayOneAfterTheOtherByLogTime) {
+  // Two sessions (the same take twice): a reader that plays by log time
+  // (Foxglove) must see the reference, session 0, session 1, then the crop,
+  // as the file holds them.
+  const fs::path dir = testing::TempDir("register_cli_log_time");
+  const fs::path session = dir / "take.mcap", out = dir / "reg.mcap";
+  WriteHeadSession(session, 3);
+  const auto run = RunCli("register " + session.string() + " " + session.string() + " -o " + out.string(), dir);
+  ASSERT_EQ(run.code, 0) << run.err;
+  Registered r;
+  Collect visitor(&r);
+  ASSERT_TRUE(io::mcap::ReadFile(out.string(), &visitor));
+  ASSERT_EQ(r.log_times.size(), 1u + 6u + 1u);
+  EXPECT_EQ(r.log_times.front().first, "/registration/reference");
+  EXPECT_EQ(r.log_times.back().first, "/registration/crop");
+  for (size_t k = 1; k < r.log_times.size(); ++k)
+    EXPECT_LT(r.log_times[k - 1].second, r.log_times[k].second) << "message " << k << " plays before message " << k - 1;
+  ASSERT_EQ(r.frames.size(), 6u);
+  for (size_t k = 0; k < 6; ++k) EXPECT_EQ(r.frames[k].session_index(), k / 3);
+  // Each session keeps its own camera times and 3D frame indices.
+  EXPECT_EQ(r.frames[0].time_ns(), r.frames[3].time_ns());
+  EXPECT_EQ(r.frames[0].frame_index(), r.frames[3].frame_index());
+  EXPECT_EQ(r.frames[4].first_sequence(), 5u);
 }
 
 TEST(RegisterCli, BadInputIsOneClearErrorAndNoOutput) {
