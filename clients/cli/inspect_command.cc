@@ -98,7 +98,14 @@ int InspectCommand(int argc, char** argv) {
         << ",\"periods\":" << rig.codec.periods << ",\"bits\":" << rig.codec.bits << ",\"threshold\":" << rig.codec.threshold
         << ",\"camera\":[" << rig.calibration.camera_size.width << "," << rig.calibration.camera_size.height << "]"
         << ",\"projector\":[" << rig.calibration.projector_size.width << "," << rig.calibration.projector_size.height << "]"
-        << ",\"baseline_mm\":" << baseline << "}";
+        << ",\"baseline_mm\":" << baseline << ",\"pattern_sync\":" << JsonString(sync::PatternSourceName(rig.sync.patterns.mode))
+        << ",\"frame_period_ns\":" << rig.sync.patterns.frame_period_ns << ",\"sequence_origin\":";
+      if (rig.sync.sequence_origin) {
+        j << *rig.sync.sequence_origin;
+      } else {
+        j << "null";
+      }
+      j << "}";
     } else {
       j << "null";
     }
@@ -129,6 +136,12 @@ int InspectCommand(int argc, char** argv) {
                 rig.calibration.camera_size.width, rig.calibration.camera_size.height,
                 rig.calibration.projector_size.width, rig.calibration.projector_size.height, baseline,
                 rig.codec.name.c_str(), opts.c_str());
+    // How its frames group into 3D frames, and where their numbering starts.
+    const std::string origin = rig.sync.sequence_origin ? "camera sequence " + std::to_string(*rig.sync.sequence_origin)
+                                                        : "its first frame (not recorded)";
+    std::printf("  pattern sync: %s, frame period %.3f ms; 3D frames numbered from %s\n",
+                sync::PatternSourceName(rig.sync.patterns.mode), rig.sync.patterns.frame_period_ns * 1e-6,
+                origin.c_str());
   } else
     std::printf("  rig: no rig description (metadata '%s' and attachment '%s')\n", io::kRigMetadata,
                 io::kCalibrationAttachment);
