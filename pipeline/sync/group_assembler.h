@@ -27,8 +27,9 @@ class GroupAssembler {
   // Tagged frames, numbered from the first frame (tests, simple streams).
   explicit GroupAssembler(int pattern_count);
 
-  // Called for each complete group, in order; the group is the assembler's
-  // (its frames may be moved out).
+  // Called for each complete group, in order. The group is the assembler's
+  // and valid during the call: its frames' buffers are reused afterwards
+  // (clone or move out an image to keep it).
   using GroupSink = std::function<void(PatternGroup& group)>;
   // A trigger, in arrival order.
   void AddTrigger(const TriggerEvent& trigger) { triggers_.push_back(trigger); }
