@@ -33,7 +33,9 @@ Written WriteSession(const std::string& name, const io::RigDescription& rig, uin
     return TriggerEvent{s, static_cast<int64_t>(s) * kPeriod, static_cast<int>(s % 5)};
   };
   for (uint64_t s = first; s < first + static_cast<uint64_t>(count); ++s) {
-    if (s == first) EXPECT_TRUE((*writer)->WriteTrigger(trigger(s)));
+    if (s == first) {
+      EXPECT_TRUE((*writer)->WriteTrigger(trigger(s)));
+    }
     EXPECT_TRUE((*writer)->WriteTrigger(trigger(s + 1)));
     CameraFrame f;
     f.image = cv::Mat1b(rig.calibration.camera_size, uint8_t{0});
