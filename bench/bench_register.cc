@@ -19,7 +19,7 @@
 #include "pipeline/codec/codec_factory.h"
 #include "pipeline/register/optical_flow.h"
 #include "pipeline/register/registration.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 
@@ -109,9 +109,9 @@ const Sequence& SpeakingHead() {
       phones.push_back({name, t, end});
       t = end;
     }
-    static const sim::Performance performance(speech::Coarticulation(phones, speech::CoarticulationOptions()),
-                                              sim::HeadMotionOptions(), 11);
-    auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &performance);
+    static const sim::HeadScript head_script(speech::Coarticulation(phones, speech::CoarticulationOptions()),
+                                             sim::HeadMotionOptions(), 11);
+    auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &head_script);
     if (!rig) return s;
     auto codec = codec::CreateCodec((*rig)->codec());
     auto tri = Triangulator::Create((*rig)->calibration());

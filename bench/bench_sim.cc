@@ -133,8 +133,8 @@ void BM_RigSimulatorFrame(benchmark::State& state) {
       phones.push_back({n, t, t + 0.09});
       t += 0.09;
     }
-  const Performance performance(speech::Coarticulation(phones, speech::CoarticulationOptions()), HeadMotionOptions(), 1);
-  auto sim = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  const HeadScript head_script(speech::Coarticulation(phones, speech::CoarticulationOptions()), HeadMotionOptions(), 1);
+  auto sim = RigSimulator::Create(RigSimulatorOptions(), &head_script);
   if (!sim) {
     state.SkipWithError(sim.message().c_str());
     return;

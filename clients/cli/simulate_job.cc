@@ -33,7 +33,7 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
   options.render.read_noise *= job.noise;
   options.render.shot_noise *= job.noise * job.noise;
   {
-    const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
+    const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 0);
     auto check = sim::RigSimulator::Create(options, &still);
     if (!check) return check.status();
   }
@@ -50,9 +50,9 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
     std::fprintf(stderr, "[simulate] festival: sentence %d: %s\n", i + 1, s.c_str());
   });
   if (!script) return script.status();
-  const sim::Performance performance(speech::Coarticulation(script->phones, speech::CoarticulationOptions()),
-                                     sim::HeadMotionOptions(), job.seed);
-  auto simulator = sim::RigSimulator::Create(options, &performance);
+  const sim::HeadScript head_script(speech::Coarticulation(script->phones, speech::CoarticulationOptions()),
+                                    sim::HeadMotionOptions(), job.seed);
+  auto simulator = sim::RigSimulator::Create(options, &head_script);
   if (!simulator) return simulator.status();
   sim::RigSimulator& rig = **simulator;
   const int n = rig.pattern_count();

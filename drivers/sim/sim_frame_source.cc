@@ -6,16 +6,16 @@
 namespace articula::drivers {
 
 Expected<std::unique_ptr<SimFrameSource>> SimFrameSource::Create(const VirtualRigOptions& options) {
-  auto performance = std::make_unique<sim::Performance>(std::nullopt, sim::HeadMotionOptions(), options.seed);
+  auto head_script = std::make_unique<sim::HeadScript>(std::nullopt, sim::HeadMotionOptions(), options.seed);
   sim::RigSimulatorOptions rig_options;
   rig_options.codec.name = options.codec;
   rig_options.seed = options.seed;
-  auto rig = sim::RigSimulator::Create(rig_options, performance.get());
+  auto rig = sim::RigSimulator::Create(rig_options, head_script.get());
   if (!rig) return Status::Error("codec: " + rig.message());
   const uint64_t frames =
       options.seconds > 0 ? static_cast<uint64_t>(options.seconds * rig_options.frame_rate_hz) : UINT64_MAX;
   std::unique_ptr<SimFrameSource> s(new SimFrameSource(rig->get(), {frames, options.paced}, options.rig_id));
-  s->performance_ = std::move(performance);
+  s->head_script_ = std::move(head_script);
   s->owned_ = std::move(*rig);
   return s;
 }

@@ -12,7 +12,7 @@
 
 #include "drivers/frame_source.h"
 #include "pipeline/io/session.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 
 namespace articula::drivers {
@@ -53,7 +53,7 @@ class SimFrameSource final : public FrameSource {
   bool ended() const override { return next_ >= options_.frame_count; }
 
  private:
-  std::unique_ptr<sim::Performance> performance_;  // Create's: what the simulator films
+  std::unique_ptr<sim::HeadScript> head_script_;  // Create's: what the simulator films
   std::unique_ptr<sim::RigSimulator> owned_;
   sim::RigSimulator* simulator_;
   SimFrameSourceOptions options_;

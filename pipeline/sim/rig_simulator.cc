@@ -21,7 +21,7 @@ uint64_t Mix(uint64_t x) {
 }  // namespace
 
 Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorOptions& options_in,
-                                                             const Performance* performance) {
+                                                             const HeadScript* head_script) {
   RigSimulatorOptions options = options_in;
   if (options.calibration.camera_size.empty()) options.calibration = DefaultRigCalibration();
   if (Status s = options.calibration.Validate(); !s) return Status::Error("rig calibration: " + s.message());
@@ -33,8 +33,8 @@ Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorO
   if (!(r.read_noise >= 0 && r.shot_noise >= 0 && r.ambient >= 0 && r.projector_gain > 0 && r.gamma > 0))
     return Status::Error("render options: noise and ambient must be >= 0, gain and gamma > 0");
   options.codec.projector_size = options.calibration.projector_size;
-  if (!performance) return Status::Error("no performance to film");
-  std::unique_ptr<RigSimulator> sim(new RigSimulator(options, performance));
+  if (!head_script) return Status::Error("no head script to film");
+  std::unique_ptr<RigSimulator> sim(new RigSimulator(options, head_script));
   auto codec = codec::CreateCodec(options.codec);
   if (!codec) return Status::Error(codec.message());
   for (const cv::Mat1b& p : (*codec)->GeneratePatterns()) {
@@ -49,8 +49,8 @@ Expected<std::unique_ptr<RigSimulator>> RigSimulator::Create(const RigSimulatorO
   return sim;
 }
 
-RigSimulator::RigSimulator(const RigSimulatorOptions& options, const Performance* performance)
-    : options_(options), performance_(performance), builder_(head_) {
+RigSimulator::RigSimulator(const RigSimulatorOptions& options, const HeadScript* head_script)
+    : options_(options), head_script_(head_script), builder_(head_) {
   renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
   if (!renderer_->pinhole()) truth_renderer_ = std::make_unique<HeadRenderer>(options_.calibration, options_.render);
 }
@@ -90,7 +90,7 @@ std::shared_ptr<const HeightMap> RigSimulator::KeyMap(int64_t group) {
       if (std::abs(i->first - group) > std::abs(far->first - group)) far = i;
     key_maps_.erase(far);
   }
-  auto map = builder_.Build(performance_->At(GroupTimeS(group)).head);
+  auto map = builder_.Build(head_script_->At(GroupTimeS(group)).head);
   key_maps_[group] = map;
   return map;
 }
@@ -109,7 +109,7 @@ const FrameGeometry& RigSimulator::KeyGeometry(int64_t group) {
     key_geometry_.erase(far);
   }
   auto g = spare_geometry_ ? std::move(spare_geometry_) : std::make_unique<FrameGeometry>();
-  renderer_->TraceGeometry(Scene(performance_->At(GroupTimeS(group)), KeyMap(group)), g.get());
+  renderer_->TraceGeometry(Scene(head_script_->At(GroupTimeS(group)), KeyMap(group)), g.get());
   return *(key_geometry_[group] = std::move(g));
 }
 
@@ -194,7 +194,7 @@ void RigSimulator::RenderBatch(int64_t batch) {
         continue;
       }
       const double t = (FrameTimeNs(static_cast<uint64_t>(index)) - options_.start_time_ns) * 1e-9;
-      scenes[frames.size()] = Scene(performance_->At(t), between_maps_[static_cast<size_t>(k)]);
+      scenes[frames.size()] = Scene(head_script_->At(t), between_maps_[static_cast<size_t>(k)]);
       add(index, w, true);
     }
     // The slots before the session's start hold no frame.
@@ -210,7 +210,7 @@ void RigSimulator::RenderTruth(uint64_t group, GroupTruth* truth) {
   const double t = (GroupTimeNs(group) - options_.start_time_ns) * 1e-9;
   truth->group = group;
   truth->time_ns = GroupTimeNs(group);
-  truth->pose = performance_->At(t);
+  truth->pose = head_script_->At(t);
   if (renderer_->pinhole()) {
     renderer_->TruthFromGeometry(KeyGeometry(static_cast<int64_t>(group)), &truth->truth);
   } else {

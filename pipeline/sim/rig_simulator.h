@@ -42,7 +42,7 @@
 #include "pipeline/io/session.h"
 #include "pipeline/sim/head_height_map.h"
 #include "pipeline/sim/head_renderer.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 
 namespace articula::sim {
 
@@ -78,7 +78,7 @@ struct GroupTruth {
 class RigSimulator {
  public:
   static Expected<std::unique_ptr<RigSimulator>> Create(const RigSimulatorOptions& options,
-                                                        const Performance* performance);
+                                                        const HeadScript* head_script);
   int pattern_count() const { return static_cast<int>(patterns_.size()); }
   const Calibration& calibration() const { return options_.calibration; }
   const codec::CodecOptions& codec() const { return options_.codec; }
@@ -100,7 +100,7 @@ class RigSimulator {
   int64_t traced_pixels() const { return traced_per_frame_; }
 
  private:
-  RigSimulator(const RigSimulatorOptions& options, const Performance* performance);
+  RigSimulator(const RigSimulatorOptions& options, const HeadScript* head_script);
   std::shared_ptr<const HeightMap> KeyMap(int64_t group);
   const FrameGeometry& KeyGeometry(int64_t group);
   double GroupTimeS(int64_t group) const;  // clamped to the session start
@@ -110,7 +110,7 @@ class RigSimulator {
   void RenderBatch(int64_t batch);
 
   RigSimulatorOptions options_;
-  const Performance* performance_;
+  const HeadScript* head_script_;
   HeadModel head_;
   HeightMapBuilder builder_;
   std::vector<PreparedPattern> patterns_;  // defocused

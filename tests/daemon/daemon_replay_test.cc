@@ -31,7 +31,7 @@
 #include "pipeline/io/session.h"
 #include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/reconstruct/session_speech.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 #include "tests/support/cli_runner.h"
@@ -57,7 +57,7 @@ struct Clean {
 const Clean& CleanSession() {
   static const Clean* clean = [] {
     auto* c = new Clean();
-    static const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 3);
+    static const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 3);
     sim::RigSimulatorOptions o;
     o.seed = 3;
     auto rig = sim::RigSimulator::Create(o, &still);

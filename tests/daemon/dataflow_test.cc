@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "drivers/sim/sim_frame_source.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 
 namespace articula::daemon {
@@ -24,7 +24,7 @@ struct Out {
 };
 
 TEST(Dataflow, LosslessDeliversEveryThreeDFrameInOrder) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 2);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 2);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   drivers::SimFrameSource source(rig->get(), {50, false});
@@ -59,7 +59,7 @@ TEST(Dataflow, LosslessDeliversEveryThreeDFrameInOrder) {
 }
 
 TEST(Dataflow, PacedAtTheCameraRateEveryFrameIsAccountedFor) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 4);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 4);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   drivers::SimFrameSource source(rig->get(), {200, true});  // 1 s at 200 Hz
@@ -92,7 +92,7 @@ TEST(Dataflow, PacedAtTheCameraRateEveryFrameIsAccountedFor) {
 }
 
 TEST(Dataflow, BadOptionsAreRefused) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 0);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   drivers::SimFrameSource source(rig->get(), {5, false});
@@ -160,7 +160,7 @@ namespace {
 // thread standing in for the recorder, whose disk writes are off the
 // pipeline) and the mesh stage in the sink, as in articulad.
 void ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode mode, bool record_and_mesh) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 2);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 2);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   std::vector<CameraFrame> frames(10);

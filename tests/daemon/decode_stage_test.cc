@@ -14,7 +14,7 @@
 #include "daemon/ingest.h"
 #include "drivers/sim/sim_frame_source.h"
 #include "pipeline/codec/codec_factory.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/sync/group_assembler.h"
 
@@ -37,7 +37,7 @@ struct Pipeline {
 
 TEST(DecodeStage, TheDaemonsDepthFieldsAreTheOfflineOnes) {
   constexpr uint64_t kGroups = 8, kFrames = kGroups * 5;
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 3);  // the head sways
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 3);  // the head sways
   sim::RigSimulatorOptions options;
   options.seed = 5;
 
@@ -108,7 +108,7 @@ TEST(DecodeStage, TheDaemonsDepthFieldsAreTheOfflineOnes) {
 // Three groups wait when decode runs: it decodes the newest, hands the two
 // older ones back unprocessed and counts them.
 TEST(DecodeStage, TheNewestGroupWinsWhenDecodeIsBehind) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 0);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   Pipeline p(**rig);
@@ -141,7 +141,7 @@ TEST(DecodeStage, TheNewestGroupWinsWhenDecodeIsBehind) {
 // Frames of the wrong size for the rig's calibration: the triangulator
 // refuses the group; it is counted, the error kept, the frames handed back.
 TEST(DecodeStage, ARefusedGroupIsCountedAndItsFramesGoBack) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 0);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   Pipeline p(**rig);
@@ -163,7 +163,7 @@ TEST(DecodeStage, ARefusedGroupIsCountedAndItsFramesGoBack) {
 }
 
 TEST(DecodeStage, RejectsABackRingThatCouldOverflow) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 0);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 0);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig);
   Pipeline p(**rig);

@@ -23,7 +23,7 @@
 #include "drivers/sim/sim_frame_source.h"
 #include "pipeline/codec/codec_factory.h"
 #include "pipeline/sim/default_rig.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 
 namespace articula::daemon {
@@ -359,7 +359,7 @@ namespace {
 // half a unit of the depth offline reconstruction gives.
 TEST(Publisher, TheStagesPublishEveryThreeDFrameOfTheVirtualRig) {
   constexpr uint64_t kGroups = 6;
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 7);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 7);
   sim::RigSimulatorOptions rig_options;
   rig_options.seed = 9;
   // Offline, as `articula reconstruct`.

@@ -11,7 +11,7 @@ namespace articula::drivers {
 namespace {
 
 TEST(SimFrameSource, DeliversFramesInOrderThenEnds) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 1);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 1);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig) << rig.message();
   SimFrameSource source(rig->get(), {12, false});
@@ -32,7 +32,7 @@ TEST(SimFrameSource, DeliversFramesInOrderThenEnds) {
 }
 
 TEST(SimFrameSource, PacedDeliveryFollowsTheSensorClock) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 1);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 1);
   auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(rig) << rig.message();
   SimFrameSource source(rig->get(), {30, true});

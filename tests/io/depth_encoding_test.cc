@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/codec/codec_factory.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 
@@ -20,7 +20,7 @@ struct Reconstructed {
   DepthField depth;
   DepthEncoding encoding;
   Reconstructed() {
-    const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 1);
+    const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 1);
     auto rig = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
     auto codec = codec::CreateCodec((*rig)->codec());
     std::vector<cv::Mat> images;

@@ -15,7 +15,7 @@
 
 #include "pipeline/codec/codec_factory.h"
 #include "pipeline/preprocess/hole_fill.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 #include "tests/support/harvard_phones.h"
@@ -126,7 +126,7 @@ struct RigFrame {
 // the lip markers' truth gives.
 class Rig {
  public:
-  Rig(const sim::Performance* performance, bool motion) : rig_(performance, Options(motion)) {}
+  Rig(const sim::HeadScript* head_script, bool motion) : rig_(head_script, Options(motion)) {}
   sim::RigSimulator* sim() { return &rig_.sim(); }
 
   bool Reconstruct(uint64_t group, RigFrame* out) {
@@ -266,7 +266,7 @@ void FillTheMouth(const cv::Matx33d& k, RigFrame* f, const MouthInteriorResult& 
 
 // The sentence's groups with the widest opening, one nearest half of it and
 // the one with the lips most nearly shut (p b m), over its first 2.6 s.
-void PickGroups(const sim::Performance& speaking, sim::RigSimulator* sim, int* wide, int* half, int* closed) {
+void PickGroups(const sim::HeadScript& speaking, sim::RigSimulator* sim, int* wide, int* half, int* closed) {
   const int groups = static_cast<int>(2.6 * 200 / sim->pattern_count());
   std::vector<double> aperture;
   for (int g = 0; g < groups; ++g)
@@ -286,8 +286,8 @@ void PickGroups(const sim::Performance& speaking, sim::RigSimulator* sim, int* w
 // bound is the 95%; closed, nothing is there to remove, and at most
 // 1% of the rectangle may go (measured: a handful of pixels of the slit).
 TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
-  const sim::Performance speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),
-                                  sim::HeadMotionOptions(), 3);
+  const sim::HeadScript speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),
+                                 sim::HeadMotionOptions(), 3);
   Rig rig(&speaking, true);
   ASSERT_TRUE(rig.sim());
   int wide = 0, half = 0, closed = 0;
@@ -312,7 +312,7 @@ TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
     EXPECT_LE(s.removed, 0.01 * s.rect);
   }
   {
-    const sim::Performance silent(std::nullopt, sim::HeadMotionOptions(), 5);
+    const sim::HeadScript silent(std::nullopt, sim::HeadMotionOptions(), 5);
     Rig still(&silent, true);
     ASSERT_TRUE(still.sim());
     RigFrame f;
@@ -339,8 +339,8 @@ TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
 // 29 frames, worst precision 94.5% and recall 94.9%, pooled 98.6% and
 // 98.4%; frozen, worst 97.9% and 97.1%), and the sentence as a whole 95%.
 TEST(MouthInterior, OverASentenceOneParameterHolds) {
-  const sim::Performance speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),
-                                  sim::HeadMotionOptions(), 3);
+  const sim::HeadScript speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),
+                                 sim::HeadMotionOptions(), 3);
   for (const bool motion : {false, true}) {
     Rig rig(&speaking, motion);
     ASSERT_TRUE(rig.sim());

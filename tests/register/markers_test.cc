@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/codec/codec_factory.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 
@@ -83,7 +83,7 @@ TEST(Markers, APointNeedsValidSurfaceAroundIt) {
 // texture: found where the ground truth puts them, and followed across
 // 3D frames while the head sways.
 TEST(Markers, OnTheVirtualRigTheyAreFoundAndFollowed) {
-  const sim::Performance still(std::nullopt, sim::HeadMotionOptions(), 5);
+  const sim::HeadScript still(std::nullopt, sim::HeadMotionOptions(), 5);
   auto sim = sim::RigSimulator::Create(sim::RigSimulatorOptions(), &still);
   ASSERT_TRUE(sim) << sim.message();
   auto codec = codec::CreateCodec((*sim)->codec());

@@ -47,12 +47,12 @@ class RigAccuracy : public ::testing::TestWithParam<Param> {};
 
 TEST_P(RigAccuracy, DepthAgainstGroundTruth) {
   const auto& [codec_name, motion] = GetParam();
-    const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+    const HeadScript head_script(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
   RigSimulatorOptions options;
   options.codec.name = codec_name;
   options.motion_within_group = motion;
   options.seed = 11;
-  auto sim = RigSimulator::Create(options, &performance);
+  auto sim = RigSimulator::Create(options, &head_script);
   ASSERT_TRUE(sim) << sim.message();
   auto codec = codec::CreateCodec((*sim)->codec());
   ASSERT_TRUE(codec);
@@ -122,8 +122,8 @@ TEST_P(RigAccuracy, DepthAgainstGroundTruth) {
 // a frontal face shows nearly all of them to the camera (visibility is the
 // camera's; a marker in a projector shadow is still visible).
 TEST(RigSimulator, MarkersAndSurfaceCoordinates) {
-  const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
-  auto sim = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  const HeadScript head_script(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  auto sim = RigSimulator::Create(RigSimulatorOptions(), &head_script);
   ASSERT_TRUE(sim) << sim.message();
   for (uint64_t group : {10u, 60u}) {
     GroupTruth t;
@@ -148,12 +148,12 @@ TEST(RigSimulator, MarkersAndSurfaceCoordinates) {
 // rendered exactly at their own instant (face shape, pose and shadows of
 // that instant; noise-free), while the jaw moves fastest in the sentence.
 TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
-  const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  const HeadScript head_script(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
   RigSimulatorOptions options;
   options.render.read_noise = 0;
   options.render.shot_noise = 0;
   options.projector_defocus_px = 0;  // the exact renderer samples the raw pattern
-  auto sim = RigSimulator::Create(options, &performance);
+  auto sim = RigSimulator::Create(options, &head_script);
   ASSERT_TRUE(sim) << sim.message();
   auto codec = codec::CreateCodec((*sim)->codec());
   const auto patterns = (*codec)->GeneratePatterns();
@@ -163,8 +163,8 @@ TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
   uint64_t worst = 0;
   double speed = 0;
   for (uint64_t i = 200; i < 500; ++i) {
-    const double t = i / 200.0, v = std::abs(performance.At(t + 0.0025).head.articulation.jaw_open_mm -
-                                             performance.At(t - 0.0025).head.articulation.jaw_open_mm);
+    const double t = i / 200.0, v = std::abs(head_script.At(t + 0.0025).head.articulation.jaw_open_mm -
+                                             head_script.At(t - 0.0025).head.articulation.jaw_open_mm);
     if (i % 5 != 2 && v > speed) {
       speed = v;
       worst = i;
@@ -175,7 +175,7 @@ TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
   for (uint64_t i = worst - 2; i <= worst + 2; ++i) {
     CameraFrame f;
     for (uint64_t k = (i / 5 - 1) * 5; k <= i; ++k) (*sim)->RenderFrame(k, &f);  // in order, as a session
-    const ScenePose pose = performance.At(((*sim)->FrameTimeNs(i)) * 1e-9);
+    const ScenePose pose = head_script.At(((*sim)->FrameTimeNs(i)) * 1e-9);
     HeadFrameScene scene;
     scene.head.map = BuildHeightMap(head, pose.head);
     scene.head.cam_from_head_rotation = pose.cam_from_head_rotation;
@@ -199,9 +199,9 @@ TEST(RigSimulator, InterpolatedFramesMatchExactOnes) {
 // Frames asked for out of order (a replay seeking backwards) are the same
 // frames as in order.
 TEST(RigSimulator, FramesDoNotDependOnTheOrderAsked) {
-  const Performance performance(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
-  auto forward = RigSimulator::Create(RigSimulatorOptions(), &performance);
-  auto backward = RigSimulator::Create(RigSimulatorOptions(), &performance);
+  const HeadScript head_script(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()), HeadMotionOptions(), 3);
+  auto forward = RigSimulator::Create(RigSimulatorOptions(), &head_script);
+  auto backward = RigSimulator::Create(RigSimulatorOptions(), &head_script);
   ASSERT_TRUE(forward && backward);
   std::vector<cv::Mat1b> want;
   for (uint64_t i = 40; i < 60; ++i) {

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/codec/codec_factory.h"
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 #include "pipeline/sim/rig_simulator.h"
 #include "pipeline/triangulate/triangulator.h"
 #include "tests/support/harvard_phones.h"
@@ -33,9 +33,9 @@ class VirtualRig {
                motion, seed) {
     Build(&*owned_, options);
   }
-  // Another performance, which must outlive the rig.
-  VirtualRig(const sim::Performance* performance, const sim::RigSimulatorOptions& options) {
-    Build(performance, options);
+  // Another head script, which must outlive the rig.
+  VirtualRig(const sim::HeadScript* head_script, const sim::RigSimulatorOptions& options) {
+    Build(head_script, options);
   }
   bool ok() const { return sim_ && codec_ && triangulator_; }
   sim::RigSimulator& sim() { return *sim_; }
@@ -60,8 +60,8 @@ class VirtualRig {
   }
 
  private:
-  void Build(const sim::Performance* performance, const sim::RigSimulatorOptions& options) {
-    auto sim = sim::RigSimulator::Create(options, performance);
+  void Build(const sim::HeadScript* head_script, const sim::RigSimulatorOptions& options) {
+    auto sim = sim::RigSimulator::Create(options, head_script);
     EXPECT_TRUE(sim) << sim.message();
     if (!sim) return;
     sim_ = std::move(*sim);
@@ -73,7 +73,7 @@ class VirtualRig {
     triangulator_.emplace(std::move(*tri));
   }
 
-  std::optional<sim::Performance> owned_;
+  std::optional<sim::HeadScript> owned_;
   std::unique_ptr<sim::RigSimulator> sim_;
   std::unique_ptr<codec::Codec> codec_;
   std::optional<Triangulator> triangulator_;

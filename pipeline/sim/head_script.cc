@@ -1,4 +1,4 @@
-#include "pipeline/sim/performance.h"
+#include "pipeline/sim/head_script.h"
 
 #include <cmath>
 #include <random>
@@ -23,7 +23,7 @@ bool HeadMotionOptions::IsValid(std::string* error) const {
   return true;
 }
 
-Performance::Performance(std::optional<speech::Coarticulation> speech, const HeadMotionOptions& motion, uint64_t seed)
+HeadScript::HeadScript(std::optional<speech::Coarticulation> speech, const HeadMotionOptions& motion, uint64_t seed)
     : speech_(std::move(speech)), motion_(motion) {
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x51);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -43,13 +43,13 @@ Performance::Performance(std::optional<speech::Coarticulation> speech, const Hea
     blinks_.push_back(t);
 }
 
-double Performance::Sum(const std::vector<Wave>& waves, double t) const {
+double HeadScript::Sum(const std::vector<Wave>& waves, double t) const {
   double v = 0;
   for (const Wave& w : waves) v += w.amplitude * std::sin(2 * M_PI * w.frequency_hz * t + w.phase);
   return v;
 }
 
-double Performance::Blink(double t) const {
+double HeadScript::Blink(double t) const {
   const HeadMotionOptions& m = motion_;
   auto smooth = [](double u) { return u * u * (3 - 2 * u); };
   const auto next = std::upper_bound(blinks_.begin(), blinks_.end(), t);
@@ -62,7 +62,7 @@ double Performance::Blink(double t) const {
   return 0;
 }
 
-ScenePose Performance::At(double t) const {
+ScenePose HeadScript::At(double t) const {
   ScenePose p;
   if (speech_) p.head.articulation = speech_->At(t);
   p.head.blink = Blink(t);

@@ -38,10 +38,10 @@ struct ScenePose {
   cv::Vec3d rotation_deg;  // the rotation vector of cam_from_head_rotation, degrees
 };
 
-class Performance {
+class HeadScript {
  public:
   // `speech` may be null (a silent face). Motion is drawn from `seed`.
-  Performance(std::optional<speech::Coarticulation> speech, const HeadMotionOptions& motion, uint64_t seed);
+  HeadScript(std::optional<speech::Coarticulation> speech, const HeadMotionOptions& motion, uint64_t seed);
   ScenePose At(double t_s) const;
   double Blink(double t_s) const;
   const std::vector<double>& blink_starts_s() const { return blinks_; }
