@@ -1,6 +1,7 @@
 # Articula: structured-light capture of talking faces, reconstruction and
 # speech-driven re-animation. One CMake library per module; the link lists are
-# the dependency graph of docs/DESIGN (pipeline never links daemon or drivers).
+# the dependency graph of docs/ARCHITECTURE.md (pipeline never links daemon or
+# drivers).
 cmake_minimum_required(VERSION 3.25)
 project(articula VERSION 0.1.0 LANGUAGES CXX)
 

@@ -1,6 +1,10 @@
-// Analytic scenes for testing and the demo: planes, spheres and axis-aligned
-// boxes in camera coordinates (mm), ray-cast exactly. The talking head of the
-// virtual rig arrives later; these give closed-form ground truth now.
+// Analytic scenes: planes, spheres and axis-aligned boxes in camera
+// coordinates (mm), ray-cast exactly, and the talking head as a height field
+// (FaceScene). pattern_renderer.h renders them exactly but slowly: closed-form
+// ground truth for the codec, triangulation and CLI tests, the reference the
+// fast head renderer (head_renderer.h) is checked against, and the
+// reconstruction benchmarks' DemoScene. The virtual rig (rig_simulator.h)
+// films the head with head_renderer.h instead.
 #pragma once
 
 #include <vector>
