@@ -1,5 +1,5 @@
 // Whole-session reconstruction throughput: read a recorded session (MCAP,
-// zstd chunks, protobuf), assemble pattern groups, decode and triangulate
+// lz4 chunks, protobuf), assemble pattern groups, decode and triangulate
 // every 3D frame, as `articula reconstruct SESSION` does minus file output.
 // Reports 3D frames per second; the argument is the number of TBB threads.
 #include <filesystem>
