@@ -1,4 +1,4 @@
-// Speech alignment speed and memory (issue 6; docs/PERFORMANCE.md).
+// Speech alignment speed and memory (docs/PERFORMANCE.md).
 //
 //   articula_bench_align [Google Benchmark flags]
 //     BM_AlignFiveSeconds: two Harvard sentences spoken by Festival (5.3 s)

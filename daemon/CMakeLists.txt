@@ -1,5 +1,5 @@
-# articulad, the live capture-and-process daemon (issue 4): the dataflow's
-# parts (lock-free rings, pools, stages), the sockets, and the process.
+# articulad, the live capture-and-process daemon: the dataflow's parts
+# (lock-free rings, pools, stages), the sockets, and the process.
 add_library(articula_daemon_core STATIC ingest.cc sync_stage.cc decode_stage.cc dataflow.cc mesh_stage.cc recorder.cc)
 target_include_directories(articula_daemon_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_daemon_core PUBLIC articula_core articula_drivers articula_sync articula_codec articula_triangulate
@@ -12,8 +12,8 @@ target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_i
 add_library(articula_daemon_config STATIC config.cc)
 target_link_libraries(articula_daemon_config PUBLIC articula_core OpenCV::core)
 
-# The optional live registration stage (issue 5): its own thread, fed from
-# the output thread.
+# The optional live registration stage: its own thread, fed from the output
+# thread.
 add_library(articula_daemon_registration STATIC registration_stage.cc)
 target_link_libraries(articula_daemon_registration PUBLIC articula_daemon_core articula_register)
 

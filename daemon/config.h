@@ -16,7 +16,7 @@ struct Config {
   std::string rig_id = "virtual-rig";  // the sim's; a replayed session has its own
   // The frame source. "sim": the virtual rig (pipeline/sim) at its 200 Hz
   // sensor rate, the head swaying and blinking. "replay": a recorded
-  // session (replay_path). The V4L2 camera arrives with its issue.
+  // session (replay_path). There is no V4L2 camera source yet.
   std::string source = "sim";
   double sim_seconds = 0;        // 0: endless
   int sim_seed = 1;

@@ -10,8 +10,8 @@
 
 # --- The frame source ---------------------------------------------------
 # "sim": the virtual rig at 200 Hz (the head swaying and blinking);
-# "replay": a recorded session (replay_path). The V4L2 camera and USB
-# trigger arrive with their issue.
+# "replay": a recorded session (replay_path). There are no V4L2 camera or
+# USB trigger sources yet.
 source: "sim"
 rig_id: "virtual-rig"   # the sim's; a replayed session carries its own
 sim_seconds: 0          # 0: run until SIGTERM
@@ -54,7 +54,7 @@ wait_subscribers: 0     # start the source once this many depth/mesh subscribers
 # (proto/articula/control.proto; `articula ctl`).
 control_endpoint: "tcp://127.0.0.1:5556"
 
-# --- Live registration (issue 5) ---------------------------------------
+# --- Live registration --------------------------------------------------
 # Off while registration_reference is empty. Otherwise 3D frame
 # registration_frame of that session (.mcap, recorded on this rig: same
 # camera) is the reference face; every 3D frame is registered to it on a

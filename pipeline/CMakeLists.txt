@@ -33,11 +33,11 @@ target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_m
 
 
 
-# Preprocessing of depth fields before registration (issue 5).
+# Preprocessing of depth fields before registration.
 add_library(articula_preprocess STATIC preprocess/hole_fill.cc preprocess/mouth_interior.cc)
 target_link_libraries(articula_preprocess PUBLIC articula_core OpenCV::imgproc TBB::tbb)
 
-# Registration of depth fields to a reference face (issue 5).
+# Registration of depth fields to a reference face.
 add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/marker_roles.cc
   register/cylinder_map.cc register/marker_match.cc register/optical_flow.cc register/registration.cc
   register/sequence_registrar.cc)

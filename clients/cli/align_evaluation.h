@@ -2,7 +2,7 @@
 // kal_diphone voice), whose segment times are exact, aligned with their
 // text and compared boundary by boundary (speech::CompareBoundaries).
 // `articula align --evaluate SENTENCES` prints the figures; tests assert
-// the targets on them.
+// the targets (EvaluationTargets) on them.
 #pragma once
 
 #include <functional>

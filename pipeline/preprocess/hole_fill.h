@@ -1,20 +1,17 @@
-// Hole filling of a depth field (issue 5, DESIGN.md roadmap step 3): gaps
-// in the valid surface (projector shadows, dropouts, the mouth interior once
-// teeth and tongue are removed) are filled along rows, first by linear
-// interpolation of depth between the valid pixels on either side, then
-// smoothed by polynomials of decreasing degree: each gap takes the
-// least-squares polynomial through the measured pixels flanking it on both
-// sides, of degree 9, or 7, 5, 3 where the flanks do not support a higher
-// one or it would bulge away from the chord by more than max_bulge of the
-// gap's length. A polynomial continues the surface's slope and curvature
-// into the gap, so the fill joins both sides smoothly (a chord leaves a kink
-// at each end) and a filled mouth, whose lips slope back into it, becomes a
-// smooth concave surface behind them. (Smoothing the chord with fixed
-// kernels cannot do that: positive ones can only flatten the join, and
-// polynomial-preserving ones ring at the kink: tried on the tests' sphere,
-// Savitzky-Golay passes of degree 9 to 3 raised the largest second
-// difference at the gap's ends from 0.097 to 0.154 mm; this fit brings it
-// to 0.003 mm.)
+// Hole filling of a depth field: gaps in the valid surface (projector
+// shadows, dropouts, the mouth interior once teeth and tongue are removed)
+// are filled along rows, first by linear interpolation of depth between the
+// valid pixels on either side, then smoothed by polynomials of decreasing
+// degree: each gap takes the least-squares polynomial through the measured
+// pixels flanking it on both sides, of degree 9, or 7, 5, 3 where the flanks
+// do not support a higher one or it would bulge away from the chord by more
+// than max_bulge of the gap's length. A polynomial continues the surface's
+// slope and curvature into the gap, so the fill joins both sides smoothly (a
+// chord leaves a kink at each end) and a filled mouth, whose lips slope back
+// into it, becomes a smooth concave surface behind them. (Smoothing the chord
+// with fixed kernels cannot do that: positive ones can only flatten the join,
+// and polynomial-preserving ones ring at the kink; docs/PERFORMANCE.md,
+// "Tuning history".)
 // Measured pixels are never changed; filled pixels become valid, and are
 // flagged in the result.
 //

@@ -1,9 +1,8 @@
-// Teeth and tongue removal (issue 5, DESIGN.md roadmap step 3): inside a
-// rectangle around the mouth, which the caller moves with the face (the
-// lip markers' bounding box and a few mm), whatever lies behind the lips'
-// inner edges (teeth, tongue, the dark cavity) is removed from the depth
-// field, so that the hole filler (hole_fill.h) closes the mouth with a
-// surface spanning the lips.
+// Teeth and tongue removal: inside a rectangle around the mouth, which the
+// caller moves with the face (the lip markers' bounding box and a few mm),
+// whatever lies behind the lips' inner edges (teeth, tongue, the dark cavity)
+// is removed from the depth field, so that the hole filler (hole_fill.h)
+// closes the mouth with a surface spanning the lips.
 //
 // Method. Seen by the camera the open mouth is a valley in depth between
 // two ridges, the upper and the lower lip, and it is the only such valley
@@ -30,13 +29,10 @@
 //    clean lip edges.
 // Invalid pixels take no part (the codec already rejects most of the dark
 // cavity, albedo 0.06) and stay as they are. The texture is not used: a
-// rule taking bright pixels (teeth reflect twice what lips do) also took
-// the painted markers, and one taking dark pixels changed nothing on the
-// virtual rig, where the cavity is invalid. Measured on the virtual rig
-// (tests/preprocess/mouth_interior_test.cc): precision and recall 97-100%
-// wide and half open; over a spoken sentence both stay above 95% (pooled)
-// for any threshold from 1.5 to 4 mm, and for any margin from 4 to 24 px
-// around the lip markers.
+// rule taking bright pixels would take the painted markers too, and the
+// dark cavity is already invalid. On the virtual rig precision and recall
+// are 97-100% wide and half open (tests/preprocess/mouth_interior_test.cc;
+// docs/PERFORMANCE.md, "Tuning history").
 // Connected components and morphology are OpenCV's.
 #pragma once
 
@@ -59,16 +55,15 @@ struct MouthInteriorOptions {
   // 5 sigma from both the lips and the teeth and splits the pixels
   // straddling the edge at its middle. The lower teeth and the tongue are
   // further back (the jaw carries them back as it opens), so one value holds
-  // from slightly parted lips to a wide open mouth. Measured: 1.5 to 4 mm
-  // all keep a spoken sentence's precision and recall above 95%.
+  // from slightly parted lips to a wide open mouth; anything from 1.5 to
+  // 4 mm keeps a spoken sentence's precision and recall above 95%.
   double min_depth_behind_mm = 2.5;
 
   // A fixed constant, not for tuning: a connected piece of the core smaller
   // than this (mm^2 on the surface) is noise, not mouth. 1 mm^2 is 6 pixels
   // at the rig's 0.42 mm pitch: a 5-sigma noise outlier is one or two, a
-  // real sliver of mouth interior (1 mm by several) is more. (Measured
-  // without it: 13 pixels taken from a silent face, and the half-open
-  // mouth's precision down from 97% to 96%.)
+  // real sliver of mouth interior (1 mm by several) is more
+  // (docs/PERFORMANCE.md, "Tuning history").
   double min_piece_mm2 = 1.0;
 
   bool IsValid(std::string* error) const;  // names the field and what was expected

@@ -1,5 +1,5 @@
-// The reference parameterisation of registration (issue 5, DESIGN.md
-// roadmap step 3): cylindrical coordinates about the head's vertical axis.
+// The reference parameterisation of registration: cylindrical coordinates
+// about the head's vertical axis.
 // A face seen from the front is one surface per (angle, height), so a depth
 // field carried into the reference head frame becomes a two-channel image on
 // a fixed grid: the radius from the axis (mm) and the grey texture. Optical

@@ -1,9 +1,8 @@
-// Painted markers matched across sessions (DESIGN.md roadmap step 3): two
-// marker constellations (3D points, mm, each in its own camera
-// coordinates: a session's reference frame and another session's, or the
-// first frame of a session whose reference frame is elsewhere) put in
-// correspondence without knowing which marker is which, from the shape of
-// the constellation alone.
+// Painted markers matched across sessions: two marker constellations (3D
+// points, mm, each in its own camera coordinates: a session's reference frame
+// and another session's, or the first frame of a session whose reference
+// frame is elsewhere) put in correspondence without knowing which marker is
+// which, from the shape of the constellation alone.
 //
 // Method (RANSAC over triplets, deterministic: the reference triplets are
 // drawn by a seeded generator): a well-shaped triplet of reference markers
@@ -77,9 +76,9 @@ struct MarkerMatchOptions {
   // either side, how far (mm, in the reference) the nearest neighbour it is
   // compared with may be (lip markers sit 10 mm apart, the chin's 20 mm),
   // and by how much (mm) the two motions may differ (neighbouring lip
-  // markers differ by about 1 mm at 8 mm of jaw opening; 1.5 mm left no
-  // marker mislabelled over 2000 simulated sessions with stray blobs 3 mm
-  // from markers, 2 mm did).
+  // markers differ by about 1 mm at 8 mm of jaw opening; at 1.5 mm no
+  // marker is mislabelled over 2000 simulated sessions with stray blobs 3 mm
+  // from markers).
   double nonrigid_radius_mm = 8;
   double distinct_ratio = 2;
   double coherence_mm = 25;

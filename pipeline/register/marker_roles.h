@@ -1,6 +1,6 @@
 // Which of a reference frame's markers anchor the head pose and which ring
-// the mouth (issue 5): decided from the constellation alone, so nobody
-// labels markers by hand. The rig films an upright face, so the reference
+// the mouth: decided from the constellation alone, so nobody labels
+// markers by hand. The rig films an upright face, so the reference
 // camera's y axis runs down the face:
 // - rigid: markers in the upper rigid_fraction of the constellation's
 //   height (forehead, around the eyes, the nose's bridge), which speech
@@ -22,11 +22,9 @@ namespace articula::reg {
 
 struct MarkerRoleOptions {
   // The upper half: forehead, around the eyes, the nose's bridge down to
-  // its middle (bone under the skin). Measured on eight virtual-rig
-  // sessions (worst over 89 3D frames each): at 0.4 (13 rigid markers)
-  // rotation 0.146-0.206 degrees and translation 0.133-0.183 mm, one
-  // session over the issue's 0.2 degrees; at 0.5 (16) 0.121-0.169 degrees
-  // and 0.094-0.111 mm.
+  // its middle (bone under the skin). On eight virtual-rig sessions the
+  // worst pose error is 0.121-0.169 degrees and 0.094-0.111 mm (16 rigid
+  // markers on the virtual head; docs/PERFORMANCE.md, "Tuning history").
   double rigid_fraction = 0.5;
   double centre_band_mm = 30;   // half width of the centre line's band: the mouth is 50 mm wide
   // The lips' corners sit 25-28 mm from the centre; the nose wings about 30.

@@ -1,11 +1,10 @@
-// The painted markers (issue 5, DESIGN.md roadmap step 3): found in a
-// reference frame's grey texture as small bright blobs, followed frame to
-// frame by template matching (10x10 templates searched in 20x20 windows by
-// squared difference, OpenCV's matchTemplate, refined to sub-pixel by a
-// parabola through the minimum and its neighbours), and placed in 3D on the
-// depth field. A marker the search cannot place confidently (the best
-// match poor, on the window's edge, or on no valid surface) is reported
-// lost, never silently placed elsewhere.
+// The painted markers: found in a reference frame's grey texture as small
+// bright blobs, followed frame to frame by template matching (10x10 templates
+// searched in 20x20 windows by squared difference, OpenCV's matchTemplate,
+// refined to sub-pixel by a parabola through the minimum and its neighbours),
+// and placed in 3D on the depth field. A marker the search cannot place
+// confidently (the best match poor, on the window's edge, or on no valid
+// surface) is reported lost, never silently placed elsewhere.
 #pragma once
 
 #include <string>

@@ -175,10 +175,9 @@ struct Scratch {
 // One row of the per-cell terms of the window cost (see SolveLevel): the
 // frame sampled bilinearly at each cell's flow, the residual of both
 // channels, and the tensor and right-hand side, zero where the sample or the
-// reference is not valid. Measured alternatives, one flow on one thread:
-// the frame interleaved (one 16-byte load a corner) 9.0 ms against 8.4 for
-// these planes; AVX2 gathers (GCC's use_gather) 11.4 against 9.9, on the
-// shared AMD EPYC. Vectorised (gathers) when nothing aliases.
+// reference is not valid. Planes, because the frame interleaved and AVX2
+// gathers (GCC's use_gather) both measure slower (docs/PERFORMANCE.md,
+// "Tuning history"). Vectorised (gathers) when nothing aliases.
 void SampleRow(const Level& level, int y, float x_clamp, float y_clamp, const float* __restrict flow_x,
                const float* __restrict flow_y, float* __restrict a11, float* __restrict a12, float* __restrict a22,
                float* __restrict b1, float* __restrict b2) {
@@ -260,8 +259,7 @@ void SolveRow(int w, const std::array<float*, 5>& sum, const uint8_t* __restrict
 // (Taking the window's residuals as they are, each at its own flow, and
 // solving for an increment to u_x, feeds back the differences between
 // neighbours' flows: high-frequency noise in the flow then grows with every
-// iteration; measured, 0.08 cells median after one iteration, 0.38 after
-// eight, on a still pair.)
+// iteration; docs/PERFORMANCE.md, "Tuning history".)
 void SolveLevel(const Level& level, const FlowOptions& options, int iterations, double min_eigen, cv::Mat1f* fx,
                 cv::Mat1f* fy, cv::Mat1b* confident, Scratch* s) {
   const int w = level.size.width, h = level.size.height;

@@ -1,8 +1,8 @@
-// Dense correspondence between a frame and the reference face (issue 5,
-// DESIGN.md roadmap step 3): coarse-to-fine optical flow on the two-channel
-// cylindrical map (channel 0 the radius from the head's vertical axis,
-// weighted into grey-level-comparable units; channel 1 the grey texture),
-// giving for every reference cell where it is in the frame.
+// Dense correspondence between a frame and the reference face:
+// coarse-to-fine optical flow on the two-channel cylindrical map (channel 0
+// the radius from the head's vertical axis, weighted into
+// grey-level-comparable units; channel 1 the grey texture), giving for
+// every reference cell where it is in the frame.
 //
 // Method. A Gaussian pyramid of both images (cv::pyrDown; validity carried
 // along as a weight, so invalid cells neither darken nor pull in the levels
@@ -19,9 +19,8 @@
 // The sampling and the window sums are written here rather than taken from
 // cv::remap and cv::boxFilter: sampling fused with the per-cell terms reads
 // the frame once and writes the five planes the sums need, and the sums of
-// all five run row by row in float. Measured on a 320x400 level, one thread:
-// remap of the three-channel frame 0.84 ms and boxFilter of three channels
-// 0.77 ms, against about 1 ms for a whole iteration here.
+// all five run row by row in float. Each of those two OpenCV calls alone
+// takes most of what a whole iteration here does (docs/PERFORMANCE.md).
 //
 // Why: the motion after rigid alignment is smooth speech deformation up to
 // 20-30 cells at the jaw, far beyond the linearisation's reach (about a
@@ -94,11 +93,10 @@ struct FlowOptions {
   // = 1.8). The skin's albedo texture is far above it, the lips below.
   double min_eigen = 4;
   // Relaxation passes after each level's iterations (each carries flow
-  // window_px / 2 cells further into low-contrast areas), and after the
-  // finest level's, where they only need to sharpen the coarser levels'
-  // fill at its edges: in the tests' lip patch the worst error is 1.0 cells
-  // after 2 passes, 0.74 after 4, 0.69 after 6 (and each costs about 5 % of
-  // the flow's time).
+  // window_px / 2 cells further into low-contrast areas, for about 5 % of
+  // the flow's time), and after the finest level's, where they only need to
+  // sharpen the coarser levels' fill at its edges (docs/PERFORMANCE.md,
+  // "Tuning history").
   int relax_iterations = 6;
   int finest_relax_iterations = 4;
   // The weight of low-contrast cells in the relaxation's averages (confident

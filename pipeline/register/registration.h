@@ -1,6 +1,5 @@
-// Registration of depth fields to one reference face (issue 5, DESIGN.md
-// roadmap step 3): every vertex of the reference mesh followed through
-// every frame. Per frame, in order:
+// Registration of depth fields to one reference face: every vertex of the
+// reference mesh followed through every frame. Per frame, in order:
 //   1. markers followed (markers.h; see Registrar for which templates);
 //   2. the head pose from the rigid markers (rigid_align.h, marker_roles.h);
 //   3. the mouth interior removed inside the rectangle the mouth markers
@@ -65,13 +64,8 @@ struct RegistrationOptions {
   // stretched lips' markers no longer look like the reference's (50 grey
   // levels RMS allowed), but plain skin costs about the template's own
   // variance, the marker under it a fraction (max_sqdiff_to_variance).
-  // Measured on six virtual-rig sessions (the tests' two and four more
-  // placements and seeds; the 95th percentile of the correspondence error
-  // while the mouth is open past 8 mm, the issue's bound 1.5 mm): 1.31,
-  // 1.38, 1.48, 1.24, 1.49, 1.43 mm as set here. With the rigid markers
-  // the upper 40% (then: 1.44-1.50 as set here), a ratio of 0.85 gave
-  // 1.25-1.84, none up to 3.35, a tenth of the window allowed off the
-  // surface (as for the rigid markers) up to 1.98.
+  // As set, the 95th percentile error with the mouth open is 1.24-1.49 mm on
+  // six virtual-rig sessions (docs/PERFORMANCE.md, "Tuning history").
   MarkerTrackOptions confirm = [] {
     MarkerTrackOptions o;
     o.search_px = 16;
@@ -81,10 +75,9 @@ struct RegistrationOptions {
     return o;
   }();
   // A non-rigid marker lost in a frame but followed into the one before
-  // still guides the first guess there: its last move carried on at its
-  // last speed, at this weight (a found marker weighs 1). Measured as
-  // above (rigid markers the upper 40%): worst 1.50 mm at 0.5, 1.74 at 0
-  // (the jaw's markers lost for a frame as it drops fastest), 1.57 at 1.
+  // (the jaw's, as it drops fastest) still guides the first guess there: its
+  // last move carried on at its last speed, at this weight (a found marker
+  // weighs 1; docs/PERFORMANCE.md, "Tuning history").
   double lost_marker_weight = 0.5;
   MarkerRoleOptions roles;
   // Markers' 3D points are good to ~0.1-0.2 mm (markers.h): one 0.6 mm
@@ -104,22 +97,14 @@ struct RegistrationOptions {
   // features (markers, eye and lip edges: min_eigen 64, (grey levels per
   // cell)^2; coarser levels a quarter per halving) and relaxes the rest
   // from them and from the coarser levels: the skin's fine texture gives a
-  // noisy solve that smoothing beats. Measured on the virtual rig (95th
-  // percentile of the correspondence error over the sentence, before the
-  // markers' first guess): 1.82 mm at min_eigen 1, 1.44 at 4 (the flow's
-  // own default), 1.31 at 8, 1.25 at 16, 1.15 at 64, 1.15 at 128.
+  // noisy solve that smoothing beats.
   // The first guess from the markers (MarkerFlow in registration.cc) is
   // within a few cells, so the flow refines it from two levels (one
   // halving): the coarser levels blur the open mouth's edges into the
-  // lips and chin and pull them. Measured on the six sessions above (rigid
-  // markers the upper 40%): over
-  // all frames the 95th percentile is 0.71-0.79 mm with 2 levels, 0.83-0.94
-  // with 3 (and blinking 1.03-1.17 against 0.69-0.78); with the mouth open
-  // the worst session is 1.50 mm with 2, 1.65 with 3, 1.72 with 1.
+  // lips and chin and pull them.
   // Relaxed cells hold on to what the coarser level and the markers gave
-  // them by one confident neighbour's worth (relax_anchor): worst open
-  // mouth 1.48 mm at 0, 1.50 at 1, 1.52 at 4, blinking 0.70-0.79 at 0,
-  // 0.69-0.78 at 1.
+  // them by one confident neighbour's worth (relax_anchor).
+  // Each value measured against others: docs/PERFORMANCE.md, "Tuning history".
   FlowOptions flow = [] {
     FlowOptions o;
     o.min_eigen = 64;
@@ -133,16 +118,13 @@ struct RegistrationOptions {
   // The flow's first channel is the radius times this (grey levels per
   // mm). The grey texture carries the skin's fine detail, the radius the
   // shape where there is none (the lips); weighed more, the radius's
-  // measurement noise and the slopes' resampling pull the flow. Measured on
-  // the virtual rig's sentence (95th percentile of the correspondence
-  // error, before the markers' first guess): 1.33 mm at 2, 1.44 at 3, 1.61
-  // at 5, 3.06 at 20; with the mouth wide open 4.35, 4.16, 4.08, 4.97.
+  // measurement noise and the slopes' resampling pull the flow
+  // (docs/PERFORMANCE.md, "Tuning history").
   double radius_weight = 3;
   // The grey channel is divided by its local mean over this Gaussian
   // (cells; 4 mm): the projector's shading of the face changes slowly over
-  // it as the head moves, the skin's 3 mm texture does not average out.
-  // Measured on the virtual rig: the median error of a second session with
-  // the head placed 12-15 mm elsewhere falls from 0.81 to 0.28 mm.
+  // it as the head moves, the skin's 3 mm texture does not average out
+  // (docs/PERFORMANCE.md, "Tuning history").
   double shading_sigma_cells = 8;
   int vertex_step = 2;  // reference mesh: a vertex every this many cells
   // The flow starts from the markers' moves spread over this distance
@@ -157,11 +139,9 @@ struct RegistrationOptions {
 // The defaults for a grid of cell_mm cells (the defaults are for 0.5 mm):
 // the lengths kept in mm (the vertices 1 mm apart, the shading's Gaussian
 // 4 mm) and the flow's contrast floor scaled with the cell's area (a
-// gradient per cell grows with the cell). A 1 mm grid halves the map and
-// the flow (articulad's live default, docs/SERVICE.md); measured over the
-// six virtual-rig test sessions, the 95th percentile with the mouth open is
-// then 1.31-1.60 mm against 1.24-1.49 mm at 0.5 mm, and 0.69-0.73 mm over
-// all frames against 0.71-0.79 (docs/PERFORMANCE.md).
+// gradient per cell grows with the cell). A 1 mm grid halves the cost of
+// the map and the flow (articulad's live default, docs/SERVICE.md) and is a
+// little less exact with the mouth open (docs/PERFORMANCE.md, "Registration").
 RegistrationOptions RegistrationOptionsForCell(double cell_mm);
 
 struct ReferenceFace {

@@ -4,8 +4,9 @@
 // width) 250 mm to the camera's right, turned 26.6 degrees so the two optical
 // axes meet 500 mm in front of the camera. Depth per projector column is
 // z^2 / (f_p b) = 0.42 mm at 500 mm, which phase shifting resolves to a small
-// fraction of a column. A 200 mm baseline measured 0.44 mm RMS on the face
-// with ps3+2 against 0.38 mm; a wider one casts longer nose shadows.
+// fraction of a column. The baseline trades depth noise (less when wider)
+// against nose shadows (longer when wider); docs/PERFORMANCE.md, "Tuning
+// history".
 #pragma once
 
 #include "pipeline/core/calibration.h"

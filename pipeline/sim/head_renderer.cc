@@ -30,9 +30,9 @@ inline uint64_t SplitMix(uint64_t& x) {
 }
 
 // The noise of one image row: each row's state is hashed from the frame's
-// seed and the row (rows whose streams were mere offsets of each other once
-// made pixel (x, y) reuse the draw of (x + 1, y - 1): diagonal stripes), and
-// each pixel's draw is hashed from its column and the row's state.
+// seed and the row (streams that were offsets of each other would make pixel
+// (x, y) reuse the draw of (x + 1, y - 1): diagonal stripes), and each
+// pixel's draw is hashed from its column and the row's state.
 inline uint32_t RowState(uint64_t seed, int y) {
   uint64_t s = seed ^ (static_cast<uint64_t>(y) * 0xD1B54A32D192ED03ull);
   return static_cast<uint32_t>(SplitMix(s) >> 32);

@@ -120,7 +120,7 @@ Expected<std::unique_ptr<Aligner>> Aligner::Create(const AlignerOptions& options
   // come from the model's noisedict.
   // -remove_silence no: the default voice-activity detector drops silent
   // frames, which would shift every later time. -topn 16: 16 of each
-  // codebook's 128 Gaussians per frame (default 4) moved 1.5 % more of the
+  // codebook's 128 Gaussians per frame (default 4) put 1.5 % more of the
   // Festival boundaries within 30 ms (docs/SPEECH.md). -allphone_ci: the
   // phonetic mode decodes context-independent phones, 0.05x real time
   // instead of 6x.

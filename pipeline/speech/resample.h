@@ -1,5 +1,5 @@
-// Audio for speech recognition (issue 6): any rate and channel count down
-// to the 16 kHz mono that PocketSphinx's en-us model was trained on. The
+// Audio for speech recognition: any rate and channel count down to the
+// 16 kHz mono that PocketSphinx's en-us model was trained on. The
 // channels are averaged, then the rate converted with libsoxr (its
 // high-quality preset: passband to 91 % of the new Nyquist frequency, stop
 // band attenuated by over 100 dB), so nothing above 8 kHz aliases into the

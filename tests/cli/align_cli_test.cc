@@ -38,7 +38,7 @@ bool HaveTools() { return fs::exists(kFrontCenter) && fs::exists("/usr/share/poc
 
 fs::path Harvard() { return ::articula::testing::SharedDir() / "data" / "speech" / "harvard.txt"; }
 
-// The issue's targets, on the first two Harvard lists spoken by Festival's
+// The targets, on the first two Harvard lists spoken by Festival's
 // kal_diphone voice: median boundary error <= 15 ms, >= 90 % of boundaries
 // within 30 ms (a boundary the aligner does not have counts as outside).
 // 10 ms frames quantise a boundary by up to 5 ms; the rest is the model.

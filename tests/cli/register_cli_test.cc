@@ -1,6 +1,6 @@
 // `articula register`: a recorded virtual-rig session registered to its
 // first 3D frame, written as the documented channels with pictures; and the
-// bad inputs the issue names (no markers in view, a reference frame out of
+// bad inputs it must refuse (no markers in view, a reference frame out of
 // range, a session of another rig), each one clear error, no output left.
 #include <cmath>
 #include <map>

@@ -283,7 +283,7 @@ void PickGroups(const sim::HeadScript& speaking, sim::RigSimulator* sim, int* wi
 
 // Wide open, half open, shut, and a silent face, on the rig as it films
 // (the head moving within each group), with the default parameter. The
-// bound is the 95%; closed, nothing is there to remove, and at most
+// bound is the required 95%; closed, nothing is there to remove, and at most
 // 1% of the rectangle may go (measured: a handful of pixels of the slit).
 TEST(MouthInterior, OnTheVirtualRigTeethAndTongueAreFound) {
   const sim::HeadScript speaking(speech::Coarticulation(HarvardOnePhones(), speech::CoarticulationOptions()),

@@ -13,7 +13,7 @@
 // the vertex projects to in the reference). In frame k that material point
 // truly is at C_k * SkinToHead(xy, pose_k); registration places the vertex
 // at pose_k_estimated * shape_k. The distance between them is the error.
-// Excluded, as the issue says: the mouth interior (teeth, tongue and cavity
+// Excluded, as required: the mouth interior (teeth, tongue and cavity
 // have no material coordinates, nor do the eyeballs) and the 3-cell band at
 // the edge of the reference's surface (vertices outside the common crop,
 // which is only known at the end, are scored too: stricter); vertices
@@ -268,7 +268,7 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const sim::GroupTruth& t0, const 
   return out;
 }
 
-// The bounds are the issue's: rotation 0.2 degrees, translation 0.3 mm,
+// The required bounds: rotation 0.2 degrees, translation 0.3 mm,
 // median 0.5 mm and 95th percentile 1.5 mm over all frames, while blinking
 // and with the mouth open past 8 mm. Measured over the six sessions here:
 // 0.12-0.17 degrees, 0.09-0.11 mm; medians 0.18-0.20 mm; 95th percentiles

@@ -1,5 +1,5 @@
 // Rigid alignment from markers: an exact pose is recovered exactly; with
-// marker noise of 0.05 mm the pose is within the issue's 0.2 degrees and
+// marker noise of 0.05 mm the pose is within the required 0.2 degrees and
 // 0.3 mm over many random poses; markers that do not move with the head
 // are rejected and the pose stays accurate; too few agreeing markers give
 // an error naming the counts.
@@ -53,7 +53,7 @@ TEST(RigidAlign, RecoversAnExactPose) {
 
 // Marker positions from the depth field: about 0.1 px of tracking at 0.4
 // mm per px and 0.05 mm of depth noise: 0.05 mm per coordinate. Over 500
-// random poses the worst error stays within the issue's bounds.
+// random poses the worst error stays within the required bounds.
 TEST(RigidAlign, WithMarkerNoiseThePoseIsWithinTheIssuesBounds) {
   std::mt19937 rng(2);
   std::normal_distribution<double> noise(0, 0.05);
