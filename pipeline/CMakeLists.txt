@@ -33,11 +33,11 @@ target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_m
 
 
 
-# Preprocessing of depth fields before registration (issue 5).
+# Preprocessing of depth fields before registration.
 add_library(articula_preprocess STATIC preprocess/hole_fill.cc preprocess/mouth_interior.cc)
 target_link_libraries(articula_preprocess PUBLIC articula_core OpenCV::imgproc TBB::tbb)
 
-# Registration of depth fields to a reference face (issue 5).
+# Registration of depth fields to a reference face.
 add_library(articula_register STATIC register/rigid_align.cc register/markers.cc register/marker_roles.cc
   register/cylinder_map.cc register/marker_match.cc register/optical_flow.cc register/registration.cc
   register/sequence_registrar.cc)
@@ -77,6 +77,6 @@ target_link_libraries(articula_reconstruct PUBLIC articula_io articula_codec art
   articula_mesh articula_speech)
 
 add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
-  sim/performance.cc sim/rig_simulator.cc)
+  sim/head_script.cc sim/rig_simulator.cc)
 target_compile_options(articula_sim PRIVATE ${ARTICULA_HOT_FLAGS} ${ARTICULA_GATHER_FLAGS})
 target_link_libraries(articula_sim PUBLIC articula_core articula_codec articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)
