@@ -4,8 +4,9 @@
 // stage's own thread, and each result goes to a sink (the daemon publishes
 // it on the "registration" topic).
 //
-// Rate adaptation, as in decode: registration costs 20-40 ms per 3D frame,
-// about the 25 ms between them, so it may fall behind. Offer copies the
+// Rate adaptation, as in decode: registration takes about as much CPU per
+// 3D frame as the 25 ms between them allow beside decoding
+// (docs/PERFORMANCE.md), so it may fall behind. Offer copies the
 // depth field into a free slot of a small preallocated pool and pushes the
 // slot's index on an SPSC ring; it never waits, so depth and mesh
 // publishing never slow down for registration. The stage takes the newest

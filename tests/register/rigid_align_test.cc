@@ -54,7 +54,7 @@ TEST(RigidAlign, RecoversAnExactPose) {
 // Marker positions from the depth field: about 0.1 px of tracking at 0.4
 // mm per px and 0.05 mm of depth noise: 0.05 mm per coordinate. Over 500
 // random poses the worst error stays within the required bounds.
-TEST(RigidAlign, WithMarkerNoiseThePoseIsWithinTheIssuesBounds) {
+TEST(RigidAlign, WithMarkerNoiseThePoseIsWithinTheRequiredBounds) {
   std::mt19937 rng(2);
   std::normal_distribution<double> noise(0, 0.05);
   const auto ref = FaceMarkers();
