@@ -48,7 +48,7 @@ target_link_libraries(articula_register_io PUBLIC articula_register articula_pro
 # GCC 12 warns (-Warray-bounds) inside Eigen's AVX-vectorised umeyama, at an
 # unaligned load it cannot prove in bounds (reported in avxintrin.h, where a
 # pragma cannot reach); the code is Eigen's and correct.
-set_source_files_properties(register/rigid_align.cc register/marker_match.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+set_source_files_properties(register/marker_match.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
 
 add_library(articula_sync STATIC sync/group_assembler.cc sync/group_sync.cc sync/group_tracker.cc sync/pattern_assigner.cc)
 target_link_libraries(articula_sync PUBLIC articula_core)

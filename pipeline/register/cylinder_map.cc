@@ -305,12 +305,14 @@ void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_fram
 
 bool SampleCylinder(const CylinderImage& image, double col, double row, double* radius, double* grey) {
   const int c = static_cast<int>(std::floor(col)), r = static_cast<int>(std::floor(row));
-  if (c < 0 || r < 0 || c + 1 >= image.radius.cols || r + 1 >= image.radius.rows) return false;
-  if (!(image.valid(r, c) && image.valid(r, c + 1) && image.valid(r + 1, c) && image.valid(r + 1, c + 1)))
-    return false;
   const double fx = col - c, fy = row - r;
+  // The next column (row) only when it has weight: on a cell's own column
+  // (row) the sample is that cell's.
+  const int c1 = fx > 0 ? c + 1 : c, r1 = fy > 0 ? r + 1 : r;
+  if (c < 0 || r < 0 || c1 >= image.radius.cols || r1 >= image.radius.rows) return false;
+  if (!(image.valid(r, c) && image.valid(r, c1) && image.valid(r1, c) && image.valid(r1, c1))) return false;
   const auto lerp = [&](const cv::Mat1f& m) {
-    return (1 - fy) * ((1 - fx) * m(r, c) + fx * m(r, c + 1)) + fy * ((1 - fx) * m(r + 1, c) + fx * m(r + 1, c + 1));
+    return (1 - fy) * ((1 - fx) * m(r, c) + fx * m(r, c1)) + fy * ((1 - fx) * m(r1, c) + fx * m(r1, c1));
   };
   *radius = lerp(image.radius);
   *grey = lerp(image.grey);

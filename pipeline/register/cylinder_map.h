@@ -87,8 +87,10 @@ struct CylinderMapOptions {
 void MapToCylinder(const DepthField& depth, const RigidPose& reference_from_frame, const CylinderGrid& grid,
                    const CylinderMapOptions& options, CylinderImage* out);
 
-// Bilinear radius and grey at fractional (col, row); false unless all four
-// neighbouring cells are valid.
+// Bilinear radius and grey at fractional (col, row); false unless every
+// neighbouring cell with weight is valid (four; on a cell's column or row
+// two, on the cell itself one: a vertex sampled at its own cell is that
+// cell's).
 bool SampleCylinder(const CylinderImage& image, double col, double row, double* radius, double* grey);
 
 // a_from_b from b_from_a.

@@ -118,10 +118,11 @@ double Vertex(double a, double b, double c) {
 namespace {
 
 // One marker: the template of `source` around `p` searched for in `next`
-// around `centre` (a window of search_px). Lost (found false) as
-// MarkerTrackOptions says.
+// around `centre` (a window of search_px), compared where `source_mask`
+// (optional) is non-zero. Lost (found false) as MarkerTrackOptions says.
 TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::Mat1b& next, const cv::Point2d& centre,
-                       const MarkerTrackOptions& options, const cv::Mat1b* next_valid, cv::Mat1f* score) {
+                       const MarkerTrackOptions& options, const cv::Mat1b* next_valid, const cv::Mat1b* source_mask,
+                       cv::Mat1f* score) {
   TrackedMarker out;
   const int t = options.template_px, s = options.search_px;
   // The template's top-left, whole pixels; the marker sits at p - tl in it.
@@ -131,12 +132,18 @@ TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::
   const cv::Rect sr(tl.x + shift.x - (s - t) / 2, tl.y + shift.y - (s - t) / 2, s, s);
   if ((tr & cv::Rect(0, 0, source.cols, source.rows)) != tr || (sr & cv::Rect(0, 0, next.cols, next.rows)) != sr)
     return out;  // too near the edge: lost
-  // cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF), by
-  // hand: at this size (11x11 offsets of a 10x10 template) OpenCV's general
-  // path (correlation plus integral sums, in float) costs several times the
-  // direct sum, which is also exact (integers, under 2^24 up to 16x16).
+  // The template's pixels compared: all, or those in the mask.
+  cv::Mat1b mask(t, t, uint8_t{1});
+  if (source_mask && source_mask->size() == source.size()) mask = (*source_mask)(tr) != 0;
+  const int compared = cv::countNonZero(mask);
+  if (compared == 0) return out;
+  // cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF, mask),
+  // by hand: at this size (11x11 offsets of a 10x10 template) OpenCV's
+  // general path (correlation plus integral sums, in float) costs several
+  // times the direct sum, which is also exact (integers, under 2^24 up to
+  // 16x16).
   if (t > 16) {
-    cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF);
+    cv::matchTemplate(next(sr), source(tr), *score, cv::TM_SQDIFF, mask);
   } else {
     score->create(s - t + 1, s - t + 1);
     for (int oy = 0; oy < score->rows; ++oy)
@@ -145,9 +152,10 @@ TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::
         for (int j = 0; j < t; ++j) {
           const uint8_t* a = next.ptr<uint8_t>(sr.y + oy + j) + sr.x + ox;
           const uint8_t* b = source.ptr<uint8_t>(tr.y + j) + tr.x;
+          const uint8_t* m = mask[j];
           for (int i = 0; i < t; ++i) {
             const int d = static_cast<int>(a[i]) - static_cast<int>(b[i]);
-            sum += d * d;
+            sum += m[i] ? d * d : 0;
           }
         }
         (*score)(oy, ox) = static_cast<float>(sum);
@@ -158,19 +166,22 @@ TrackedMarker MatchOne(const cv::Mat1b& source, const cv::Point2d& p, const cv::
   cv::minMaxLoc(*score, &min_value, nullptr, &at, nullptr);
   // On the window's edge the true minimum may lie beyond it.
   if (at.x == 0 || at.y == 0 || at.x == score->cols - 1 || at.y == score->rows - 1) return out;
-  const double mean = min_value / (t * t);
+  const double mean = min_value / compared;
   out.mean_sqdiff = mean;
   if (mean > options.max_mean_sqdiff) return out;
   if (options.max_sqdiff_to_variance > 0) {
     // Matching the template against plain skin costs about its own
     // variance; a true match a fraction of it.
     cv::Scalar mean_grey, deviation;
-    cv::meanStdDev(source(tr), mean_grey, deviation);
+    cv::meanStdDev(source(tr), mean_grey, deviation, mask);
     if (mean > options.max_sqdiff_to_variance * deviation[0] * deviation[0]) return out;
   }
+  // An exact match (no difference) is the minimum itself: no shift by a
+  // fraction of a pixel matches better than none.
   const cv::Mat1f& sc = *score;
-  const double dx = Vertex(sc(at.y, at.x - 1), sc(at.y, at.x), sc(at.y, at.x + 1));
-  const double dy = Vertex(sc(at.y - 1, at.x), sc(at.y, at.x), sc(at.y + 1, at.x));
+  const bool exact = min_value == 0;
+  const double dx = exact ? 0 : Vertex(sc(at.y, at.x - 1), sc(at.y, at.x), sc(at.y, at.x + 1));
+  const double dy = exact ? 0 : Vertex(sc(at.y - 1, at.x), sc(at.y, at.x), sc(at.y + 1, at.x));
   out.pixel = cv::Point2d(sr.x + at.x + dx + (p.x - tl.x), sr.y + at.y + dy + (p.y - tl.y));
   if (next_valid && next_valid->size() == next.size()) {
     const cv::Rect window(sr.x + at.x, sr.y + at.y, t, t);
@@ -191,20 +202,22 @@ std::vector<TrackedMarker> TrackMarkers(const cv::Mat1b& previous, const std::ve
   if (!options.IsValid(&error) || previous.size() != next.size()) return out;  // all lost
   cv::Mat1f score;
   for (size_t i = 0; i < markers.size(); ++i)
-    if (markers[i].found) out[i] = MatchOne(previous, markers[i].pixel, next, markers[i].pixel, options, next_valid, &score);
+    if (markers[i].found)
+      out[i] = MatchOne(previous, markers[i].pixel, next, markers[i].pixel, options, next_valid, nullptr, &score);
   return out;
 }
 
 std::vector<TrackedMarker> TrackMarkersFrom(const cv::Mat1b& source, const std::vector<cv::Point2d>& source_pixels,
                                             const cv::Mat1b& next, const std::vector<cv::Point2d>& predicted,
-                                            const MarkerTrackOptions& options, const cv::Mat1b* next_valid) {
+                                            const MarkerTrackOptions& options, const cv::Mat1b* next_valid,
+                                            const cv::Mat1b* source_mask) {
   std::vector<TrackedMarker> out(source_pixels.size());
   std::string error;
   if (!options.IsValid(&error) || predicted.size() != source_pixels.size()) return out;  // all lost
   cv::Mat1f score;
   for (size_t i = 0; i < source_pixels.size(); ++i)
     if (std::isfinite(predicted[i].x) && std::isfinite(predicted[i].y))
-      out[i] = MatchOne(source, source_pixels[i], next, predicted[i], options, next_valid, &score);
+      out[i] = MatchOne(source, source_pixels[i], next, predicted[i], options, next_valid, source_mask, &score);
   return out;
 }
 

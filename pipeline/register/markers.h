@@ -79,9 +79,15 @@ std::vector<TrackedMarker> TrackMarkers(const cv::Mat1b& previous, const std::ve
 // previous frame, or the pose's projection of a marker lost there; NaN:
 // not searched). Templates from one frame do not drift as templates taken
 // from each previous match do (their errors add up frame after frame).
+// With `source_mask` (8-bit, the source's size) a template is compared
+// only where the mask is non-zero (the mean squared difference over those
+// pixels; a template with none is lost). An exact match (no difference)
+// takes no sub-pixel shift, so a marker searched for in its own frame at
+// its own place is found exactly there.
 std::vector<TrackedMarker> TrackMarkersFrom(const cv::Mat1b& source, const std::vector<cv::Point2d>& source_pixels,
                                             const cv::Mat1b& next, const std::vector<cv::Point2d>& predicted,
-                                            const MarkerTrackOptions& options, const cv::Mat1b* next_valid = nullptr);
+                                            const MarkerTrackOptions& options, const cv::Mat1b* next_valid = nullptr,
+                                            const cv::Mat1b* source_mask = nullptr);
 
 // The marker's 3D point: the depth field's points bilinearly interpolated at
 // the pixel; false when any of the four neighbours is not valid.

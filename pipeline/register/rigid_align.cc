@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 namespace articula::reg {
@@ -19,6 +20,44 @@ bool RigidAlignOptions::IsValid(std::string* error) const {
   }
   return true;
 }
+
+namespace {
+
+// Absolute orientation without scale by Horn's unit quaternions: the
+// rotation's quaternion is the eigenvector of the largest eigenvalue of a
+// symmetric 4x4 matrix of the centred cross-covariance S. Least squares
+// like Umeyama's SVD, but when the frame's points are the reference's the
+// sums make S exactly symmetric, the matrix's first row and column are
+// exactly zero off the diagonal, and the pose comes out as the identity
+// exactly (the SVD's two factors agree only to rounding: 6e-16 off).
+RigidPose FitPose(const std::vector<Eigen::Vector3d>& reference, const std::vector<Eigen::Vector3d>& frame,
+                  const std::vector<size_t>& kept) {
+  Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+  for (size_t i : kept) ca += reference[i], cb += frame[i];
+  ca /= static_cast<double>(kept.size());
+  cb /= static_cast<double>(kept.size());
+  Eigen::Matrix3d s = Eigen::Matrix3d::Zero();  // s(j, k) = sum of a_j b_k, centred
+  for (size_t i : kept) {
+    const Eigen::Vector3d a = reference[i] - ca, b = frame[i] - cb;
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) s(j, k) += a[j] * b[k];
+  }
+  const double xx = s(0, 0), xy = s(0, 1), xz = s(0, 2), yx = s(1, 0), yy = s(1, 1), yz = s(1, 2), zx = s(2, 0),
+               zy = s(2, 1), zz = s(2, 2);
+  Eigen::Matrix4d n;
+  n << xx + yy + zz, yz - zy, zx - xz, xy - yx,
+       yz - zy, xx - yy - zz, xy + yx, zx + xz,
+       zx - xz, xy + yx, -xx + yy - zz, yz + zy,
+       xy - yx, zx + xz, yz + zy, -xx - yy + zz;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(n);
+  const Eigen::Vector4d q = eigen.eigenvectors().col(3);  // eigenvalues ascending
+  RigidPose pose;
+  pose.rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+  pose.translation = cb - pose.rotation * ca;
+  return pose;
+}
+
+}  // namespace
 
 double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   // Through the quaternion (atan2 inside): acos of the trace loses all
@@ -49,14 +88,7 @@ Expected<RigidAlignResult> AlignRigid(const std::vector<Eigen::Vector3d>& refere
                            " usable markers (of " + std::to_string(n) + ") move rigidly within " +
                            std::to_string(options.outlier_mm) + " mm; at least " +
                            std::to_string(options.min_markers) + " are needed");
-    Eigen::Matrix3Xd src(3, static_cast<Eigen::Index>(kept.size())), dst(3, static_cast<Eigen::Index>(kept.size()));
-    for (size_t k = 0; k < kept.size(); ++k) {
-      src.col(static_cast<Eigen::Index>(k)) = reference[kept[k]];
-      dst.col(static_cast<Eigen::Index>(k)) = frame[kept[k]];
-    }
-    const Eigen::Matrix4d m = Eigen::umeyama(src, dst, /*with_scaling=*/false);
-    r.frame_from_reference.rotation = m.topLeftCorner<3, 3>();
-    r.frame_from_reference.translation = m.topRightCorner<3, 1>();
+    r.frame_from_reference = FitPose(reference, frame, kept);
     double worst = -1, sum2 = 0;
     size_t worst_i = 0;
     for (size_t i : kept) {

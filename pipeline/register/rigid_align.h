@@ -1,6 +1,6 @@
 // A frame's rigid head pose from markers (issue 5, DESIGN.md roadmap step
 // 3): the rotation and translation that carry the reference's marker
-// positions onto the frame's, by absolute orientation (Eigen's Umeyama, no
+// positions onto the frame's, by absolute orientation (Horn's quaternions, no
 // scale), with the markers that do not move rigidly with the head (a
 // raised eyebrow, a marker the tracker lost) rejected one by one, worst
 // first, until every marker kept agrees within outlier_mm. Forehead, nose

@@ -113,6 +113,29 @@ TEST(CylinderMap, ARigidlyMovedSurfaceMapsBackToTheSameImage) {
   EXPECT_FALSE(SampleCylinder(ia, 0, 0, &radius, &grey));  // the margin: no surface
 }
 
+// Bilinear sampling needs only the cells it weighs: on a cell itself that
+// cell, on its column the two above and below, else all four.
+TEST(CylinderMap, SamplingNeedsOnlyTheCellsWithWeight) {
+  CylinderImage im;
+  im.radius = cv::Mat1f(3, 3, 100.f);
+  im.grey = cv::Mat1f(3, 3, 50.f);
+  im.valid = cv::Mat1b(3, 3, uint8_t{0});
+  im.valid(1, 1) = im.valid(2, 1) = 255;  // the last row's (2, 2) is the grid's corner, not valid
+  im.radius(1, 1) = 101.5f, im.grey(1, 1) = 70.f;
+  im.radius(2, 1) = 103.5f;
+  double radius = 0, grey = 0;
+  ASSERT_TRUE(SampleCylinder(im, 1, 1, &radius, &grey));
+  EXPECT_EQ(radius, 101.5);
+  EXPECT_EQ(grey, 70.0);
+  ASSERT_TRUE(SampleCylinder(im, 1, 1.5, &radius, &grey));  // down the column
+  EXPECT_DOUBLE_EQ(radius, 102.5);
+  EXPECT_FALSE(SampleCylinder(im, 1.25, 1, &radius, &grey));  // (1, 2) has weight, not valid
+  EXPECT_FALSE(SampleCylinder(im, 1, 2.5, &radius, &grey));   // below the grid
+  im.valid(2, 2) = 255;
+  ASSERT_TRUE(SampleCylinder(im, 2, 2, &radius, &grey));  // the grid's last cell, on itself
+  EXPECT_EQ(radius, 100.0);
+}
+
 TEST(CylinderMap, TooLittleSurfaceIsAnError) {
   DepthField d = Sphere({0, 0, 600}, Eigen::Matrix3d::Identity());
   d.valid.setTo(0);

@@ -69,6 +69,37 @@ TEST(Markers, TracksSubPixelMotionAndReportsTheLostOnes) {
   EXPECT_FALSE(again[3].found);
 }
 
+// A template searched for in its own texture at its own place matches
+// exactly and is found exactly there, sub-pixel centre and all; with a
+// mask, what differs outside it is not compared.
+TEST(Markers, AnExactMatchIsFoundExactlyAndTheMaskLimitsTheComparison) {
+  const std::vector<cv::Point2d> at = {{50.37, 40.71}, {150.52, 100.23}};
+  const DepthField a = Blobs(at);
+  const auto self = TrackMarkersFrom(a.texture, at, a.texture, at, MarkerTrackOptions());
+  for (size_t i = 0; i < at.size(); ++i) {
+    ASSERT_TRUE(self[i].found) << i;
+    EXPECT_EQ(self[i].pixel, at[i]) << i;
+    EXPECT_EQ(self[i].mean_sqdiff, 0) << i;
+  }
+  // The template's left column changed in the next texture: unmasked the
+  // match is no longer exact, masked out it is.
+  cv::Mat1b next = a.texture.clone(), mask(a.texture.size(), uint8_t{255});
+  for (const auto& p : at) {
+    const int x = static_cast<int>(std::lround(p.x - 5));
+    for (int y = static_cast<int>(std::lround(p.y - 5)); y < std::lround(p.y - 5) + 10; ++y) {
+      next(y, x) = 0;
+      mask(y, x) = 0;
+    }
+  }
+  const auto unmasked = TrackMarkersFrom(a.texture, at, next, at, MarkerTrackOptions());
+  const auto masked = TrackMarkersFrom(a.texture, at, next, at, MarkerTrackOptions(), nullptr, &mask);
+  for (size_t i = 0; i < at.size(); ++i) {
+    EXPECT_GT(unmasked[i].mean_sqdiff, 0) << i;
+    ASSERT_TRUE(masked[i].found) << i;
+    EXPECT_EQ(masked[i].pixel, at[i]) << i;
+  }
+}
+
 TEST(Markers, APointNeedsValidSurfaceAroundIt) {
   DepthField d = Blobs({});
   Eigen::Vector3d p;
