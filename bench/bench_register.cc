@@ -328,8 +328,8 @@ void BM_TrackMarkers(benchmark::State& state) {
     predicted.assign(source.size(), cv::Point2d(NAN, NAN));
     for (size_t j = 0; j < source.size(); ++j)
       if (previous[j].found) predicted[j] = previous[j].pixel;
-    auto tracked = TrackMarkersFrom(ref.depth.texture, source, seq.frames[i + 1].texture, predicted, options,
-                                    &seq.frames[i + 1].valid);
+    auto tracked = TrackMarkersFrom(ref.marker_texture, source, seq.frames[i + 1].texture, predicted, options,
+                                    &seq.frames[i + 1].valid, &ref.marker_mask);
     benchmark::DoNotOptimize(tracked.data());
   }
   state.counters["cpu_ms"] = (ProcessCpuMs() - cpu0) / static_cast<double>(std::max<int64_t>(1, state.iterations()));

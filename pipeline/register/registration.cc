@@ -129,8 +129,9 @@ JawFit FitJaw(const std::vector<MarkerMove>& all, double cell_mm, std::vector<bo
 }
 
 // Each followed marker's move on the grid: its reference cell to where the
-// frame's point (a plane fitted around it, markers.h) lands after the rigid
-// alignment, and the radius change. None for a marker lost, off the
+// frame's point (a plane fitted around it, markers.h, on the preprocessed
+// field, as the reference's) lands after the rigid alignment, and the
+// radius change. None for a marker lost, off the
 // surface, or whose point is implausibly far along the radius: a skin point
 // does not move kMaxRadiusChangeMm along it in speech, so such a point is
 // on something else (the mouth's cavity edge).
@@ -142,7 +143,7 @@ std::vector<std::optional<MarkerMove>> MarkerMoves(const ReferenceFace& ref, con
     Eigen::Vector3d p;
     if (!markers[i].found || !MarkerPointFitted(depth, markers[i].pixel, kMarkerFitRadius, &p)) continue;
     double r0 = 0, r1 = 0;
-    const cv::Point2d a = ref.grid.CellOf(ref.marker_points[i], &r0);
+    const cv::Point2d a = ref.grid.CellOf(ref.marker_points_preprocessed[i], &r0);
     const cv::Point2d b = ref.grid.CellOf(reference_from_frame.rotation * p + reference_from_frame.translation, &r1);
     if (std::abs(r1 - r0) > kMaxRadiusChangeMm) continue;
     moves[i] = MarkerMove{a, Eigen::Vector3d(b.x - a.x, b.y - a.y, r1 - r0)};
@@ -211,14 +212,27 @@ void MarkerFlow(const ReferenceFace& ref, const std::vector<MarkerMove>& moves, 
   *radius_change = planes[2];
 }
 
-Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, const cv::Rect& mouth, DepthField* depth,
-                  preprocess::MouthInteriorResult* mouth_result, preprocess::HoleFillResult* fill_result) {
+// The preprocessing the reference and every frame get alike, so that a
+// frame equal to the reference, its markers where the reference's are,
+// comes out equal to it: the mouth interior removed inside `mouth`, then
+// what is not connected to the face (KeepFace from the rigid markers), then
+// holes filled. The face is kept after the mouth's removal (which finds
+// the lips' inner edges against the teeth behind them) and before the fill
+// (which then spans the mouth from lip to lip rather than stopping at
+// pieces of teeth the removal left). Measured on the six virtual-rig
+// sessions, the 95th percentile with the mouth open is at most 1.49 mm so,
+// 1.52 with the face kept first.
+Status Preprocess(const cv::Matx33d& k, const RegistrationOptions& options, const std::vector<cv::Point2d>& face_seeds,
+                  const cv::Rect& mouth, DepthField* depth, preprocess::MouthInteriorResult* mouth_result,
+                  preprocess::HoleFillResult* fill_result) {
   if (mouth.area() > 0) {
     if (Status s = preprocess::RemoveMouthInterior(mouth, options.mouth, depth, mouth_result); !s) return s;
   } else {
     mouth_result->removed_pixels = 0;
-    if (!mouth_result->removed.empty()) mouth_result->removed.setTo(0);
+    mouth_result->removed.create(depth->valid.size());
+    mouth_result->removed.setTo(0);
   }
+  KeepFace(face_seeds, options.map.max_depth_jump_mm, depth);
   return preprocess::FillHoles(k, options.fill, depth, fill_result);
 }
 
@@ -344,34 +358,61 @@ Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d
   if (!options.IsValid(&error)) return Status::Error(error);
   ReferenceFace ref;
   ref.camera_matrix = camera_matrix;
-  ref.depth = Clone(depth);
-  auto found = DetectMarkers(ref.depth, options.detect);
+  ref.marker_texture = depth.texture.clone();
+  auto found = DetectMarkers(depth, options.detect);
   if (!found) return found.status();
   // Markers without surface under them cannot anchor anything.
   for (const auto& m : *found) {
     Eigen::Vector3d p;
-    if (!MarkerPointFitted(ref.depth, m.pixel, kMarkerFitRadius, &p)) continue;
+    if (!MarkerPointFitted(depth, m.pixel, kMarkerFitRadius, &p)) continue;
     ref.markers.push_back(m);
     ref.marker_points.push_back(p);
   }
-  auto roles = AssignMarkerRoles(ref.marker_points, options.roles);
-  if (!roles)
-    return Status::Error("reference frame: " + std::to_string(ref.markers.size()) + " markers found on its surface; " +
-                         roles.message());
-  ref.roles = *roles;
-  std::vector<cv::Point2d> mouth;
-  for (size_t i = 0; i < ref.markers.size(); ++i)
-    if (ref.roles.mouth[i]) mouth.push_back(ref.markers[i].pixel);
-  std::vector<cv::Point2d> seeds;
-  for (size_t i = 0; i < ref.markers.size(); ++i)
-    if (ref.roles.rigid[i]) seeds.push_back(ref.markers[i].pixel);
-  KeepFace(seeds, options.map.max_depth_jump_mm, &ref.depth);
+  // The roles, the preprocessing (its mouth rectangle and the face's seeds
+  // come from the markers) and the templates' mask; then the markers the
+  // tracker loses at their own place in this frame are left out, and all
+  // is done again without them, until every one is found.
   preprocess::MouthInteriorResult mouth_result;
   preprocess::HoleFillResult fill_result;
-  if (Status s = Preprocess(camera_matrix, options, MouthRect(mouth, options.mouth_margin_px, ref.depth.valid.size()),
-                            &ref.depth, &mouth_result, &fill_result);
-      !s)
-    return Status::Error("reference frame: " + s.message());
+  for (;;) {
+    auto roles = AssignMarkerRoles(ref.marker_points, options.roles);
+    if (!roles)
+      return Status::Error("reference frame: " + std::to_string(ref.markers.size()) +
+                           " markers found on its surface; " + roles.message());
+    ref.roles = *roles;
+    std::vector<cv::Point2d> pixels, mouth, seeds;
+    for (size_t i = 0; i < ref.markers.size(); ++i) {
+      pixels.push_back(ref.markers[i].pixel);
+      if (ref.roles.mouth[i]) mouth.push_back(ref.markers[i].pixel);
+      if (ref.roles.rigid[i]) seeds.push_back(ref.markers[i].pixel);
+    }
+    ref.depth = Clone(depth);
+    if (Status s = Preprocess(camera_matrix, options, seeds,
+                              MouthRect(mouth, options.mouth_margin_px, depth.valid.size()), &ref.depth,
+                              &mouth_result, &fill_result);
+        !s)
+      return Status::Error("reference frame: " + s.message());
+    ref.marker_mask = depth.valid & ~mouth_result.removed;
+    const auto self = TrackMarkersFrom(ref.marker_texture, pixels, depth.texture, pixels, options.track, &depth.valid,
+                                       &ref.marker_mask);
+    size_t kept = 0;
+    for (size_t i = 0; i < self.size(); ++i) {
+      if (!self[i].found) continue;
+      ref.markers[kept] = ref.markers[i];
+      ref.marker_points[kept] = ref.marker_points[i];
+      ++kept;
+    }
+    if (kept == self.size()) break;
+    ref.markers.resize(kept);
+    ref.marker_points.resize(kept);
+  }
+  for (size_t i = 0; i < ref.markers.size(); ++i) {
+    // As captured where the preprocessed field has no surface under it (a
+    // frame equal to the reference has none there either: no move).
+    Eigen::Vector3d p = ref.marker_points[i];
+    MarkerPointFitted(ref.depth, ref.markers[i].pixel, kMarkerFitRadius, &p);
+    ref.marker_points_preprocessed.push_back(p);
+  }
   auto grid = MakeCylinderGrid(ref.depth, options.grid);
   if (!grid) return Status::Error("reference frame: " + grid.message());
   ref.grid = *grid;
@@ -443,8 +484,9 @@ TrackedMarker Registrar::FindNonRigid(size_t i, std::initializer_list<cv::Point2
     const TrackedMarker m =
         TrackMarkersFrom(patches_[i], {patch_anchor_[i]}, depth.texture, {centre}, options_.follow, &depth.valid)[0];
     if (!m.found) continue;
-    const TrackedMarker confirmed = TrackMarkersFrom(reference_.depth.texture, {reference_.markers[i].pixel},
-                                                     depth.texture, {m.pixel}, options_.confirm, &depth.valid)[0];
+    const TrackedMarker confirmed =
+        TrackMarkersFrom(reference_.marker_texture, {reference_.markers[i].pixel}, depth.texture, {m.pixel},
+                         options_.confirm, &depth.valid, &reference_.marker_mask)[0];
     if (confirmed.found) return confirmed;
   }
   return TrackedMarker();
@@ -496,7 +538,8 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   std::vector<cv::Point2d> rigid_predicted(n, cv::Point2d(NAN, NAN));
   for (size_t i = 0; i < n; ++i)
     if (ref.roles.rigid[i] || patches_.size() != n || patches_[i].empty()) rigid_predicted[i] = predicted_[i];
-  markers_ = TrackMarkersFrom(ref.depth.texture, source, depth.texture, rigid_predicted, options_.track, &depth.valid);
+  markers_ = TrackMarkersFrom(ref.marker_texture, source, depth.texture, rigid_predicted, options_.track, &depth.valid,
+                              &ref.marker_mask);
   if (patches_.size() == n)
     for (size_t i = 0; i < n; ++i) {
       if (std::isfinite(rigid_predicted[i].x) || patches_[i].empty()) continue;
@@ -535,13 +578,15 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   have_pose_ = true;
   const auto t2 = Clock::now();
 
-  // 3. Mouth interior out, holes filled.
-  std::vector<cv::Point2d> mouth;
-  for (size_t i = 0; i < n; ++i)
+  // 3. Mouth interior out, the face kept, holes filled.
+  std::vector<cv::Point2d> mouth, face_seeds;
+  for (size_t i = 0; i < n; ++i) {
     if (ref.roles.mouth[i])
       mouth.push_back(markers_[i].found
                           ? markers_[i].pixel
                           : Project(ref.camera_matrix, out->frame_from_reference.rotation * ref.marker_points[i] + out->frame_from_reference.translation));
+    if (ref.roles.rigid[i] && markers_[i].found) face_seeds.push_back(markers_[i].pixel);
+  }
   out->mouth_rect = MouthRect(mouth, options_.mouth_margin_px, depth.valid.size());
   // Copied into the result's buffers, kept from frame to frame.
   depth.points_mm.copyTo(out->depth.points_mm);
@@ -549,7 +594,9 @@ Status Registrar::Register(const DepthField& depth, FrameRegistration* out) {
   depth.valid.copyTo(out->depth.valid);
   depth.proj_column.copyTo(out->depth.proj_column);
   depth.quality.copyTo(out->depth.quality);
-  if (Status s = Preprocess(ref.camera_matrix, options_, out->mouth_rect, &out->depth, &out->mouth, &out->fill); !s)
+  if (Status s = Preprocess(ref.camera_matrix, options_, face_seeds, out->mouth_rect, &out->depth, &out->mouth,
+                            &out->fill);
+      !s)
     return Status::Error("registration: " + s.message());
   const auto t3 = Clock::now();
 

@@ -4,7 +4,8 @@
 //   1. markers followed (markers.h; see Registrar for which templates);
 //   2. the head pose from the rigid markers (rigid_align.h, marker_roles.h);
 //   3. the mouth interior removed inside the rectangle the mouth markers
-//      span (preprocess/mouth_interior.h), holes filled (preprocess/hole_fill.h);
+//      span (preprocess/mouth_interior.h), what is not connected to the
+//      face removed, holes filled (preprocess/hole_fill.h);
 //   4. the field carried into the reference head frame and mapped onto the
 //      reference's cylinder grid (cylinder_map.h);
 //   5. optical flow from the reference's two-channel image to the frame's
@@ -15,10 +16,14 @@
 //   6. the shape and texture vectors: each reference vertex at its cell
 //      plus flow, on the frame's surface, in the reference head frame.
 // The reference is a frame of some session, preprocessed the same way; its
-// head frame is its camera frame. The reference mesh's vertices are its
-// valid cells, every vertex_step cells; the common crop (the cells valid in
-// the reference and every rigidly aligned frame) is known only once all
-// frames are in, and is written last (docs/FORMATS.md).
+// head frame is its camera frame. Every step treats a frame as it treated
+// the reference, so that the reference frame itself registers exactly: the
+// identity pose, every marker found where it is, zero flow, every vertex
+// at its own place (tests/register/reference_self_test.cc). The reference
+// mesh's vertices are its valid cells, every vertex_step cells; the common
+// crop (the cells valid in the reference and every rigidly aligned frame)
+// is known only once all frames are in, and is written last
+// (docs/FORMATS.md).
 #pragma once
 
 #include <initializer_list>
@@ -67,8 +72,8 @@ struct RegistrationOptions {
   // variance, the marker under it a fraction (max_sqdiff_to_variance).
   // Measured on six virtual-rig sessions (the tests' two and four more
   // placements and seeds; the 95th percentile of the correspondence error
-  // while the mouth is open past 8 mm, the bound 1.5 mm): 1.31,
-  // 1.38, 1.48, 1.24, 1.49, 1.43 mm as set here. With the rigid markers
+  // while the mouth is open past 8 mm, the bound 1.5 mm): 1.33,
+  // 1.43, 1.49, 1.32, 1.39, 1.36 mm as set here. With the rigid markers
   // the upper 40% (then: 1.44-1.50 as set here), a ratio of 0.85 gave
   // 1.25-1.84, none up to 3.35, a tenth of the window allowed off the
   // surface (as for the rigid markers) up to 1.98.
@@ -160,15 +165,24 @@ struct RegistrationOptions {
 // gradient per cell grows with the cell). A 1 mm grid halves the map and
 // the flow (articulad's live default, docs/SERVICE.md); measured over the
 // six virtual-rig test sessions, the 95th percentile with the mouth open is
-// then 1.31-1.60 mm against 1.24-1.49 mm at 0.5 mm, and 0.69-0.73 mm over
-// all frames against 0.71-0.79 (docs/PERFORMANCE.md).
+// then 1.25-1.50 mm against 1.32-1.49 mm at 0.5 mm, and 0.69-0.72 mm over
+// all frames against 0.71-0.75 (docs/PERFORMANCE.md).
 RegistrationOptions RegistrationOptionsForCell(double cell_mm);
 
 struct ReferenceFace {
   DepthField depth;                      // the reference frame, preprocessed
+  // Its texture as captured (preprocessing fills texture too): the markers'
+  // templates, searched for in the frames' textures as captured; compared
+  // where marker_mask is set: valid as captured, outside the mouth's
+  // interior (teeth and cavity, whose look changes as the mouth opens).
+  cv::Mat1b marker_texture, marker_mask;
   cv::Matx33d camera_matrix;             // its pinhole grid
-  std::vector<Marker2D> markers;         // detected, with 3D points:
-  std::vector<Eigen::Vector3d> marker_points;
+  // Detected, on its surface, and found by the tracker at their own place
+  // (Registrar's templates and options.track), with 3D points fitted on
+  // the frame as captured (the head pose's) and on `depth` (the markers'
+  // moves', measured on each frame's preprocessed field).
+  std::vector<Marker2D> markers;
+  std::vector<Eigen::Vector3d> marker_points, marker_points_preprocessed;
   MarkerRoles roles;
   CylinderGrid grid;
   CylinderImage image;
@@ -181,7 +195,9 @@ struct ReferenceFace {
 };
 
 // The reference from one frame. Fails, naming the counts, when its markers
-// are too few to anchor a pose or ring the mouth.
+// are too few to anchor a pose or ring the mouth. Markers the tracker
+// would lose in this very frame (a shadow's edge across the template's
+// window) are left out: they would be lost in every frame like it.
 Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d& camera_matrix,
                                       const RegistrationOptions& options);
 

@@ -147,6 +147,19 @@ TEST(RegisterCli, WritesTheRegisteredSequenceAndPictures) {
                                            double{shape[3 * i + 2] - ref[3 * i + 2]}));
     EXPECT_LT(worst, 25.0) << "frame " << k;
   }
+  // Frame 0 is the reference (the default): it registers to itself exactly
+  // (tests/register/reference_self_test.cc), through the file too.
+  {
+    const auto& f = r.frames[0];
+    for (int i = 0; i < 9; ++i) EXPECT_NEAR(f.rotation(i), i % 4 == 0 ? 1.0 : 0.0, 1e-9) << i;
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(f.translation(i), 0.0, 1e-6) << i;
+    EXPECT_EQ(f.valid_vertices(), n);
+    EXPECT_EQ(f.shape(), r.reference.vertices());
+    EXPECT_EQ(f.texture(), r.reference.grey());
+    EXPECT_EQ(f.markers_lost(), 0u);
+    const auto* flow = reinterpret_cast<const float*>(f.flow().data());
+    for (uint32_t i = 0; i < 2 * n; ++i) ASSERT_EQ(flow[i], 0.0f) << i;
+  }
   EXPECT_EQ(r.crop.vertex_in_crop().size(), n);
   EXPECT_GT(r.crop.vertices_in_crop(), 0.6 * n);
   EXPECT_LE(r.crop.vertices_in_crop(), n);

@@ -290,6 +290,15 @@ TEST(DaemonRegistration, LosslessLiveRegistrationIsTheOfflineOne) {
     EXPECT_TRUE(live.SerializeAsString() == offline[k].SerializeAsString())
         << "3D frame " << offline[k].frame_index() << ": live and offline registrations differ";
   }
+  // 3D frame 0 is the reference (registration_frame 0): registered live,
+  // it is the identity, every vertex valid and not displaced, every marker found.
+  const proto::RegisteredFrame& f = got.frames[0];
+  ASSERT_EQ(f.frame_index(), 0u);
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(f.rotation(i), i % 4 == 0 ? 1.0 : 0.0, 1e-9) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(f.translation(i), 0.0, 1e-6) << i;
+  EXPECT_EQ(f.valid_vertices(), f.vertex_count());
+  EXPECT_EQ(f.markers_lost(), 0u);
+  for (const int16_t d : Array<int16_t>(f.displacement())) ASSERT_EQ(d, 0);
 }
 
 }  // namespace

@@ -271,8 +271,8 @@ RunScore RegisterAndScore(VirtualRig& ref_rig, const sim::GroupTruth& t0, const 
 // The bounds are the issue's: rotation 0.2 degrees, translation 0.3 mm,
 // median 0.5 mm and 95th percentile 1.5 mm over all frames, while blinking
 // and with the mouth open past 8 mm. Measured over the six sessions here:
-// 0.12-0.17 degrees, 0.09-0.11 mm; medians 0.18-0.20 mm; 95th percentiles
-// 0.71-0.79 mm over all frames, 0.69-0.78 while blinking and 1.24-1.49
+// 0.11-0.15 degrees, 0.10-0.11 mm; medians 0.18-0.19 mm; 95th percentiles
+// 0.71-0.75 mm over all frames, 0.69-0.77 while blinking and 1.32-1.49
 // with the mouth open (the jaw's drop, where the chin's markers are few,
 // is the hardest: registration.h, RegistrationOptions::follow).
 void ExpectBounds(const RunScore& r) {
