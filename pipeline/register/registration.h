@@ -3,7 +3,8 @@
 //   1. markers followed (markers.h; see Registrar for which templates);
 //   2. the head pose from the rigid markers (rigid_align.h, marker_roles.h);
 //   3. the mouth interior removed inside the rectangle the mouth markers
-//      span (preprocess/mouth_interior.h), holes filled (preprocess/hole_fill.h);
+//      span (preprocess/mouth_interior.h), what is not connected to the
+//      face removed, holes filled (preprocess/hole_fill.h);
 //   4. the field carried into the reference head frame and mapped onto the
 //      reference's cylinder grid (cylinder_map.h);
 //   5. optical flow from the reference's two-channel image to the frame's
@@ -14,10 +15,14 @@
 //   6. the shape and texture vectors: each reference vertex at its cell
 //      plus flow, on the frame's surface, in the reference head frame.
 // The reference is a frame of some session, preprocessed the same way; its
-// head frame is its camera frame. The reference mesh's vertices are its
-// valid cells, every vertex_step cells; the common crop (the cells valid in
-// the reference and every rigidly aligned frame) is known only once all
-// frames are in, and is written last (docs/FORMATS.md).
+// head frame is its camera frame. Every step treats a frame as it treated
+// the reference, so that the reference frame itself registers exactly: the
+// identity pose, every marker found where it is, zero flow, every vertex
+// at its own place (tests/register/reference_self_test.cc). The reference
+// mesh's vertices are its valid cells, every vertex_step cells; the common
+// crop (the cells valid in the reference and every rigidly aligned frame)
+// is known only once all frames are in, and is written last
+// (docs/FORMATS.md).
 #pragma once
 
 #include <initializer_list>
@@ -64,7 +69,7 @@ struct RegistrationOptions {
   // stretched lips' markers no longer look like the reference's (50 grey
   // levels RMS allowed), but plain skin costs about the template's own
   // variance, the marker under it a fraction (max_sqdiff_to_variance).
-  // As set, the 95th percentile error with the mouth open is 1.24-1.49 mm on
+  // As set, the 95th percentile error with the mouth open is 1.32-1.49 mm on
   // six virtual-rig sessions (docs/PERFORMANCE.md, "Tuning history").
   MarkerTrackOptions confirm = [] {
     MarkerTrackOptions o;
@@ -140,15 +145,24 @@ struct RegistrationOptions {
 // the lengths kept in mm (the vertices 1 mm apart, the shading's Gaussian
 // 4 mm) and the flow's contrast floor scaled with the cell's area (a
 // gradient per cell grows with the cell). A 1 mm grid halves the cost of
-// the map and the flow (articulad's live default, docs/SERVICE.md) and is a
-// little less exact with the mouth open (docs/PERFORMANCE.md, "Registration").
+// the map and the flow (articulad's live default, docs/SERVICE.md) at about
+// the same accuracy on the test sessions (docs/PERFORMANCE.md, "Registration").
 RegistrationOptions RegistrationOptionsForCell(double cell_mm);
 
 struct ReferenceFace {
   DepthField depth;                      // the reference frame, preprocessed
+  // Its texture as captured (preprocessing fills texture too): the markers'
+  // templates, searched for in the frames' textures as captured; compared
+  // where marker_mask is set: valid as captured, outside the mouth's
+  // interior (teeth and cavity, whose look changes as the mouth opens).
+  cv::Mat1b marker_texture, marker_mask;
   cv::Matx33d camera_matrix;             // its pinhole grid
-  std::vector<Marker2D> markers;         // detected, with 3D points:
-  std::vector<Eigen::Vector3d> marker_points;
+  // Detected, on its surface, and found by the tracker at their own place
+  // (Registrar's templates and options.track), with 3D points fitted on
+  // the frame as captured (the head pose's) and on `depth` (the markers'
+  // moves', measured on each frame's preprocessed field).
+  std::vector<Marker2D> markers;
+  std::vector<Eigen::Vector3d> marker_points, marker_points_preprocessed;
   MarkerRoles roles;
   CylinderGrid grid;
   CylinderImage image;
@@ -161,7 +175,9 @@ struct ReferenceFace {
 };
 
 // The reference from one frame. Fails, naming the counts, when its markers
-// are too few to anchor a pose or ring the mouth.
+// are too few to anchor a pose or ring the mouth. Markers the tracker
+// would lose in this very frame (a shadow's edge across the template's
+// window) are left out: they would be lost in every frame like it.
 Expected<ReferenceFace> MakeReference(const DepthField& depth, const cv::Matx33d& camera_matrix,
                                       const RegistrationOptions& options);
 
