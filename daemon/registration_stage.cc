@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <latch>
 
 namespace articula::daemon {
 
@@ -71,10 +72,13 @@ RegistrationStage::RegistrationStage(reg::ReferenceFace reference, const Registr
       // Holds every slot, so a push after an acquire never fails.
       waiting_(static_cast<size_t>(options.slots)),
       registrar_(reference_, options_.registration) {
-  // Warm-up, as decode's: the reference registered to itself allocates the
-  // result's buffers (and pages in the reference's) before the first live
-  // frame, which would otherwise take several times longer. The registrar
-  // is not kept: the first live frame finds its markers afresh.
+}
+
+void RegistrationStage::WarmUp() {
+  // The reference registered to itself, on the stage's thread: the
+  // result's buffers allocated, the reference's pages in, the thread's TBB
+  // arena started, all before the first live frame. The registrar is not
+  // kept: the first live frame finds its markers afresh.
   reg::Registrar warm(reference_, options_.registration, reg::ReferenceMarkers(reference_));
   (void)warm.Register(reference_.depth, &result_);
 }
@@ -84,7 +88,13 @@ RegistrationStage::~RegistrationStage() { Finish(); }
 void RegistrationStage::Start() {
   if (started_) return;
   started_ = true;
-  thread_ = std::thread([this] { Run(); });
+  std::latch warm(1);
+  thread_ = std::thread([this, &warm] {
+    WarmUp();
+    warm.count_down();
+    Run();
+  });
+  warm.wait();
 }
 
 void RegistrationStage::Offer(const DepthItem& item) {

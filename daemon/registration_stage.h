@@ -85,6 +85,8 @@ class RegistrationStage {
   const reg::ReferenceFace& reference() const { return reference_; }
   const reg::RegistrationOptions& registration_options() const { return options_.registration; }
 
+  // Starts the stage's thread and returns once it has warmed up (the
+  // reference registered to itself), so the first live frame pays nothing.
   void Start();
   // The output thread only; never waits (unless lossless): the field is
   // copied into a free slot, or counted dropped when every slot is in use.
@@ -98,6 +100,7 @@ class RegistrationStage {
   using Job = DepthItem;
   RegistrationStage(reg::ReferenceFace reference, const RegistrationStageOptions& options, cv::Size size,
                     RegistrationSink sink);
+  void WarmUp();
   void Run();
   bool Step();  // false when nothing was waiting
   void Fail(const Status& s);
