@@ -69,8 +69,8 @@ configure_file(speech/viseme_tables_builtin.h.in
   ${PROJECT_BINARY_DIR}/generated/pipeline/speech/viseme_tables_builtin.h @ONLY)
 target_include_directories(articula_speech PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
-# The viseme space's statistics: weighted PCA.
-add_library(articula_model STATIC model/weighted_pca.cc)
+# The viseme space's statistics: weighted PCA, per-phone clusters.
+add_library(articula_model STATIC model/weighted_pca.cc model/phone_clusters.cc)
 target_link_libraries(articula_model PUBLIC articula_core)
 
 # Whole recorded sessions offline: grouped as the daemon grouped them,
