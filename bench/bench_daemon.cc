@@ -42,6 +42,7 @@
 #include "articula/stream.pb.h"
 #include "clients/stream/control_client.h"
 #include "clients/stream/depth_stream.h"
+#include "daemon/latency_window.h"
 
 extern char** environ;
 
@@ -141,12 +142,6 @@ struct Result {
   std::vector<double> mesh_latency_ms;  // per mesh, in order
 };
 
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 bool RunDaemon(const std::string& articulad, const std::vector<std::string>& extra, double seconds, const fs::path& dir,
                const std::string& name, Result* r) {
@@ -301,11 +296,15 @@ int main(int argc, char** argv) {
     // Mesh latency as the subscriber saw it, every mesh of the run: the
     // first second (40 3D frames) on its own, and the whole run with it.
     const std::vector<double>& m = rt.mesh_latency_ms;
-    const std::vector<double> first(m.begin(), m.begin() + static_cast<std::ptrdiff_t>(std::min<size_t>(40, m.size())));
+    articula::daemon::LatencyWindow all(std::max<size_t>(1, m.size())), first(40);
+    for (size_t k = 0; k < m.size(); ++k) {
+      all.Add(m[k]);
+      if (k < 40) first.Add(m[k]);
+    }
+    const articula::daemon::LatencySummary a = all.Summary();
     std::printf("    \"mesh_latency\": {\"meshes\": %zu, \"p50_ms\": %.2f, \"p99_ms\": %.2f, \"max_ms\": %.2f, "
                 "\"first_second_max_ms\": %.2f, \"first_five_ms\": [",
-                m.size(), Percentile(m, 0.5), Percentile(m, 0.99), m.empty() ? 0 : *std::max_element(m.begin(), m.end()),
-                first.empty() ? 0 : *std::max_element(first.begin(), first.end()));
+                m.size(), a.p50_ms, a.p99_ms, a.max_ms, first.Summary().max_ms);
     for (size_t k = 0; k < 5 && k < m.size(); ++k) std::printf("%s%.1f", k ? ", " : "", m[k]);
     std::printf("]}%s\n", registration ? "," : "");
   }

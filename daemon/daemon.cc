@@ -70,14 +70,11 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
   d->source_ = std::move(*opened);
   d->rig_ = d->source_->rig();
   d->source_name_ = config.source == "sim" ? "sim" : config.replay_path;
-  {
-    codec::CodecOptions codec_options = d->rig_.codec;
-    codec_options.projector_size = d->rig_.calibration.projector_size;
-    auto codec = codec::CreateCodec(codec_options);
-    if (!codec) return Status::Error((config.source == "sim" ? "config: " : "replay_path: the session's codec: ") +
-                                     codec.message());
-    d->pattern_count_ = (*codec)->PatternCount();
-  }
+  codec::CodecOptions codec_options = d->rig_.codec;
+  codec_options.projector_size = d->rig_.calibration.projector_size;
+  auto codec = codec::CreateCodec(codec_options);
+  if (!codec)
+    return Status::Error((config.source == "sim" ? "config: " : "replay_path: the session's codec: ") + codec.message());
 
   auto mesh_options = MeshOptionsOf(config);
   if (!mesh_options) return mesh_options.status();
@@ -85,7 +82,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
 
   DataflowOptions flow_options;
   flow_options.lossless = config.lossless;
-  auto grouping = GroupingOf(config, *d->source_, d->pattern_count_, d->source_name_);
+  auto grouping = GroupingOf(config, *d->source_, (*codec)->PatternCount(), d->source_name_);
   if (!grouping) return grouping.status();
   flow_options.sync = *grouping;
   d->pattern_sync_ = sync::PatternSourceName(grouping->patterns.mode);

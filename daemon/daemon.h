@@ -96,7 +96,6 @@ class Daemon {
   std::unique_ptr<OutputStage> output_;  // the dataflow's sink and the registration stage's
   std::unique_ptr<Dataflow> flow_;
   std::unique_ptr<Recorder> recorder_;
-  int pattern_count_ = 5;
   uint64_t status_errors_ = 0;  // the main thread's sends
   std::atomic<bool> finished_{false};
   std::thread waiter_;
