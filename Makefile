@@ -20,8 +20,9 @@ demo: build
 	    -o $(DEMO_OUT)/alignment.json -o $(DEMO_OUT)/frame_phones.tsv --picture $(DEMO_OUT)/alignment.png
 	./deploy/demo-daemon.sh $(BUILD) $(DEMO_OUT) $(DEMO_OUT)/session.mcap
 
-# The interop test reads our MCAP files with the official TypeScript reader,
-# a test-side tool installed from npm (versions pinned by package-lock.json).
+# The interop tests read our MCAP files with the official TypeScript reader
+# and check our .glb files with the Khronos glTF Validator, test-side tools
+# installed from npm (versions pinned by package-lock.json).
 interop:
 	npm ci --prefix tests/interop --no-audit --no-fund --loglevel=error
 
