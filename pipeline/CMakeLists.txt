@@ -43,7 +43,7 @@ add_library(articula_register STATIC register/rigid_align.cc register/markers.cc
   register/sequence_registrar.cc)
 target_link_libraries(articula_register PUBLIC articula_core articula_preprocess OpenCV::imgproc TBB::tbb)
 target_compile_options(articula_register PRIVATE ${ARTICULA_HOT_FLAGS})
-add_library(articula_register_io STATIC register/registration_proto.cc)
+add_library(articula_register_io STATIC register/registration_proto.cc register/registered_file.cc)
 target_link_libraries(articula_register_io PUBLIC articula_register articula_proto)
 # GCC 12 warns (-Warray-bounds) inside Eigen's AVX-vectorised umeyama, at an
 # unaligned load it cannot prove in bounds (reported in avxintrin.h, where a
@@ -69,14 +69,16 @@ configure_file(speech/viseme_tables_builtin.h.in
   ${PROJECT_BINARY_DIR}/generated/pipeline/speech/viseme_tables_builtin.h @ONLY)
 target_include_directories(articula_speech PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
-# The viseme space's statistics: weighted PCA, per-phone clusters.
-add_library(articula_model STATIC model/weighted_pca.cc model/phone_clusters.cc)
-target_link_libraries(articula_model PUBLIC articula_core)
+# The viseme space: weighted PCA, per-phone clusters, the trainer and the
+# space's file.
+add_library(articula_model STATIC model/weighted_pca.cc model/phone_clusters.cc model/mouth_weights.cc
+  model/lip_gap.cc model/viseme_space.cc model/viseme_space_file.cc model/trainer.cc)
+target_link_libraries(articula_model PUBLIC articula_core articula_proto articula_io articula_register_io)
 
 # Whole recorded sessions offline: grouped as the daemon grouped them,
 # reconstructed, labelled for speech.
 add_library(articula_reconstruct STATIC reconstruct/session_depth.cc reconstruct/session_speech.cc
-  reconstruct/session_reconstruction.cc)
+  reconstruct/session_labels.cc reconstruct/session_reconstruction.cc)
 target_link_libraries(articula_reconstruct PUBLIC articula_io articula_codec articula_triangulate articula_sync
   articula_mesh articula_speech)
 

@@ -1,6 +1,6 @@
 # Protobuf schemas shared by the pipeline, the daemon and the clients.
 set(ARTICULA_PROTOS articula/calibration.proto articula/frame.proto articula/session.proto articula/stream.proto
-  articula/control.proto articula/registration.proto
+  articula/control.proto articula/registration.proto articula/viseme_space.proto
   foxglove/RawImage.proto)
 set(_srcs)
 set(_hdrs)

@@ -12,5 +12,6 @@ int SubscribeCommand(int argc, char** argv);  // argv[0] is "subscribe"
 int CtlCommand(int argc, char** argv);        // argv[0] is "ctl"
 int RegisterCommand(int argc, char** argv);   // argv[0] is "register"
 int AlignCommand(int argc, char** argv);      // argv[0] is "align"
+int TrainCommand(int argc, char** argv);      // argv[0] is "train"
 
 }  // namespace articula::cli

@@ -59,19 +59,22 @@ GroundTruthWriter::~GroundTruthWriter() {
   }
 }
 
-Status GroundTruthWriter::Write(const sim::GroupTruth& t, const sim::HeadModel& head) {
-  const fs::path dir(scratch_);
-  const std::string stem = Index(t.group);
-  const sim::GroundTruth& gt = t.truth.truth;
-  DepthField depth;
-  depth.points_mm = gt.points_mm;
-  depth.valid = cv::Mat1b(gt.points_mm.size(), uint8_t{255});
-  t.truth.albedo.convertTo(depth.texture, CV_8U, 255.0);
-  if (Status s = io::WritePcd(depth, (dir / (stem + ".pcd")).string()); !s) return s;
-  if (Status s = io::WriteNpy(t.truth.surface_xy, (dir / (stem + "_surface.npy")).string()); !s) return s;
-  cv::Mat3b labels;
-  cv::merge(std::vector<cv::Mat>{t.truth.material, gt.lit, gt.edge}, labels);
-  if (Status s = io::WriteNpy(labels, (dir / (stem + "_labels.npy")).string()); !s) return s;
+Status GroundTruthWriter::Write(const sim::GroupTruth& t, const sim::HeadModel& head, bool arrays) {
+  if (arrays) {
+    const fs::path dir(scratch_);
+    const std::string stem = Index(t.group);
+    const sim::GroundTruth& gt = t.truth.truth;
+    DepthField depth;
+    depth.points_mm = gt.points_mm;
+    depth.valid = cv::Mat1b(gt.points_mm.size(), uint8_t{255});
+    t.truth.albedo.convertTo(depth.texture, CV_8U, 255.0);
+    if (Status s = io::WritePcd(depth, (dir / (stem + ".pcd")).string()); !s) return s;
+    if (Status s = io::WriteNpy(t.truth.surface_xy, (dir / (stem + "_surface.npy")).string()); !s) return s;
+    cv::Mat3b labels;
+    cv::merge(std::vector<cv::Mat>{t.truth.material, gt.lit, gt.edge}, labels);
+    if (Status s = io::WriteNpy(labels, (dir / (stem + "_labels.npy")).string()); !s) return s;
+    ++arrays_;
+  }
   const auto& a = t.pose.head.articulation;
   std::fprintf(frames_, "%llu,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f\n",
                static_cast<unsigned long long>(t.group), t.time_ns * 1e-9, a.jaw_open_mm, a.lip_round, a.lip_spread,
@@ -113,7 +116,8 @@ Status GroundTruthWriter::Commit(const std::vector<speech::Phone>& phones, const
   json += rate;
   json += ",\n";
   json += "  \"frames\": " + std::to_string(written_) + ",\n";
-  json += "  \"frames_note\": \"the 3D frames with truth are those listed in frames.csv\",\n";
+  json += "  \"array_frames\": " + std::to_string(arrays_) + ",\n";
+  json += "  \"frames_note\": \"frames.csv and markers.csv hold every 3D frame; the per-pixel files (.pcd, .npy) exist for every Nth (--truth-every)\",\n";
   json += "  \"time\": \"each 3D frame's truth is at the exposure of its middle camera frame (pattern "
           + std::to_string(pattern_count / 2) + ")\",\n";
   json += "  \"depth\": \"NNNNNN.pcd: organized x y z (mm, camera frame, pinhole grid of Kc), intensity = albedo * 255\",\n";

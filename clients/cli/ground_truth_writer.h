@@ -20,7 +20,8 @@ class GroundTruthWriter {
   // `dir` must not exist or be empty.
   static Expected<std::unique_ptr<GroundTruthWriter>> Create(const std::string& dir);
   ~GroundTruthWriter();
-  Status Write(const sim::GroupTruth& truth, const sim::HeadModel& head);
+  // A row of frames.csv and markers.csv; with `arrays` the per-pixel files too.
+  Status Write(const sim::GroupTruth& truth, const sim::HeadModel& head, bool arrays);
   Status Commit(const std::vector<speech::Phone>& phones, const std::string& session, const std::string& codec,
                 int pattern_count, double frame_rate_hz);
 
@@ -29,7 +30,7 @@ class GroundTruthWriter {
   std::string dir_, scratch_;
   std::FILE* frames_ = nullptr;
   std::FILE* markers_ = nullptr;
-  uint64_t written_ = 0;
+  uint64_t written_ = 0, arrays_ = 0;
   bool committed_ = false;
 };
 

@@ -20,6 +20,8 @@ void Usage(FILE* to) {
                "  align        AUDIO (--text \"...\" | --text-file FILE | --phonetic) -o OUT.TextGrid|.json|.tsv\n"
                "               SESSION.mcap -o OUT   phones and words in time (PocketSphinx); a session's 3D frames labelled\n"
                "               --evaluate SENTENCES  the aligner against Festival's phone timings\n"
+               "  train        SESSION.mcap... [--reference SESSION:FRAME] -o SPACE.mcap [--registered REG.mcap...]\n"
+               "               a viseme space: mouth-weighted PCA of the registered faces, one cluster per phone\n"
                "  inspect      SESSION.mcap [--json]   channels, counts, duration, frame rate, gaps, rig\n"
                "  subscribe    ENDPOINT [--topic depth|mesh|status] [--count N] [-o DIR] [--format pcd,ply,png]\n"
                "               articulad's topics to files (status: printed), reporting gaps\n"
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(cmd, "inspect") == 0) return articula::cli::InspectCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "subscribe") == 0) return articula::cli::SubscribeCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "register") == 0) return articula::cli::RegisterCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "train") == 0) return articula::cli::TrainCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "align") == 0) return articula::cli::AlignCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "ctl") == 0) return articula::cli::CtlCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "--help") == 0 || std::strcmp(cmd, "-h") == 0 || std::strcmp(cmd, "help") == 0) {

@@ -47,20 +47,8 @@ int RegisterCommand(int argc, char** argv) {
   job.output = args->Get("-o");
   job.preview_dir = args->Get("--preview");
   job.quiet = args->Has("--quiet");
-  if (args->Has("--reference")) {
-    const std::string r = args->Get("--reference");
-    const size_t colon = r.rfind(':');
-    if (colon == std::string::npos || colon == 0 || colon + 1 == r.size())
-      return Fail("--reference " + r + ": expected SESSION:FRAME");
-    job.reference_session = r.substr(0, colon);
-    try {
-      size_t used = 0;
-      job.reference_frame = std::stoll(r.substr(colon + 1), &used);
-      if (used != r.size() - colon - 1) throw std::invalid_argument(r);
-    } catch (const std::exception&) {
-      return Fail("--reference " + r + ": the frame must be a whole number");
-    }
-  }
+  if (args->Has("--reference"))
+    if (Status s = ParseReference(args->Get("--reference"), &job); !s) return Fail(s.message());
   auto pictures = args->GetInt("--preview-every", job.preview_every);
   if (!pictures) return Fail(pictures.message());
   job.preview_every = *pictures;

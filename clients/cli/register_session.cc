@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 #include "clients/cli/register_preview.h"
 #include "pipeline/reconstruct/session_depth.h"
@@ -26,22 +27,6 @@ using Clock = std::chrono::steady_clock;
 // Log time between the last message of one session and the first of the next.
 constexpr uint64_t kSessionGapNs = 1'000'000'000;
 
-// One rig: the depth fields of every session lie on the same pinhole grid
-// and the markers were painted on for it.
-Status SameRig(const std::string& path, const io::RigDescription& rig, const std::string& ref_path,
-               const io::RigDescription& ref) {
-  const Calibration& a = rig.calibration;
-  const Calibration& b = ref.calibration;
-  std::string what;
-  if (rig.rig_id != ref.rig_id) what = "rig id '" + rig.rig_id + "', the reference's '" + ref.rig_id + "'";
-  else if (a.camera_size != b.camera_size) what = "its camera size differs";
-  else if (cv::norm(a.camera_matrix - b.camera_matrix) > 1e-9) what = "its camera matrix differs";
-  else if (a.camera_distortion != b.camera_distortion) what = "its camera distortion differs";
-  if (what.empty()) return Status::Ok();
-  return Status::Error(path + ": recorded on another rig than the reference session " + ref_path + " (" + what +
-                       "); registration needs one rig");
-}
-
 template <typename Proto>
 Expected<uint16_t> AddChannel(io::mcap::Writer* w, const char* topic) {
   const google::protobuf::Descriptor* d = Proto::descriptor();
@@ -58,6 +43,35 @@ Expected<DepthField> ReadFrame(const std::string& path, const io::RigDescription
 }
 
 }  // namespace
+
+Status SameRig(const std::string& path, const io::RigDescription& rig, const std::string& ref_path,
+               const io::RigDescription& ref) {
+  const Calibration& a = rig.calibration;
+  const Calibration& b = ref.calibration;
+  std::string what;
+  if (rig.rig_id != ref.rig_id) what = "rig id '" + rig.rig_id + "', the reference's '" + ref.rig_id + "'";
+  else if (a.camera_size != b.camera_size) what = "its camera size differs";
+  else if (cv::norm(a.camera_matrix - b.camera_matrix) > 1e-9) what = "its camera matrix differs";
+  else if (a.camera_distortion != b.camera_distortion) what = "its camera distortion differs";
+  if (what.empty()) return Status::Ok();
+  return Status::Error(path + ": recorded on another rig than the reference session " + ref_path + " (" + what +
+                       "); registration needs one rig");
+}
+
+Status ParseReference(const std::string& r, RegisterJob* job) {
+  const size_t colon = r.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == r.size())
+    return Status::Error("--reference " + r + ": expected SESSION:FRAME");
+  job->reference_session = r.substr(0, colon);
+  try {
+    size_t used = 0;
+    job->reference_frame = std::stoll(r.substr(colon + 1), &used);
+    if (used != r.size() - colon - 1) throw std::invalid_argument(r);
+  } catch (const std::exception&) {
+    return Status::Error("--reference " + r + ": the frame must be a whole number");
+  }
+  return Status::Ok();
+}
 
 Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
   const auto t_start = Clock::now();

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pipeline/core/status.h"
+#include "pipeline/io/session.h"
 #include "pipeline/register/registration.h"
 
 namespace articula::cli {
@@ -39,5 +40,13 @@ struct RegisterSummary {
 };
 
 Expected<RegisterSummary> RegisterSessions(const RegisterJob& job);
+
+// "SESSION:FRAME" (the --reference of register and train) into the job.
+Status ParseReference(const std::string& text, RegisterJob* job);
+
+// One rig: the depth fields of every session lie on the same pinhole grid
+// and the markers were painted on for it. The error names `path`.
+Status SameRig(const std::string& path, const io::RigDescription& rig, const std::string& ref_path,
+               const io::RigDescription& ref);
 
 }  // namespace articula::cli

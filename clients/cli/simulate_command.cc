@@ -28,7 +28,8 @@ constexpr const char* kHelp =
     "  --text \"...\"          what the face says (spoken by Festival)\n"
     "  --sentences FILE      one sentence per line, spoken in order with 0.4 s pauses\n"
     "                        (default: ../shared/data/speech/harvard.txt)\n"
-    "  --seconds S           session length (default: all of --text; 10 s of a sentence file)\n"
+    "  --seconds S           session length (default: all of --text; 10 s of a sentence file;\n"
+    "                        0: all the sentences)\n"
     "  --seed N              camera noise, head sway and blinks (default 1); same seed, same bytes\n"
     "  --noise SCALE         camera noise relative to the default sensor (read 0.5 levels, shot 1/60\n"
     "                        level^2 per level); 0 renders noise-free frames (default 1)\n"
@@ -36,7 +37,8 @@ constexpr const char* kHelp =
     "  --static-groups       hold the head still during each pattern group (the motion-free control)\n"
     "  --ground-truth DIR    per 3D frame: true depth (.pcd), surface coordinates and labels (.npy);\n"
     "                        markers, articulation, head pose and phones (.csv); DIR/truth.json\n"
-    "  --truth-every N       ground truth of every Nth 3D frame only (default 1; each is 7.7 MB)\n"
+    "  --truth-every N       the per-pixel files of every Nth 3D frame only (default 1; each is 7.7 MB;\n"
+    "                        the .csv tables keep every 3D frame)\n"
     "  -o SESSION.mcap       the session file\n";
 
 int Fail(const std::string& message) {
@@ -68,7 +70,8 @@ int SimulateCommand(int argc, char** argv) {
   if (!seconds) return Fail(seconds.message());
   if (!seed) return Fail(seed.message());
   if (!noise) return Fail(noise.message());
-  if (args->Has("--seconds") && !(*seconds > 0 && *seconds <= 3600)) return Fail("--seconds must be in (0, 3600]");
+  if (args->Has("--seconds") && !(*seconds >= 0 && *seconds <= 3600))
+    return Fail("--seconds must be in [0, 3600] (0: all the sentences)");
   if (*seed < 0) return Fail("--seed must be >= 0");
   if (!(*noise >= 0 && *noise <= 100)) return Fail("--noise must be in [0, 100]");
 

@@ -114,10 +114,14 @@ Expected<SimulateSummary> RunSimulateJob(const SimulateJob& job) {
         });
         !s)
       return s;
-    if (truth && frame.pattern_index == n - 1 && (i / n) % static_cast<uint64_t>(job.truth_every) == 0) {
+    // The tables get every 3D frame, the per-pixel arrays every Nth.
+    if (truth && frame.pattern_index == n - 1) {
       auto t = std::make_shared<sim::GroupTruth>();
       rig.RenderTruth(i / n, t.get());
-      if (Status s = background.Submit([&tw = *truth, &head = rig.head(), t] { return tw.Write(*t, head); }); !s) return s;
+      const bool arrays = (i / n) % static_cast<uint64_t>(job.truth_every) == 0;
+      if (Status s = background.Submit([&tw = *truth, &head = rig.head(), t, arrays] { return tw.Write(*t, head, arrays); });
+          !s)
+        return s;
     }
     const uint64_t done = i + 1;
     if (done % 200 == 0 || done == frames) {

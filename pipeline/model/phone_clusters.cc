@@ -58,6 +58,7 @@ Expected<std::vector<PhoneCluster>> ClusterByPhone(const std::vector<LabelledFra
     }
     c.frames = static_cast<int>(all.size());
     c.core_frames = static_cast<int>(core.size());
+    c.core = core;
     for (size_t i : all) {
       c.mean += frames[i].coordinates.cast<double>();
       c.aperture_mean_mm += frames[i].lip_aperture_mm;

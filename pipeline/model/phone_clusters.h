@@ -18,14 +18,14 @@ namespace articula::model {
 
 struct LabelledFrame {
   Eigen::VectorXf coordinates;  // in the space (k)
-  std::string phone;            // lower-case ARPAbet without stress, or "sil"
+  std::string phone;            // ARPAbet without stress (as the aligner names them), or SIL
   int occurrence = -1;          // which spoken instance of the phone (consecutive frames share one)
   double lip_aperture_mm = 0;   // used for closure phones' cores
 };
 
 struct PhoneClusterOptions {
   double frame_period_s = 0.025;                        // between 3D frames (40 Hz)
-  std::vector<std::string> closures = {"p", "b", "m"};  // cored at the smallest aperture
+  std::vector<std::string> closures = {"P", "B", "M"};  // cored at the smallest aperture
 };
 
 struct PhoneCluster {
@@ -35,6 +35,7 @@ struct PhoneCluster {
   Eigen::MatrixXd covariance;       // k x k (over all its frames; zero with one frame)
   double duration_mean_s = 0, duration_sd_s = 0, duration_min_s = 0, duration_max_s = 0;
   double aperture_mean_mm = 0, core_aperture_mean_mm = 0;
+  std::vector<size_t> core;         // the core's frames: indices into the input
 };
 
 // Clusters in order of first appearance. Fails naming the frame when the

@@ -16,6 +16,7 @@ std::vector<FrameLabel> LabelFrames(const Alignment& alignment, int64_t origin_n
     const AlignedPhone* p = t >= 0 && t < alignment.duration_s ? alignment.PhoneAt(t) : nullptr;
     l.phone = p != nullptr ? p->phone : kSilence;
     l.word = p != nullptr ? p->word : -1;
+    l.phone_index = p != nullptr ? static_cast<int>(p - alignment.phones.data()) : -1;
     l.viseme = visemes.ClassOf(l.phone);
     out.push_back(std::move(l));
   }

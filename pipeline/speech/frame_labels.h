@@ -23,6 +23,7 @@ struct FrameLabel {
   std::string phone;       // ARPAbet or SIL
   int viseme = -1;         // class in the table
   int word = -1;           // index into Alignment::words, -1 in silence
+  int phone_index = -1;    // index into Alignment::phones, -1 outside the audio
 };
 
 // `origin_ns` is the session time of the alignment's t = 0 (its audio's

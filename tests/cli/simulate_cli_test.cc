@@ -148,6 +148,28 @@ TEST(SimulateCli, GroundTruthMatchesTheReconstructedSession) {
   EXPECT_LT(std::sqrt(sum2 / n), 1.25 * 0.38);
 }
 
+// --truth-every thins the per-pixel files only: the tables keep every 3D
+// frame (the trainer's tests read the articulation of every frame).
+TEST(SimulateCli, TruthEveryThinsTheArraysButTheTablesKeepEveryFrame) {
+  const fs::path dir = Scratch("truth_every");
+  const auto r = RunCli(std::string("simulate ") + kText + " --seconds 0.3 --ground-truth " + (dir / "gt").string() +
+                            " --truth-every 5 -o " + (dir / "s.mcap").string(),
+                        dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (int i = 0; i < 12; ++i) {
+    char stem[16];
+    std::snprintf(stem, sizeof stem, "%06d", i);
+    EXPECT_EQ(fs::exists(dir / "gt" / (std::string(stem) + ".pcd")), i % 5 == 0) << stem;
+  }
+  const std::string frames = Slurp(dir / "gt" / "frames.csv");
+  EXPECT_EQ(::articula::testing::CountLines(frames), 13);
+  EXPECT_NE(frames.find("\n11,"), std::string::npos);
+  EXPECT_EQ(::articula::testing::CountLines(Slurp(dir / "gt" / "markers.csv")), 1 + 12 * 47);
+  const std::string json = Slurp(dir / "gt" / "truth.json");
+  EXPECT_NE(json.find("\"frames\": 12"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"array_frames\": 3"), std::string::npos) << json;
+}
+
 TEST(SimulateCli, BadInputGivesOneErrorAndNoOutput) {
   const fs::path dir = Scratch("bad");
   const std::string out = (dir / "s.mcap").string();

@@ -22,14 +22,14 @@ TEST(PhoneClusters, AClosuresCoreIsClosedWhereItsMeanIsOpen) {
   // Two /m/: closing, closed, opening (the release) over 5 and 3 frames;
   // one /aa/ over 6 frames.
   std::vector<LabelledFrame> frames;
-  for (double a : {6.0, 2.0, 0.3, 4.0, 8.0}) frames.push_back(Frame("m", 0, a));
+  for (double a : {6.0, 2.0, 0.3, 4.0, 8.0}) frames.push_back(Frame("M", 0, a));
   for (int k = 0; k < 6; ++k) frames.push_back(Frame("aa", 1, 10.0 + k, static_cast<float>(k)));
-  for (double a : {3.0, 0.5, 7.0}) frames.push_back(Frame("m", 2, a));
+  for (double a : {3.0, 0.5, 7.0}) frames.push_back(Frame("M", 2, a));
   auto clusters = ClusterByPhone(frames);
   ASSERT_TRUE(clusters) << clusters.message();
   ASSERT_EQ(clusters->size(), 2u);
   const PhoneCluster& m = (*clusters)[0];
-  EXPECT_EQ(m.phone, "m");
+  EXPECT_EQ(m.phone, "M");
   EXPECT_EQ(m.frames, 8);
   EXPECT_EQ(m.occurrences, 2);
   EXPECT_EQ(m.core_frames, 2);  // one per occurrence
@@ -65,7 +65,7 @@ TEST(PhoneClusters, AShortOccurrenceKeepsItsMiddleFrame) {
 }
 
 TEST(PhoneClusters, BadFramesAreNamed) {
-  std::vector<LabelledFrame> frames = {Frame("m", 0, 1), Frame("m", 0, 2)};
+  std::vector<LabelledFrame> frames = {Frame("M", 0, 1), Frame("M", 0, 2)};
   frames[1].coordinates = Eigen::Vector3f::Zero();
   EXPECT_NE(ClusterByPhone(frames).message().find("frame 1 has 3 coordinates, the first has 2"), std::string::npos);
   frames[1] = Frame("", 0, 2);
