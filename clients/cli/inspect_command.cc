@@ -6,6 +6,7 @@
 
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
+#include "clients/cli/inspect_space.h"
 #include "pipeline/core/json_string.h"
 #include "pipeline/io/session.h"
 
@@ -52,11 +53,13 @@ int InspectCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1, {}, {"--json", "--help", "-h"}, {});
   if (!args) return Fail(args.message());
   if (args->Has("--help") || args->Has("-h")) {
-    std::printf("usage: articula inspect SESSION.mcap [--json]\n");
+    std::printf("usage: articula inspect SESSION.mcap|SPACE.mcap [--json]\n");
     return 0;
   }
-  if (args->positional.size() != 1) return Fail("expected one session file (usage: articula inspect SESSION.mcap [--json])");
+  if (args->positional.size() != 1)
+    return Fail("expected one session or viseme space file (usage: articula inspect FILE.mcap [--json])");
   const std::string path = args->positional[0];
+  if (IsVisemeSpaceFile(path)) return InspectVisemeSpace(path, args->Has("--json"));
   FrameStats stats;
   auto info = io::ReadSession(path, &stats);
   if (!info) return Fail(info.message());

@@ -13,7 +13,8 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: articula train SESSION.mcap... [--reference SESSION:FRAME] -o SPACE.mcap [--registered REG.mcap...]\n"
-    "                      [--pca-every 10] [--components 50] [--weights mouth|none|FILE] [--texture]\n\n"
+    "                      [--pca-every 10] [--components 50] [--weights mouth|none|FILE] [--texture]\n"
+    "                      [--pictures DIR] [--gltf SPACE.glb [--gltf-components 10]]\n\n"
     "Learns a viseme space from recorded sessions (audio and transcript inside): every 3D frame registered\n"
     "to one reference face, each transcript aligned and every frame labelled with its phone, then a\n"
     "mouth-weighted PCA of the registered shapes and one cluster per phone (docs/FORMATS.md, \"Viseme spaces\").\n\n"
@@ -26,6 +27,10 @@ constexpr const char* kHelp =
     "  --weights W          mouth (default: the mouth region from the reference's markers, a small floor\n"
     "                       elsewhere), none (plain PCA) or a file with one weight per reference vertex\n"
     "  --texture            a texture PCA beside the shape's\n"
+    "  --pictures DIR       the paper's figures and more: reference, components at +-3 sd, per-phone mean and\n"
+    "                       core faces, explained variance, the weight map, frames over components 1-2\n"
+    "  --gltf SPACE.glb     the mean face with the first components as morph targets (Blender, three.js)\n"
+    "  --gltf-components N  morph targets in the .glb (default 10), each one standard deviation\n"
     "  --visemes TABLE      the viseme table naming each phone's class (default phones)\n"
     "  --vertex-step N      registration: a reference vertex every N cells of 0.5 mm (default 2)\n"
     "  --quiet              no progress lines\n";
@@ -40,7 +45,7 @@ int Fail(const std::string& message) {
 int TrainCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1,
                         {"--reference", "-o", "--registered", "--pca-every", "--components", "--weights", "--visemes",
-                         "--vertex-step"},
+                         "--vertex-step", "--pictures", "--gltf", "--gltf-components"},
                         {"--help", "-h", "--quiet", "--texture"}, {"--registered"});
   if (!args) return Fail(args.message() + " (see articula train --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -57,6 +62,12 @@ int TrainCommand(int argc, char** argv) {
   job.options.texture = args->Has("--texture");
   job.options.weights = args->Get("--weights", "mouth");
   job.visemes = args->Get("--visemes", "phones");
+  job.pictures_dir = args->Get("--pictures");
+  job.gltf = args->Get("--gltf");
+  auto morphs = args->GetInt("--gltf-components", job.gltf_components);
+  if (!morphs) return Fail(morphs.message());
+  if (*morphs < 1) return Fail("--gltf-components must be >= 1");
+  job.gltf_components = *morphs;
   if (args->Has("--reference")) {
     RegisterJob ref;
     if (Status s = ParseReference(args->Get("--reference"), &ref); !s) return Fail(s.message());

@@ -7,6 +7,8 @@
 #include <set>
 
 #include "clients/cli/register_session.h"
+#include "clients/cli/space_gltf.h"
+#include "clients/cli/space_pictures.h"
 #include "pipeline/model/viseme_space_file.h"
 #include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/reconstruct/session_labels.h"
@@ -226,7 +228,19 @@ Expected<TrainSummary> RunTrain(const TrainJob& job) {
   p["rejected.incomplete"] = std::to_string(summary.counts.incomplete);
   for (size_t i = 0; i < job.registered.size(); ++i) p["registered." + std::to_string(i)] = job.registered[i];
 
+  // The glTF and the pictures first, the space last: a failure leaves no space behind.
   t = Clock::now();
+  if (!job.gltf.empty()) {
+    if (Status s = WriteSpaceGltf(*space, job.gltf, job.gltf_components); !s) return s;
+    say("wrote %s: the mean face with %d components as morph targets", job.gltf.c_str(),
+        std::min(job.gltf_components, space->components()));
+  }
+  if (!job.pictures_dir.empty()) {
+    auto names = WriteSpacePictures(*space, job.pictures_dir);
+    if (!names) return names.status();
+    summary.pictures = *names;
+    say("wrote %zu pictures in %s", names->size(), job.pictures_dir.c_str());
+  }
   if (Status s = model::WriteVisemeSpace(*space, job.output); !s) return s;
   summary.write_s = Since(t);
   summary.components = space->components();

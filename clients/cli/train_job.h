@@ -45,6 +45,7 @@ struct TrainSummary {
   int components = 0;
   double explained = 0;                // weighted variance share of the kept components
   size_t clusters = 0, shape_vertices = 0;
+  std::vector<std::string> pictures;   // written in --pictures DIR
   double register_s = 0, align_s = 0, train_s = 0, write_s = 0, wall_s = 0;
 };
 

@@ -1,0 +1,16 @@
+// `articula train --gltf SPACE.glb`: the viseme space's mean face with its
+// first components as glTF morph targets (pipeline/io/gltf_morph.h). Target
+// j moves the mean by one standard deviation of component j, so a slider
+// at 3 is the +3 sd face of components.png.
+#pragma once
+
+#include <string>
+
+#include "pipeline/core/status.h"
+#include "pipeline/model/viseme_space.h"
+
+namespace articula::cli {
+
+Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, int components);
+
+}  // namespace articula::cli

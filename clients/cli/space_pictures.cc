@@ -1,0 +1,171 @@
+#include "clients/cli/space_pictures.h"
+
+#include <algorithm>
+#include <cstring>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "pipeline/io/atomic_file.h"
+#include "pipeline/io/mesh_picture.h"
+#include "pipeline/io/plot_picture.h"
+
+namespace articula::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<cv::Vec3f> ToCv(const std::vector<Eigen::Vector3f>& v) {
+  std::vector<cv::Vec3f> out(v.size());
+  for (size_t i = 0; i < v.size(); ++i) out[i] = {v[i].x(), v[i].y(), v[i].z()};
+  return out;
+}
+
+cv::Rect2d BoxOf(const std::vector<cv::Vec3f>& v) {
+  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+  for (const cv::Vec3f& p : v) {
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1])) continue;
+    x0 = std::min(x0, p[0]);
+    x1 = std::max(x1, p[0]);
+    y0 = std::min(y0, p[1]);
+    y1 = std::max(y1, p[1]);
+  }
+  // Room for the faces moved by 3 standard deviations.
+  const double pad = 0.08 * std::max(x1 - x0, y1 - y0);
+  return {x0 - pad, y0 - pad, x1 - x0 + 2 * pad, y1 - y0 + 2 * pad};
+}
+
+std::string Sd(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%+.0f sd", s);
+  return buf;
+}
+
+}  // namespace
+
+Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& space, const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir)) return Status::Error("--pictures " + dir + ": cannot create the directory");
+  const int k = space.components();
+  const Eigen::VectorXf zero = Eigen::VectorXf::Zero(k);
+  const std::vector<cv::Vec3f> mean = ToCv(model::FaceAt(space, zero));
+  io::MeshView view;
+  view.width = 300;
+  view.height = 340;
+  view.box_mm = BoxOf(mean);
+  std::map<std::string, cv::Mat3b> pictures;
+  std::vector<std::string> order;
+  const auto add = [&](const std::string& name, cv::Mat3b image) {
+    order.push_back(name);
+    pictures[name] = std::move(image);
+  };
+
+  {  // The reference head: all its vertices, its grey as the tint.
+    const proto::RegistrationReference& r = space.reference;
+    const float* v = reinterpret_cast<const float*>(r.vertices().data());
+    std::vector<cv::Vec3f> vertices(r.vertex_count());
+    std::vector<cv::Vec3b> tint(r.vertex_count(), cv::Vec3b(200, 200, 200));
+    for (uint32_t i = 0; i < r.vertex_count(); ++i) {
+      vertices[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+      if (i < r.grey().size()) {
+        const uint8_t g = static_cast<uint8_t>(r.grey()[i]);
+        tint[i] = {g, g, g};
+      }
+    }
+    std::vector<uint32_t> faces(r.faces().size() / 4);
+    std::memcpy(faces.data(), r.faces().data(), faces.size() * 4);
+    io::MeshView big;
+    big.box_mm = BoxOf(vertices);
+    add("reference.png", io::Gallery({io::RenderMesh(vertices, faces, big, tint)},
+                                     {"reference: " + r.session() + " 3D frame " + std::to_string(r.frame_index())}, 1));
+  }
+
+  {  // Components 1-4 at -3, 0, +3 standard deviations.
+    std::vector<cv::Mat3b> tiles;
+    std::vector<std::string> captions;
+    for (int j = 0; j < std::min(4, k); ++j)
+      for (double s : {-3.0, 0.0, 3.0}) {
+        Eigen::VectorXf a = zero;
+        a[j] = static_cast<float>(s * std::sqrt(space.shape.variance[j]));
+        tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, a)), space.faces, view));
+        captions.push_back("component " + std::to_string(j + 1) + " " + (s == 0 ? "mean" : Sd(s)));
+      }
+    add("components.png", io::Gallery(tiles, captions, 3));
+  }
+
+  {  // Per phone: mean and core faces side by side.
+    std::vector<size_t> by_name(space.clusters.size());
+    for (size_t c = 0; c < by_name.size(); ++c) by_name[c] = c;
+    std::sort(by_name.begin(), by_name.end(),
+              [&](size_t a, size_t b) { return space.clusters[a].phone < space.clusters[b].phone; });
+    std::vector<cv::Mat3b> tiles;
+    std::vector<std::string> captions;
+    io::MeshView small = view;
+    small.width = 200;
+    small.height = 226;
+    for (size_t c : by_name) {
+      const model::PhoneCluster& cl = space.clusters[c];
+      char gap[64];
+      std::snprintf(gap, sizeof gap, " %.1f mm", cl.aperture_mean_mm);
+      tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, cl.mean.cast<float>())), space.faces, small));
+      captions.push_back(cl.phone + " mean" + gap);
+      std::snprintf(gap, sizeof gap, " %.1f mm", cl.core_aperture_mean_mm);
+      tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, cl.core_mean.cast<float>())), space.faces, small));
+      captions.push_back(cl.phone + " core" + gap);
+    }
+    if (!tiles.empty()) add("phones.png", io::Gallery(tiles, captions, 10));
+  }
+
+  {  // Explained variance, weighted and plain.
+    const int shown = std::min(k, 20);
+    io::Series weighted{"mouth-weighted PCA (" + space.weights_source + ")", {}, cv::Scalar(60, 120, 230)};
+    io::Series plain{"plain PCA", {}, cv::Scalar(200, 160, 60)};
+    for (int j = 0; j < shown; ++j) {
+      weighted.values.push_back(100 * space.shape.variance[j] / space.shape.total_weighted_variance);
+      if (j < static_cast<int>(space.plain_variance_share.size())) plain.values.push_back(100 * space.plain_variance_share[static_cast<size_t>(j)]);
+    }
+    add("variance.png", io::BarChart({weighted, plain}, "share of the variance per component", "component",
+                                     "% of the (weighted) variance"));
+  }
+
+  {  // The weight map.
+    io::MeshView big;
+    big.box_mm = view.box_mm;
+    add("weights.png", io::Gallery({io::RenderMesh(mean, space.faces, big, io::ColourRamp(space.vertex_weights, 0, 1))},
+                                   {"PCA weights (" + space.weights_source + "): blue 0, red 1"}, 1));
+  }
+
+  if (k >= 2) {  // The frames over components 1 and 2, by viseme class.
+    std::vector<std::string> classes;
+    std::map<std::string, int> class_of;
+    std::map<std::string, std::string> viseme_of_phone;
+    for (size_t c = 0; c < space.clusters.size(); ++c)
+      viseme_of_phone[space.clusters[c].phone] = c < space.cluster_visemes.size() ? space.cluster_visemes[c] : "";
+    std::vector<io::ScatterPoint> points;
+    for (const model::SpaceFrame& f : space.frames) {
+      const std::string& v = viseme_of_phone[f.phone];
+      auto [it, fresh] = class_of.emplace(v, static_cast<int>(classes.size()));
+      if (fresh) classes.push_back(v);
+      points.push_back({f.coordinates[0], f.coordinates[1], it->second});
+    }
+    add("scatter.png", io::ScatterPlot(points, classes, "training frames by viseme class", "component 1",
+                                       "component 2", {1000, 760}));
+  }
+
+  std::vector<io::AtomicFile> files;
+  for (const std::string& name : order) {
+    files.emplace_back((fs::path(dir) / name).string());
+    if (!cv::imwrite(files.back().temp_path(), pictures[name]))
+      return Status::Error("--pictures " + dir + ": cannot write " + name);
+  }
+  for (io::AtomicFile& f : files)
+    if (Status s = f.Commit(); !s) return s;
+  return order;
+}
+
+}  // namespace articula::cli
