@@ -47,7 +47,7 @@ articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/ou
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
 articula_test(festival_test SOURCES speech/festival_test.cc LIBS articula_speech)
 articula_test(cli_test SOURCES cli/reconstruct_cli_test.cc cli/inspect_cli_test.cc cli/reconstruct_session_test.cc cli/simulate_cli_test.cc cli/background_writer_test.cc
-  cli/register_cli_test.cc cli/align_cli_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync articula_triangulate)
+  cli/register_cli_test.cc cli/align_cli_test.cc cli/train_cli_test.cc LIBS articula_cli_lib articula_io articula_sim articula_codec articula_sync articula_triangulate)
 add_dependencies(cli_test articula)
 articula_test(drivers_test SOURCES drivers/sim_frame_source_test.cc drivers/session_source_test.cc
   LIBS articula_sources)
@@ -74,6 +74,20 @@ articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.c
 target_compile_definitions(daemon_registration_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>")
 add_dependencies(daemon_registration_test articulad articula)
 articula_test(service_test SOURCES daemon/service_notify_test.cc daemon/liveness_test.cc LIBS articula_daemon_service)
+
+# The viseme space proved on the virtual rig: the corpus (two simulated
+# sessions registered, two spaces trained) is built once per ctest run by
+# the fixture test and read by every proof test.
+set(ARTICULA_VISEME_CORPUS ${CMAKE_BINARY_DIR}/fixtures/viseme_corpus)
+add_test(NAME viseme_corpus COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/model/make_viseme_corpus.sh
+  $<TARGET_FILE:articula> ${ARTICULA_SHARED_DIR} ${ARTICULA_VISEME_CORPUS})
+set_tests_properties(viseme_corpus PROPERTIES FIXTURES_SETUP viseme_corpus SKIP_RETURN_CODE 77 TIMEOUT 1200)
+add_executable(viseme_proof_test model/viseme_proof_test.cc)
+target_link_libraries(viseme_proof_test PRIVATE articula_model OpenCV::calib3d GTest::gtest_main)
+target_include_directories(viseme_proof_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(viseme_proof_test PRIVATE ARTICULA_VISEME_CORPUS="${ARTICULA_VISEME_CORPUS}")
+add_dependencies(viseme_proof_test articula)
+gtest_discover_tests(viseme_proof_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED viseme_corpus)
 
 # The layering law (docs/ARCHITECTURE.md): which folder may include which.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

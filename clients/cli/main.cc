@@ -24,7 +24,6 @@ void Usage(FILE* to) {
                "               a viseme space: mouth-weighted PCA of the registered faces, one cluster per phone\n"
                "  inspect      SESSION.mcap [--json]   channels, counts, duration, frame rate, gaps, rig\n"
                "               SPACE.mcap [--json]     a viseme space: provenance, components, variance, clusters\n"
-               "               SPACE.mcap [--json]     a viseme space: provenance, components, variance, clusters\n"
                "  subscribe    ENDPOINT [--topic depth|mesh|status] [--count N] [-o DIR] [--format pcd,ply,png]\n"
                "               articulad's topics to files (status: printed), reporting gaps\n"
                "  ctl          ENDPOINT status | stream on|off | record start FILE | record stop | schemas [--json]\n"
