@@ -28,3 +28,8 @@ target_include_directories(articula_bench_register PRIVATE ${PROJECT_SOURCE_DIR}
 add_executable(articula_bench_align bench_align.cc)
 target_link_libraries(articula_bench_align PRIVATE articula_speech benchmark::benchmark)
 target_include_directories(articula_bench_align PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The trainer on a synthetic registered sequence (a harness printing JSON).
+add_executable(articula_bench_train bench_train.cc)
+target_link_libraries(articula_bench_train PRIVATE articula_model)
+target_include_directories(articula_bench_train PRIVATE ${PROJECT_SOURCE_DIR})

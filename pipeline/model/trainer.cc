@@ -247,15 +247,7 @@ Expected<VisemeSpace> TrainVisemeSpace(const std::vector<TrainSource>& sources, 
     auto pca = FitWeightedPca(X, w, options.pca);
     if (!pca) return pca.status();
     space.shape = std::move(*pca);
-    if (options.weights == "none") {
-      for (Eigen::Index j = 0; j < space.shape.variance.size(); ++j)
-        space.plain_variance_share.push_back(space.shape.variance[j] / space.shape.total_weighted_variance);
-    } else {
-      auto plain = FitWeightedPca(X, Eigen::VectorXf::Ones(X.rows()), options.pca);
-      if (!plain) return plain.status();
-      for (Eigen::Index j = 0; j < plain->variance.size(); ++j)
-        space.plain_variance_share.push_back(plain->variance[j] / plain->total_weighted_variance);
-    }
+    space.plain_variance_share = PlainVarianceShares(X, options.pca.components);
   }
   if (options.texture) {
     const Eigen::MatrixXf X = SampleMatrix(sample, space.vertices, true);

@@ -1,5 +1,6 @@
 #include "pipeline/model/weighted_pca.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -26,10 +27,10 @@ Expected<WeightedPca> FitWeightedPca(const Eigen::MatrixXf& samples, const Eigen
   pca.weights = weights;
   pca.mean = samples.rowwise().mean();
   // Double precision for the decomposition: the data's variance spans
-  // several orders of magnitude between the mouth and the floor.
-  const Eigen::MatrixXd centred = (samples.colwise() - pca.mean).cast<double>();
+  // several orders of magnitude between the mouth and the floor. Only the
+  // weighted matrix is kept: the components come back through 1/w.
   const Eigen::VectorXd w = weights.cast<double>();
-  const Eigen::MatrixXd weighted = w.asDiagonal() * centred;
+  const Eigen::MatrixXd weighted = w.asDiagonal() * (samples.colwise() - pca.mean).cast<double>();
   Eigen::BDCSVD<Eigen::MatrixXd> svd(weighted, Eigen::ComputeThinV);
   const Eigen::VectorXd& s = svd.singularValues();
   // Rank: singular values above round-off of the largest.
@@ -40,12 +41,34 @@ Expected<WeightedPca> FitWeightedPca(const Eigen::MatrixXf& samples, const Eigen
   const Eigen::Index k = std::min<Eigen::Index>(options.components, rank);
   pca.total_weighted_variance = s.squaredNorm() / static_cast<double>(n - 1);
   pca.variance = s.head(k).array().square() / static_cast<double>(n - 1);
-  const Eigen::MatrixXd components = centred * svd.matrixV().leftCols(k) * s.head(k).cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd components =
+      w.cwiseInverse().asDiagonal() * (weighted * (svd.matrixV().leftCols(k) * s.head(k).cwiseInverse().asDiagonal()));
   pca.components = components.cast<float>();
   // The dual basis: (C^T C)^-1 C^T, solved on the k x k Gram matrix.
   const Eigen::MatrixXd gram = components.transpose() * components;
   pca.dual = gram.ldlt().solve(components.transpose()).cast<float>();
   return pca;
+}
+
+std::vector<double> PlainVarianceShares(const Eigen::MatrixXf& samples, int components) {
+  const Eigen::Index n = samples.cols();
+  if (n < 2) return {};
+  const Eigen::VectorXf mean = samples.rowwise().mean();
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(n, n);
+  // Block by block: the Gram matrix in double without a double copy of the samples.
+  constexpr Eigen::Index kBlock = 4096;
+  for (Eigen::Index r = 0; r < samples.rows(); r += kBlock) {
+    const Eigen::Index rows = std::min(kBlock, samples.rows() - r);
+    const Eigen::MatrixXd block = (samples.middleRows(r, rows).colwise() - mean.segment(r, rows)).cast<double>();
+    gram.noalias() += block.transpose() * block;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(gram, Eigen::EigenvaluesOnly);
+  const Eigen::VectorXd& ev = eig.eigenvalues();  // ascending
+  const double total = std::max(ev.sum(), 1e-300);
+  std::vector<double> out;
+  for (Eigen::Index j = n - 1; j >= 0 && static_cast<int>(out.size()) < components; --j)
+    out.push_back(std::max(0.0, ev[j]) / total);
+  return out;
 }
 
 Eigen::VectorXf Project(const WeightedPca& pca, const Eigen::VectorXf& x) { return pca.dual * (x - pca.mean); }

@@ -13,6 +13,8 @@
 // is plain PCA (orthonormal components, dual = transpose).
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Dense>
 
 #include "pipeline/core/status.h"
@@ -37,6 +39,12 @@ struct WeightedPca {
 // finite positive values. Errors name what was expected.
 Expected<WeightedPca> FitWeightedPca(const Eigen::MatrixXf& samples, const Eigen::VectorXf& weights,
                                      const WeightedPcaOptions& options = {});
+
+// Plain (unweighted) PCA's share of the total variance per component, the
+// first `components`, from the eigenvalues of the n x n Gram matrix of the
+// centred samples: what the weighting is compared with, without a second
+// decomposition of the d x n data.
+std::vector<double> PlainVarianceShares(const Eigen::MatrixXf& samples, int components);
 
 // Coordinates of x (d) in the space, and back.
 Eigen::VectorXf Project(const WeightedPca& pca, const Eigen::VectorXf& x);

@@ -14,11 +14,8 @@
 
 #include <gtest/gtest.h>
 
-#include "articula/registration.pb.h"
-#include "pipeline/io/mcap_writer.h"
-#include "pipeline/io/proto_schema.h"
-#include "pipeline/io/session.h"
 #include "pipeline/model/viseme_space_file.h"
+#include "tests/support/synthetic_registered.h"
 
 namespace articula::model {
 namespace {
@@ -32,28 +29,12 @@ fs::path Scratch(const std::string& name) {
   return dir;
 }
 
-template <typename T>
-std::string Bytes(const std::vector<T>& v) {
-  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-}
-
 // A 21 x 26 grid of vertices 4 mm apart, x in [-40, 40], y in [-40, 60]
-// (y down: eyes at -20, mouth at 40), on the plane z = 500.
-struct Face {
-  std::vector<float> vertices;
-  int cols = 21, rows = 26;
-  size_t count() const { return vertices.size() / 3; }
-  Face() {
-    for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < cols; ++c) {
-        vertices.push_back(-40.0f + 4.0f * static_cast<float>(c));
-        vertices.push_back(-40.0f + 4.0f * static_cast<float>(r));
-        vertices.push_back(500.0f);
-      }
-  }
-  float x(size_t i) const { return vertices[3 * i]; }
-  float y(size_t i) const { return vertices[3 * i + 1]; }
-  // The jaw moves the lower lip and chin down (y), the lids move the eye band in z.
+// (y down: eyes at -20, mouth at 40), on the plane z = 500, with mouth
+// markers ringing (0, 40): upper lip, lower lip, corners.
+struct Face : testing::GridFace {
+  Face() : GridFace(21, 26, 4, -40, -40, 500) { mouth_markers = {{0, 36}, {0, 44}, {-16, 40}, {16, 40}}; }
+  // The jaw moves the lower face down (y), the lids move the eye band in z.
   bool InJaw(size_t i) const { return y(i) > 40; }
   bool InEyes(size_t i) const { return y(i) > -30 && y(i) < -10 && std::abs(x(i)) > 8; }
 };
@@ -65,81 +46,22 @@ struct Truth {
 };
 
 void WriteRegistered(const fs::path& path, const Face& face, const std::vector<Truth>& frames) {
-  auto w = io::mcap::Writer::Open(path.string(), io::SessionWriterOptions());
-  ASSERT_TRUE(w) << w.message();
-  const auto channel = [&](const google::protobuf::Descriptor* d, const char* topic) {
-    auto schema = (*w)->AddSchema(d->full_name(), "protobuf", io::FileDescriptorSetOf(d));
-    EXPECT_TRUE(schema);
-    auto ch = (*w)->AddChannel(*schema, topic, "protobuf");
-    EXPECT_TRUE(ch);
-    return *ch;
-  };
-  const uint16_t ch_ref = channel(proto::RegistrationReference::descriptor(), "/registration/reference");
-  const uint16_t ch_frame = channel(proto::RegisteredFrame::descriptor(), "/registration/frame");
-  const uint16_t ch_crop = channel(proto::RegistrationCrop::descriptor(), "/registration/crop");
-  ASSERT_TRUE((*w)->WriteMetadata({"articula.registration", {{"session.0", "synthetic.mcap"}}}));
-  const size_t n = face.count();
-  proto::RegistrationReference ref;
-  ref.set_schema_version(1);
-  ref.set_session("synthetic.mcap");
-  ref.set_vertex_count(static_cast<uint32_t>(n));
-  ref.set_vertices(Bytes(face.vertices));
-  std::vector<uint16_t> cells;
-  for (int r = 0; r < face.rows; ++r)
-    for (int c = 0; c < face.cols; ++c) {
-      cells.push_back(static_cast<uint16_t>(c));
-      cells.push_back(static_cast<uint16_t>(r));
-    }
-  ref.set_vertex_cells(Bytes(cells));
-  std::vector<uint32_t> faces;
-  for (int r = 0; r + 1 < face.rows; ++r)
-    for (int c = 0; c + 1 < face.cols; ++c) {
-      const uint32_t a = static_cast<uint32_t>(r * face.cols + c), b = a + 1, d = a + static_cast<uint32_t>(face.cols);
-      for (uint32_t v : {a, d, b, b, d, d + 1}) faces.push_back(v);
-    }
-  ref.set_faces(Bytes(faces));
-  ref.set_grey(std::string(n, '\x80'));
-  // Mouth markers ring (0, 40): upper lip, lower lip, corners.
-  for (auto [x, y] : {std::pair{0.0, 36.0}, {0.0, 44.0}, {-16.0, 40.0}, {16.0, 40.0}}) {
-    auto* m = ref.add_markers();
-    m->set_x(x);
-    m->set_y(y);
-    m->set_z(500);
-    m->set_mouth(true);
-  }
-  ASSERT_TRUE((*w)->WriteMessage(ch_ref, 0, 0, 0, ref.SerializeAsString()));
-  for (size_t f = 0; f < frames.size(); ++f) {
-    proto::RegisteredFrame m;
-    m.set_schema_version(1);
-    m.set_frame_index(f);
-    m.set_time_ns(static_cast<int64_t>(f) * 25'000'000);
-    for (int k = 0; k < 9; ++k) m.add_rotation(k % 4 == 0 ? 1 : 0);
-    for (int k = 0; k < 3; ++k) m.add_translation(0);
-    m.set_vertex_count(static_cast<uint32_t>(n));
-    std::vector<float> shape = face.vertices;
-    std::vector<uint8_t> valid(n, 1);
-    for (size_t i = 0; i < n; ++i) {
-      if (face.InJaw(i)) shape[3 * i + 1] += static_cast<float>(frames[f].jaw * (face.y(i) - 40) / 20);
-      if (face.InEyes(i)) shape[3 * i + 2] += static_cast<float>(frames[f].blink);
-    }
-    for (int k = 0; k < frames[f].missing; ++k) {
-      valid[static_cast<size_t>(k)] = 0;
-      shape[3 * static_cast<size_t>(k)] = std::nanf("");
-    }
-    m.set_shape(Bytes(shape));
-    m.set_vertex_valid(Bytes(valid));
-    std::string texture(n, '\x80');
-    for (size_t i = 0; i < n; ++i)
-      if (face.InJaw(i)) texture[i] = static_cast<char>(100 + std::lround(4 * frames[f].jaw));
-    m.set_texture(texture);
-    ASSERT_TRUE((*w)->WriteMessage(ch_frame, static_cast<uint32_t>(f), f + 1, f + 1, m.SerializeAsString()));
-  }
-  proto::RegistrationCrop crop;
-  crop.set_schema_version(1);
-  crop.set_vertex_in_crop(std::string(n, '\x01'));
-  crop.set_vertices_in_crop(static_cast<uint32_t>(n));
-  ASSERT_TRUE((*w)->WriteMessage(ch_crop, 0, frames.size() + 1, frames.size() + 1, crop.SerializeAsString()));
-  ASSERT_TRUE((*w)->Close());
+  const Status s = testing::WriteSyntheticRegistered(
+      path.string(), face, frames.size(),
+      [&](size_t f, std::vector<float>* shape, std::vector<uint8_t>* valid, std::string* texture) {
+        for (size_t i = 0; i < face.count(); ++i) {
+          if (face.InJaw(i)) {
+            (*shape)[3 * i + 1] += static_cast<float>(frames[f].jaw * (face.y(i) - 40) / 20);
+            (*texture)[i] = static_cast<char>(100 + std::lround(4 * frames[f].jaw));
+          }
+          if (face.InEyes(i)) (*shape)[3 * i + 2] += static_cast<float>(frames[f].blink);
+        }
+        for (int k = 0; k < frames[f].missing; ++k) {
+          (*valid)[static_cast<size_t>(k)] = 0;
+          (*shape)[3 * static_cast<size_t>(k)] = std::nanf("");
+        }
+      });
+  ASSERT_TRUE(s) << s.message();
 }
 
 // 400 frames: jaw 0..10 mm, blink 0..12 mm, independent.

@@ -123,3 +123,24 @@ TEST(WeightedPca, BadInputIsNamed) {
 
 }  // namespace
 }  // namespace articula::model
+
+namespace articula::model {
+namespace {
+
+// The plain shares from the Gram matrix equal those of a plain PCA's SVD.
+TEST(WeightedPca, PlainSharesFromTheGramMatrixMatchTheDecomposition) {
+  Eigen::MatrixXf x(40, 30);
+  std::mt19937 rng(4);
+  std::normal_distribution<float> g;
+  for (int j = 0; j < 30; ++j)
+    for (int i = 0; i < 40; ++i) x(i, j) = g(rng) * (1.0f + 0.5f * static_cast<float>(i % 7));
+  auto plain = FitWeightedPca(x, Eigen::VectorXf::Ones(40), {8});
+  ASSERT_TRUE(plain) << plain.message();
+  const std::vector<double> shares = PlainVarianceShares(x, 8);
+  ASSERT_EQ(shares.size(), 8u);
+  for (int j = 0; j < 8; ++j)
+    EXPECT_NEAR(shares[static_cast<size_t>(j)], plain->variance[j] / plain->total_weighted_variance, 1e-6) << j;
+}
+
+}  // namespace
+}  // namespace articula::model
