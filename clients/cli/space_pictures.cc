@@ -85,16 +85,30 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
                                      {"reference: " + r.session() + " 3D frame " + std::to_string(r.frame_index())}, 1));
   }
 
-  {  // Components 1-4 at -3, 0, +3 standard deviations.
+  {  // Components 1-4 at -3, 0, +3 standard deviations, tinted red where they move the face most.
     std::vector<cv::Mat3b> tiles;
     std::vector<std::string> captions;
-    for (int j = 0; j < std::min(4, k); ++j)
+    for (int j = 0; j < std::min(4, k); ++j) {
+      const float sd = static_cast<float>(std::sqrt(space.shape.variance[j]));
+      float largest = 1e-6f;
+      for (size_t i = 0; i < space.vertices.size(); ++i)
+        largest = std::max(largest, 3 * sd * space.shape.components.col(j).segment<3>(static_cast<Eigen::Index>(3 * i)).norm());
       for (double s : {-3.0, 0.0, 3.0}) {
         Eigen::VectorXf a = zero;
-        a[j] = static_cast<float>(s * std::sqrt(space.shape.variance[j]));
-        tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, a)), space.faces, view));
-        captions.push_back("component " + std::to_string(j + 1) + " " + (s == 0 ? "mean" : Sd(s)));
+        a[j] = static_cast<float>(s) * sd;
+        std::vector<cv::Vec3b> tint(space.vertices.size());
+        for (size_t i = 0; i < tint.size(); ++i) {
+          const float moved = std::abs(a[j]) * space.shape.components.col(j).segment<3>(static_cast<Eigen::Index>(3 * i)).norm();
+          const float t = std::min(1.0f, moved / largest);
+          tint[i] = cv::Vec3b(static_cast<uint8_t>(150 * (1 - t) + 40 * t), static_cast<uint8_t>(180 * (1 - t) + 40 * t),
+                              static_cast<uint8_t>(225 * (1 - t) + 230 * t));
+        }
+        tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, a)), space.faces, view, tint));
+        char moved[48];
+        std::snprintf(moved, sizeof moved, " (red: %.1f mm)", largest);
+        captions.push_back("component " + std::to_string(j + 1) + " " + (s == 0 ? "mean" : Sd(s) + moved));
       }
+    }
     add("components.png", io::Gallery(tiles, captions, 3));
   }
 

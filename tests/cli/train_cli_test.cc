@@ -110,8 +110,20 @@ TEST(TrainCli, TrainsFromASessionWithPicturesAGltfAndASummary) {
 
   const fs::path interop = ARTICULA_INTEROP_DIR;
   if (!fs::is_regular_file(interop / "node_modules" / "gltf-validator" / "package.json") ||
+      !fs::is_regular_file(interop / "node_modules" / "@mcap" / "core" / "package.json") ||
       RunCapture("command -v node").empty())
-    GTEST_SKIP() << "gltf-validator not installed: run 'make test' or 'npm ci --prefix " << interop.string() << "'";
+    GTEST_SKIP() << "gltf-validator or @mcap/core not installed: run 'make test' or 'npm ci --prefix " << interop.string() << "'";
+  // The official MCAP reader opens the space and decodes its messages
+  // with the protobuf schemas inside (what a Python or TypeScript user has).
+  const std::string mcap = RunCapture("node " + (interop / "read_mcap.mjs").string() + " " + (dir / "space.mcap").string() + " 2>&1");
+  EXPECT_NE(mcap.find("\"/viseme_space/shape\":1"), std::string::npos) << mcap.substr(0, 2000);
+  EXPECT_NE(mcap.find("\"/viseme_space/cluster\":" + std::to_string(space->clusters.size())), std::string::npos)
+      << mcap.substr(0, 2000);
+  EXPECT_NE(mcap.find("\"/viseme_space/frame\":" + std::to_string(space->frames.size())), std::string::npos)
+      << mcap.substr(0, 2000);
+  EXPECT_NE(mcap.find("\"phone\":\"" + space->clusters[0].phone + "\""), std::string::npos) << mcap.substr(0, 2000);
+  EXPECT_NE(mcap.find("\"streamDone\":true"), std::string::npos) << mcap.substr(0, 2000);
+  EXPECT_EQ(mcap.find("error"), std::string::npos) << mcap.substr(0, 2000);
   const std::string report =
       RunCapture("node " + (interop / "validate_gltf.mjs").string() + " '" + (dir / "space.glb").string() + "' 2>&1");
   EXPECT_NE(report.find("\"numErrors\":0"), std::string::npos) << report;
