@@ -81,7 +81,9 @@ int main(int argc, char** argv) {
   }
   model::SessionLabels labels;
   for (int f = 0; f < frames; ++f) {
-    const std::string phone = "P" + std::to_string((f / 4) % 40);
+    // Built with append: GCC 12 gives a false -Wrestrict on "P" + std::string.
+    std::string phone(1, 'P');
+    phone.append(std::to_string((f / 4) % 40));
     labels[static_cast<uint64_t>(f)] = {phone, phone, static_cast<uint32_t>(f / 4)};
   }
   model::TrainOptions o;

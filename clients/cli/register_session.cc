@@ -27,14 +27,6 @@ using Clock = std::chrono::steady_clock;
 // Log time between the last message of one session and the first of the next.
 constexpr uint64_t kSessionGapNs = 1'000'000'000;
 
-template <typename Proto>
-Expected<uint16_t> AddChannel(io::mcap::Writer* w, const char* topic) {
-  const google::protobuf::Descriptor* d = Proto::descriptor();
-  auto schema = w->AddSchema(d->full_name(), "protobuf", io::FileDescriptorSetOf(d));
-  if (!schema) return schema.status();
-  return w->AddChannel(*schema, topic, "protobuf");
-}
-
 // The reference frame of its session, reconstructed.
 Expected<DepthField> ReadFrame(const std::string& path, const io::RigDescription& rig, int64_t frame) {
   auto depth = reconstruct::ReadDepthFrame(path, rig, Triangulator::Options(), static_cast<uint64_t>(frame));
@@ -107,9 +99,9 @@ Expected<RegisterSummary> RegisterSessions(const RegisterJob& job) {
   io::AtomicFile out_file(job.output);
   auto writer = io::mcap::Writer::Open(out_file.temp_path(), io::SessionWriterOptions());
   if (!writer) return Status::Error(job.output + ": " + writer.message());
-  auto ch_ref = AddChannel<proto::RegistrationReference>(writer->get(), "/registration/reference");
-  auto ch_frame = AddChannel<proto::RegisteredFrame>(writer->get(), "/registration/frame");
-  auto ch_crop = AddChannel<proto::RegistrationCrop>(writer->get(), "/registration/crop");
+  auto ch_ref = io::AddProtobufChannel<proto::RegistrationReference>(writer->get(), "/registration/reference");
+  auto ch_frame = io::AddProtobufChannel<proto::RegisteredFrame>(writer->get(), "/registration/frame");
+  auto ch_crop = io::AddProtobufChannel<proto::RegistrationCrop>(writer->get(), "/registration/crop");
   if (!ch_ref || !ch_frame || !ch_crop) return Status::Error(job.output + ": cannot add the registration channels");
   std::map<std::string, std::string> meta = {{"reference_session", ref_path},
                                              {"reference_frame", std::to_string(job.reference_frame)},

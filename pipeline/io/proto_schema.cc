@@ -24,4 +24,11 @@ std::string FileDescriptorSetOf(const google::protobuf::Descriptor* descriptor) 
   return set.SerializeAsString();
 }
 
+Expected<uint16_t> AddProtobufChannel(mcap::Writer* writer, const google::protobuf::Descriptor* d,
+                                      const std::string& topic) {
+  auto schema = writer->AddSchema(d->full_name(), "protobuf", FileDescriptorSetOf(d));
+  if (!schema) return schema.status();
+  return writer->AddChannel(*schema, topic, "protobuf");
+}
+
 }  // namespace articula::io

@@ -11,14 +11,6 @@ namespace articula::io {
 
 namespace {
 
-template <typename Proto>
-Expected<uint16_t> AddProtoChannel(mcap::Writer* w, const char* topic) {
-  const google::protobuf::Descriptor* d = Proto::descriptor();
-  auto schema = w->AddSchema(d->full_name(), "protobuf", FileDescriptorSetOf(d));
-  if (!schema) return schema.status();
-  return w->AddChannel(*schema, topic, "protobuf");
-}
-
 std::map<std::string, std::string> RigMetadata(const RigDescription& rig) {
   const sync::PatternAssignerOptions& p = rig.sync.patterns;
   std::map<std::string, std::string> m = {{"rig_id", rig.rig_id},
@@ -53,11 +45,11 @@ Expected<std::unique_ptr<SessionWriter>> SessionWriter::Create(const std::string
   std::unique_ptr<SessionWriter> s(new SessionWriter());
   s->writer_ = std::move(*w);
   mcap::Writer* m = s->writer_.get();
-  auto image = AddProtoChannel<foxglove::RawImage>(m, kImageTopic);
-  auto info = AddProtoChannel<proto::FrameInfo>(m, kFrameInfoTopic);
-  auto trigger = AddProtoChannel<proto::TriggerEvent>(m, kTriggerTopic);
-  auto audio = AddProtoChannel<proto::AudioChunk>(m, kAudioTopic);
-  auto transcript = AddProtoChannel<proto::Transcript>(m, kTranscriptTopic);
+  auto image = AddProtobufChannel<foxglove::RawImage>(m, kImageTopic);
+  auto info = AddProtobufChannel<proto::FrameInfo>(m, kFrameInfoTopic);
+  auto trigger = AddProtobufChannel<proto::TriggerEvent>(m, kTriggerTopic);
+  auto audio = AddProtobufChannel<proto::AudioChunk>(m, kAudioTopic);
+  auto transcript = AddProtobufChannel<proto::Transcript>(m, kTranscriptTopic);
   for (const Status& st : {image.status(), info.status(), trigger.status(), audio.status(), transcript.status()})
     if (!st) return st;
   s->image_ = *image;

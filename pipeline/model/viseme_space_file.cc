@@ -28,14 +28,6 @@ bool FromBytes(const std::string& bytes, size_t count, T* out) {
   return true;
 }
 
-template <typename Proto>
-Expected<uint16_t> AddChannel(io::mcap::Writer* w, const char* topic) {
-  const google::protobuf::Descriptor* d = Proto::descriptor();
-  auto schema = w->AddSchema(d->full_name(), "protobuf", io::FileDescriptorSetOf(d));
-  if (!schema) return schema.status();
-  return w->AddChannel(*schema, topic, "protobuf");
-}
-
 proto::Basis BasisToProto(const WeightedPca& pca, const char* kind, const std::vector<double>& plain_share) {
   proto::Basis b;
   b.set_schema_version(1);
@@ -261,13 +253,13 @@ Status WriteVisemeSpace(const VisemeSpace& space, const std::string& path) {
   auto writer = io::mcap::Writer::Open(file.temp_path(), io::SessionWriterOptions());
   if (!writer) return Status::Error(path + ": " + writer.message());
   io::mcap::Writer& w = **writer;
-  auto ch_ref = AddChannel<proto::RegistrationReference>(&w, "/viseme_space/reference");
-  auto ch_crop = AddChannel<proto::RegistrationCrop>(&w, "/viseme_space/crop");
-  auto ch_vert = AddChannel<proto::SpaceVertices>(&w, "/viseme_space/vertices");
-  auto ch_shape = AddChannel<proto::Basis>(&w, "/viseme_space/shape");
-  auto ch_tex = AddChannel<proto::Basis>(&w, "/viseme_space/texture");
-  auto ch_cluster = AddChannel<proto::PhoneCluster>(&w, "/viseme_space/cluster");
-  auto ch_frame = AddChannel<proto::TrainingFrame>(&w, "/viseme_space/frame");
+  auto ch_ref = io::AddProtobufChannel<proto::RegistrationReference>(&w, "/viseme_space/reference");
+  auto ch_crop = io::AddProtobufChannel<proto::RegistrationCrop>(&w, "/viseme_space/crop");
+  auto ch_vert = io::AddProtobufChannel<proto::SpaceVertices>(&w, "/viseme_space/vertices");
+  auto ch_shape = io::AddProtobufChannel<proto::Basis>(&w, "/viseme_space/shape");
+  auto ch_tex = io::AddProtobufChannel<proto::Basis>(&w, "/viseme_space/texture");
+  auto ch_cluster = io::AddProtobufChannel<proto::PhoneCluster>(&w, "/viseme_space/cluster");
+  auto ch_frame = io::AddProtobufChannel<proto::TrainingFrame>(&w, "/viseme_space/frame");
   if (!ch_ref || !ch_crop || !ch_vert || !ch_shape || !ch_tex || !ch_cluster || !ch_frame)
     return Status::Error(path + ": cannot add the viseme space's channels");
   io::mcap::Metadata meta{kMetadata, space.provenance};

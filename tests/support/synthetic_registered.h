@@ -55,8 +55,7 @@ inline Status WriteSyntheticRegistered(const std::string& path, const GridFace& 
   auto w = io::mcap::Writer::Open(path, io::SessionWriterOptions());
   if (!w) return w.status();
   const auto channel = [&](const google::protobuf::Descriptor* d, const char* topic) -> uint16_t {
-    auto schema = (*w)->AddSchema(d->full_name(), "protobuf", io::FileDescriptorSetOf(d));
-    auto ch = schema ? (*w)->AddChannel(*schema, topic, "protobuf") : Expected<uint16_t>(schema.status());
+    auto ch = io::AddProtobufChannel(w->get(), d, topic);
     return ch ? *ch : 0;
   };
   const uint16_t ch_ref = channel(proto::RegistrationReference::descriptor(), "/registration/reference");
