@@ -96,9 +96,14 @@ Expected<TrainSummary> RunTrain(const TrainJob& job) {
   // Registered files given: each names sessions, which must be among ours.
   std::vector<std::vector<std::string>> registered_sessions;
   for (const std::string& r : job.registered) {
-    auto info = reg::ReadRegisteredFile(r, {});
-    if (!info) return info.status();
-    registered_sessions.push_back(reg::RegisteredSessions(*info));
+    auto header = reg::ReadRegisteredHeader(r);
+    if (!header) return header.status();
+    if (!job.reference_session.empty() && (!SameFile(job.reference_session, header->reference.session()) ||
+                                           static_cast<uint64_t>(job.reference_frame) != header->reference.frame_index()))
+      return Status::Error("--reference " + job.reference_session + ":" + std::to_string(job.reference_frame) + ": " + r +
+                           " was registered to " + header->reference.session() + " 3D frame " +
+                           std::to_string(header->reference.frame_index()));
+    registered_sessions.push_back(reg::RegisteredSessions(header->metadata));
     for (const std::string& s : registered_sessions.back()) {
       bool found = false;
       for (const std::string& g : job.sessions) found = found || SameFile(s, g);
@@ -180,7 +185,10 @@ Expected<TrainSummary> RunTrain(const TrainJob& job) {
     for (size_t r = 0; r < job.registered.size(); ++r) {
       model::TrainSource src;
       src.registered = job.registered[r];
-      for (const std::string& s : registered_sessions[r]) src.session_of.push_back(index_of(s));
+      for (const std::string& s : registered_sessions[r]) {
+        const int i = index_of(s);
+        src.session_of.push_back(summary.sessions[static_cast<size_t>(i)].has_transcript ? i : -1);
+      }
       sources.push_back(std::move(src));
     }
   }
@@ -212,8 +220,8 @@ Expected<TrainSummary> RunTrain(const TrainJob& job) {
   space->sessions = job.sessions;
   auto& p = space->provenance;
   p["created"] = UtcNow();
-  p["reference_session"] = ref_path;
-  p["reference_frame"] = std::to_string(job.reference_frame);
+  p["reference_session"] = space->reference.session();
+  p["reference_frame"] = std::to_string(space->reference.frame_index());
   p["options.pca_every"] = std::to_string(job.options.pca_every);
   p["options.components"] = std::to_string(job.options.pca.components);
   p["options.weights"] = job.options.weights;

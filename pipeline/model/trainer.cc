@@ -24,8 +24,12 @@ struct Candidate {
   std::string shape, valid, texture;
 };
 
+// The frame's label; null outside speech, and for a session left out
+// (*left_out set).
 const TrainLabel* LabelOf(const TrainSource& src, const std::vector<SessionLabels>& labels,
-                          const proto::RegisteredFrame& f, Status* error) {
+                          const proto::RegisteredFrame& f, Status* error, bool* left_out) {
+  *left_out = f.session_index() < src.session_of.size() && src.session_of[f.session_index()] == -1;
+  if (*left_out) return nullptr;
   if (f.session_index() >= src.session_of.size() || src.session_of[f.session_index()] < 0 ||
       static_cast<size_t>(src.session_of[f.session_index()]) >= labels.size()) {
     *error = Status::Error(src.registered + ": 3D frame " + std::to_string(f.frame_index()) + " of session index " +
@@ -153,7 +157,8 @@ Expected<VisemeSpace> TrainVisemeSpace(const std::vector<TrainSource>& sources, 
     };
     cb.on_frame = [&](const proto::RegisteredFrame& f) -> Status {
       Status e = Status::Ok();
-      const TrainLabel* label = LabelOf(src, labels, f, &e);
+      bool left_out = false;
+      const TrainLabel* label = LabelOf(src, labels, f, &e, &left_out);
       if (!e) return e;
       if (++seen % 200 == 0) report("sample", seen, 0);
       if (label == nullptr) return Status::Ok();
@@ -273,8 +278,13 @@ Expected<VisemeSpace> TrainVisemeSpace(const std::vector<TrainSource>& sources, 
       ++counts->registered;
       if (counts->registered % 200 == 0) report("project", counts->registered, seen);
       Status e = Status::Ok();
-      const TrainLabel* label = LabelOf(src, labels, f, &e);
+      bool left_out = false;
+      const TrainLabel* label = LabelOf(src, labels, f, &e, &left_out);
       if (!e) return e;
+      if (left_out) {
+        ++counts->sessions_left_out;
+        return Status::Ok();
+      }
       ++counts->registered_per_session[static_cast<size_t>(src.session_of[f.session_index()])];
       if (label == nullptr) {
         ++counts->outside_speech;

@@ -30,7 +30,7 @@ using SessionLabels = std::unordered_map<uint64_t, TrainLabel>;
 
 struct TrainSource {
   std::string registered;        // a registered sequence (`articula register`)
-  std::vector<int> session_of;   // its session_index -> index into the labels
+  std::vector<int> session_of;   // its session_index -> index into the labels; -1: a session left out
 };
 
 struct TrainOptions {
@@ -49,6 +49,7 @@ struct TrainOptions {
 struct TrainCounts {
   uint64_t registered = 0;      // registered frames read (of the second pass)
   uint64_t outside_speech = 0;  // not labelled: before, between or after the aligned speech
+  uint64_t sessions_left_out = 0;  // frames of sessions mapped to -1 (no transcript)
   uint64_t incomplete = 0;      // too many crop vertices without surface
   uint64_t used = 0, pca_samples = 0;
   uint64_t missing_vertices = 0;  // over the used frames, filled with the mean

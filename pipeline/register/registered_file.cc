@@ -1,5 +1,6 @@
 #include "pipeline/register/registered_file.h"
 
+#include <atomic>
 #include <map>
 
 #include "pipeline/io/mcap_reader.h"
@@ -103,11 +104,33 @@ Expected<RegisteredFileSummary> ReadRegisteredFile(const std::string& path, cons
   return std::move(reader.summary());
 }
 
-std::vector<std::string> RegisteredSessions(const RegisteredFileSummary& summary) {
+Expected<RegisteredFileHeader> ReadRegisteredHeader(const std::string& path) {
+  RegisteredFileHeader header;
+  std::atomic<bool> stop{false};
+  RegisteredFileCallbacks cb;
+  cb.on_reference = [&](const proto::RegistrationReference& r) {
+    header.reference = r;
+    stop = true;
+    return Status::Ok();
+  };
+  Reader reader(cb);
+  io::mcap::ReadOptions options;
+  options.cancel = &stop;
+  auto r = io::mcap::ReadFile(path, &reader, options);
+  if (!r) return Status::Error(path + ": " + r.message());
+  if (!stop) {
+    const Status s = reader.Finish();
+    return Status::Error(path + ": " + (s ? std::string("no reference") : s.message()));
+  }
+  header.metadata = reader.summary().metadata;
+  return header;
+}
+
+std::vector<std::string> RegisteredSessions(const std::map<std::string, std::string>& metadata) {
   std::vector<std::string> out;
   for (size_t i = 0;; ++i) {
-    const auto it = summary.metadata.find("session." + std::to_string(i));
-    if (it == summary.metadata.end()) break;
+    const auto it = metadata.find("session." + std::to_string(i));
+    if (it == metadata.end()) break;
     out.push_back(it->second);
   }
   return out;

@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "articula/registration.pb.h"
 #include "pipeline/core/status.h"
@@ -32,7 +33,15 @@ struct RegisteredFileSummary {
 // or an error returned by a callback (which ends the read).
 Expected<RegisteredFileSummary> ReadRegisteredFile(const std::string& path, const RegisteredFileCallbacks& callbacks);
 
+// The metadata and the reference only: the read stops after the
+// reference message (the start of the file), so the frames are not read.
+struct RegisteredFileHeader {
+  std::map<std::string, std::string> metadata;
+  proto::RegistrationReference reference;
+};
+Expected<RegisteredFileHeader> ReadRegisteredHeader(const std::string& path);
+
 // The input sessions a registered file names, in its session_index order.
-std::vector<std::string> RegisteredSessions(const RegisteredFileSummary& summary);
+std::vector<std::string> RegisteredSessions(const std::map<std::string, std::string>& metadata);
 
 }  // namespace articula::reg

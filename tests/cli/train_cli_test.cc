@@ -39,7 +39,9 @@ struct Copier final : io::SessionVisitor {
   void OnTrigger(const TriggerEvent& t) override { EXPECT_TRUE(w->WriteTrigger(t)); }
   void OnAudio(const io::AudioBlock& a) override { EXPECT_TRUE(w->WriteAudio(a)); }
   void OnTranscript(const io::TranscriptEntry& e) override {
-    if (transcript) EXPECT_TRUE(w->WriteTranscript(e));
+    if (transcript) {
+      EXPECT_TRUE(w->WriteTranscript(e));
+    }
   }
 };
 
@@ -134,8 +136,18 @@ TEST(TrainCli, ReusesRegisteredFilesAndLeavesOutASessionWithoutTranscript) {
   const fs::path dir = testing::TempDir("train_cli_registered");
   const fs::path session = Simulate(dir);
   Copy(session, dir / "silent.mcap", false, 0);
-  const auto reg = RunCli("register " + session.string() + " -o " + (dir / "reg.mcap").string() + " --quiet", dir);
+  // The registered file holds both sessions; the one without transcript is still left out, once.
+  const auto reg = RunCli("register " + session.string() + " " + (dir / "silent.mcap").string() + " -o " +
+                              (dir / "reg.mcap").string() + " --quiet",
+                          dir);
   ASSERT_EQ(reg.code, 0) << reg.err;
+  const auto other_reference = RunCli("train " + session.string() + " --registered " + (dir / "reg.mcap").string() +
+                                          " --reference " + session.string() + ":3 -o " + (dir / "x.mcap").string(),
+                                      dir);
+  EXPECT_EQ(other_reference.code, 2);
+  EXPECT_NE(other_reference.err.find("was registered to " + session.string() + " 3D frame 0"), std::string::npos)
+      << other_reference.err;
+  EXPECT_FALSE(fs::exists(dir / "x.mcap"));
   const auto r = RunCli("train " + session.string() + " " + (dir / "silent.mcap").string() + " --registered " +
                             (dir / "reg.mcap").string() + " --components 10 -o " + (dir / "space.mcap").string(),
                         dir);
