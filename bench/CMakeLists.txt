@@ -28,3 +28,8 @@ target_include_directories(articula_bench_register PRIVATE ${PROJECT_SOURCE_DIR}
 add_executable(articula_bench_align bench_align.cc)
 target_link_libraries(articula_bench_align PRIVATE articula_speech benchmark::benchmark)
 target_include_directories(articula_bench_align PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The viseme topic: one registered frame projected into a viseme space.
+add_executable(articula_bench_viseme bench_viseme.cc)
+target_link_libraries(articula_bench_viseme PRIVATE articula_model benchmark::benchmark)
+target_include_directories(articula_bench_viseme PRIVATE ${PROJECT_SOURCE_DIR})

@@ -21,7 +21,7 @@ target_link_libraries(articula_daemon_registration PUBLIC articula_daemon_core a
 # main and tests.
 add_library(articula_daemon STATIC daemon.cc config_options.cc output_stage.cc status_report.cc)
 target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_sources
-  articula_daemon_registration articula_reconstruct articula_register_io)
+  articula_daemon_registration articula_reconstruct articula_register_io articula_model)
 
 # Running under systemd: readiness, status and watchdog over sd_notify
 # (PkgConfig::SYSTEMD, found in the top CMakeLists), and the liveness test

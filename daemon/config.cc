@@ -110,6 +110,7 @@ const std::map<std::string, Field>& Fields() {
       {"registration_reference", Text(&Config::registration_reference)},
       {"registration_frame", Number(&Config::registration_frame)},
       {"registration_cell_mm", Number(&Config::registration_cell_mm)},
+      {"viseme_space", Text(&Config::viseme_space)},
   };
   return fields;
 }
@@ -144,6 +145,7 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--registration-reference", "registration_reference"},
       {"--registration-frame", "registration_frame"},
       {"--registration-cell", "registration_cell_mm"},
+      {"--viseme-space", "viseme_space"},
   };
   return flags;
 }
@@ -252,6 +254,17 @@ Status Validate(const Config& c) {
                         "a grid cell of 0.25 to 2 mm");
       !s)
     return s;
+  if (!c.viseme_space.empty()) {
+    if (Status s = Expect(!c.registration_reference.empty(), "viseme_space '" + c.viseme_space + "'",
+                          "live registration on too (registration_reference set): the space projects registered "
+                          "frames");
+        !s)
+      return s;
+    if (Status s = Expect(std::filesystem::is_regular_file(c.viseme_space), "viseme_space '" + c.viseme_space + "'",
+                          "an existing viseme space file (.mcap from articula train), or empty for none");
+        !s)
+      return s;
+  }
   return Status::Ok();
 }
 
@@ -293,6 +306,7 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("registration_reference", a.registration_reference != b.registration_reference);
   cmp("registration_frame", a.registration_frame != b.registration_frame);
   cmp("registration_cell_mm", a.registration_cell_mm != b.registration_cell_mm);
+  cmp("viseme_space", a.viseme_space != b.viseme_space);
   return changed;
 }
 

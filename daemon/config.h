@@ -68,6 +68,12 @@ struct Config {
   // (articula register's) is more exact with the mouth wide open but takes
   // twice the CPU, and frames are dropped behind (counted).
   double registration_cell_mm = 1;
+  // A viseme space (`articula train -o SPACE.mcap`) trained against the
+  // same reference face as registration's (registration_reference,
+  // registration_frame, registration_cell_mm): every registered 3D frame
+  // is projected into it and published on the "viseme" topic. Empty: off.
+  // Needs live registration.
+  std::string viseme_space;
 };
 
 // The file's fields over the defaults. Errors name the file and the field.

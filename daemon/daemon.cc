@@ -10,6 +10,7 @@
 #include "daemon/config_options.h"
 #include "drivers/open_source.h"
 #include "pipeline/io/proto_schema.h"
+#include "pipeline/model/viseme_space_file.h"
 #include "pipeline/reconstruct/session_depth.h"
 #include "pipeline/register/registration_proto.h"
 
@@ -47,6 +48,35 @@ Expected<reg::ReferenceFace> LoadReference(const Config& config, const io::RigDe
     return Status::Error("registration_reference: " + path + " 3D frame " + std::to_string(config.registration_frame) +
                          ": not usable as a reference: " + reference.message());
   return reference;
+}
+
+// "SESSION 3D frame F (V vertices, vertex step S on a C mm grid)": which face a
+// registration reference is, for errors.
+std::string DescribeReference(const proto::RegistrationReference& r) {
+  char grid[96];
+  std::snprintf(grid, sizeof grid, "%u vertices, vertex step %u on a %.2g mm grid", r.vertex_count(), r.vertex_step(),
+                r.grid().height_step_mm());
+  return r.session() + " 3D frame " + std::to_string(r.frame_index()) + " (" + grid + ")";
+}
+
+// The viseme space the config names, ready to project the daemon's
+// registered frames: it must have been trained against the daemon's own
+// reference face, or its coordinates would mean nothing. Errors name the
+// config field.
+Expected<model::VisemeProjector> LoadVisemeSpace(const std::string& path,
+                                                 const proto::RegistrationReference& reference) {
+  auto space = model::ReadVisemeSpace(path);
+  if (!space) return Status::Error("viseme_space: " + space.message());
+  if (const std::string differs = model::ReferenceDifference(space->reference, reference); !differs.empty())
+    return Status::Error("viseme_space: " + path + " was trained against another reference face than the daemon "
+                         "registers to: the space's is " + DescribeReference(space->reference) +
+                         ", the daemon's (registration_reference, registration_frame, registration_cell_mm) " +
+                         DescribeReference(reference) + "; " + differs +
+                         "; train the space against the daemon's reference (articula train --reference SESSION:FRAME) "
+                         "or set those fields to the space's");
+  auto projector = model::VisemeProjector::Create(*space);
+  if (!projector) return Status::Error("viseme_space: " + path + ": " + projector.message());
+  return projector;
 }
 
 }  // namespace
@@ -96,7 +126,7 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
                            " is not a writable directory");
   }
   RegistrationStageOptions registration_options;
-  std::string reference_bytes;
+  proto::RegistrationReference reference_message;
   std::optional<reg::ReferenceFace> reference;
   if (!config.registration_reference.empty()) {
     auto options = RegistrationOptionsOf(config);
@@ -104,18 +134,25 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
     registration_options = *options;
     auto ref = LoadReference(config, d->rig_, registration_options.registration);
     if (!ref) return ref.status();
-    reference_bytes = reg::ReferenceToProto(*ref, registration_options.registration, config.registration_reference,
-                                            static_cast<uint64_t>(config.registration_frame))
-                          .SerializeAsString();
+    reference_message = reg::ReferenceToProto(*ref, registration_options.registration, config.registration_reference,
+                                              static_cast<uint64_t>(config.registration_frame));
     d->Log("registration: reference " + config.registration_reference + " 3D frame " +
            std::to_string(config.registration_frame) + ": " + std::to_string(ref->markers.size()) + " markers (" +
            std::to_string(ref->roles.rigid_count) + " rigid, " + std::to_string(ref->roles.mouth_count) +
            " around the mouth), " + std::to_string(ref->vertex_cells.size()) + " vertices");
     reference.emplace(std::move(*ref));
   }
+  if (!config.viseme_space.empty()) {
+    auto projector = LoadVisemeSpace(config.viseme_space, reference_message);
+    if (!projector) return projector.status();
+    d->Log("viseme: space " + config.viseme_space + ": " + std::to_string(projector->components()) + " components, " +
+           std::to_string(projector->clusters()) + " phone clusters, " + std::to_string(projector->shape_vertices()) +
+           " of the reference's " + std::to_string(projector->reference_vertices()) + " vertices");
+    d->viseme_ = std::make_unique<model::VisemeProjector>(std::move(*projector));
+  }
   // --check-config stops here: the config is valid, the source opens and
-  // the reference is usable; the sockets are not bound (a running daemon
-  // may hold them).
+  // the reference (and viseme space) are usable; the sockets are not bound
+  // (a running daemon may hold them).
   if (check_only) return d;
 
   const PublisherOptions publish = PublisherOptionsOf(config, d->rig_.rig_id);
@@ -134,10 +171,11 @@ Expected<std::unique_ptr<Daemon>> Daemon::Create(const Config& config, bool chec
                                            [self](const RegisteredItem& r) { self->output_->PublishRegistered(r); });
     if (!stage) return Status::Error("registration: " + stage.message());
     d->registration_ = std::move(*stage);
-    d->publisher_->SetRegistrationReference(std::move(reference_bytes));
+    d->publisher_->SetRegistrationReference(reference_message.SerializeAsString());
+    d->publisher_->SetVisemeTopic(d->viseme_ != nullptr);
   }
   d->output_ = std::make_unique<OutputStage>(d->publisher_.get(), d->mesh_.get(), d->registration_.get(),
-                                             [self](const Status& s) { self->Log(s.message()); });
+                                             [self](const Status& s) { self->Log(s.message()); }, d->viseme_.get());
 
   auto flow = Dataflow::Create(
       d->rig_.calibration, d->rig_.codec, d->source_.get(),
@@ -285,6 +323,11 @@ StatusInputs Daemon::Inputs() {
   in.recording = recorder_->status();
   in.startup_recording_error = startup_recording_error_;
   if (registration_) in.registration = registration_->status();
+  if (viseme_) {
+    in.viseme = true;
+    in.visemes_published = publisher_->visemes_published();
+    in.viseme_compute = output_->viseme_compute();
+  }
   return in;
 }
 

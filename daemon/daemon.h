@@ -1,10 +1,10 @@
 // articulad wired: the frame source the config names (drivers/open_source),
 // the dataflow over it, the output stage on its output thread (mesh,
-// publish, offer to registration), the optional registration stage, the
-// recorder at the ingest boundary, the control socket and the status
-// (status_report). The options come from the config (config_options). The
-// process (main.cc) owns signals and systemd; this class owns everything
-// else, so tests can run it in-process.
+// publish, offer to registration), the optional registration stage and
+// viseme projection, the recorder at the ingest boundary, the control
+// socket and the status (status_report). The options come from the
+// config (config_options). The process (main.cc) owns signals and systemd;
+// this class owns everything else, so tests can run it in-process.
 //
 // Threads: the dataflow's three, the registration stage's, the recorder's,
 // the replay reader's; the caller's thread runs Tick (control requests,
@@ -29,6 +29,7 @@
 #include "daemon/status_report.h"
 #include "drivers/frame_source.h"
 #include "pipeline/io/session.h"
+#include "pipeline/model/viseme_projector.h"
 
 namespace articula::daemon {
 
@@ -90,6 +91,9 @@ class Daemon {
   std::unique_ptr<Publisher> publisher_;
   std::unique_ptr<ControlServer> control_;
   std::unique_ptr<MeshStage> mesh_;
+  // The viseme space's projection, used by output_ on the registration
+  // stage's thread (null: no viseme_space).
+  std::unique_ptr<model::VisemeProjector> viseme_;
   // Before flow_: the output thread offers to it, so it outlives the flow;
   // after publisher_, which its thread publishes on.
   std::unique_ptr<RegistrationStage> registration_;

@@ -23,6 +23,7 @@ constexpr char kMeshTopic[] = "mesh";
 constexpr char kStatusTopic[] = "status";
 constexpr char kRegistrationTopic[] = "registration";
 constexpr char kReferenceTopic[] = "registration_reference";
+constexpr char kVisemeTopic[] = "viseme";
 
 // A subscription to `prefix` receives `topic` (ZeroMQ matches by prefix).
 bool Receives(const std::string& prefix, const char* topic) { return std::string(topic).rfind(prefix, 0) == 0; }
@@ -192,7 +193,8 @@ int Publisher::PollSubscriptions() {
     const std::string topic(buf + 1, static_cast<size_t>(std::min(n, static_cast<int>(sizeof buf)) - 1));
     const bool registration = !reference_bytes_.empty();
     const bool data = Receives(topic, kDepthTopic) || Receives(topic, kMeshTopic) ||
-                      (registration && Receives(topic, kRegistrationTopic));
+                      (registration && Receives(topic, kRegistrationTopic)) ||
+                      (viseme_topic_.load() && Receives(topic, kVisemeTopic));
     if (data) ++subscriptions_;
     // Sent at once: ZeroMQ has installed the subscriber's filter when its
     // subscription reaches us, so this reaches it (and any other subscriber
@@ -229,6 +231,19 @@ Status Publisher::PublishRegistration(proto::RegisteredFrame* frame) {
   frame->SerializeToString(&registration_bytes_);
   if (Status s = Send(registration_bytes_.data(), registration_bytes_.size(), false); !s) return s;
   ++registration_sequence_;
+  return Status::Ok();
+}
+
+Status Publisher::PublishViseme(proto::VisemeFrame* frame) {
+  if (!streaming_.load()) return Status::Ok();
+  std::unique_lock<std::mutex> lock(mu_, std::defer_lock);
+  bool sent = false;
+  if (Status s = Begin(lock, kVisemeTopic, true, &viseme_sequence_, &sent); !s || !sent) return s;
+  frame->set_publish_sequence(viseme_sequence_.load());
+  frame->set_published_ns(NowNs());
+  frame->SerializeToString(&viseme_bytes_);
+  if (Status s = Send(viseme_bytes_.data(), viseme_bytes_.size(), false); !s) return s;
+  ++viseme_sequence_;
   return Status::Ok();
 }
 
@@ -274,7 +289,7 @@ std::string Publisher::Close() {
                      (spent ? " before the socket closed" : "");
   if (unsent > 0)
     line += "; " + std::to_string(unsent) +
-            " depth/mesh/registration message(s) never sent (a subscriber's queue stayed full)";
+            " depth/mesh/registration/viseme message(s) never sent (a subscriber's queue stayed full)";
   if (ran_out)
     line += "; messages still queued for a slow subscriber were discarded (ZeroMQ does not count them)";
   else if (spent)

@@ -6,6 +6,8 @@
 //   status  [topic, DaemonStatus];
 // and with the registration stage on:
 //   registration            [topic, RegisteredFrame] (compact: displacements);
+//   viseme                  [topic, VisemeFrame] (with a viseme space: the
+//           frame's coordinates in it, sent right after its registration);
 //   registration_reference  [topic, RegistrationReference], sent whenever a
 //           subscription that receives it arrives ("registration_reference",
 //           "registration", "" ...), so a subscriber joining late gets the
@@ -16,12 +18,12 @@
 // whose queue (send_hwm messages) is full, so a slow or dead subscriber never
 // slows the pipeline, and it sees the gap in publish_sequence (per topic).
 // Lossless (options.lossless, for lossless replay): the socket never drops
-// (ZMQ_XPUB_NODROP); a depth, mesh or registration message waits until every
+// (ZMQ_XPUB_NODROP); a depth, mesh, registration or viseme message waits until every
 // subscriber it goes to has room, so the slowest subscriber paces the
 // pipeline. Status and the registration reference never wait: a status
 // message a full queue refuses is skipped for everyone (a jump in its
 // publish_sequence), a refused reference is retried at the next poll.
-// Depth and mesh come from the output thread, registration from its stage's,
+// Depth and mesh come from the output thread, registration and viseme from its stage's,
 // status and subscriptions from the main thread: the socket is behind a
 // mutex, which a waiting send releases between tries.
 // The socket is an XPUB, so the daemon also sees each subscription arrive (a
@@ -49,6 +51,7 @@
 namespace articula::proto {
 class DaemonStatus;
 class RegisteredFrame;
+class VisemeFrame;
 }
 
 namespace articula::daemon {
@@ -90,6 +93,12 @@ class Publisher {
   // Sets publish_sequence and published_ns and sends it. Nothing is sent
   // (Ok) while streaming is off.
   Status PublishRegistration(proto::RegisteredFrame* frame);
+  // Sets publish_sequence and published_ns and sends it on "viseme".
+  // Nothing is sent (Ok) while streaming is off.
+  Status PublishViseme(proto::VisemeFrame* frame);
+  // With a viseme space: subscriptions to "viseme" count as data
+  // subscriptions (wait_subscribers).
+  void SetVisemeTopic(bool on) { viseme_topic_.store(on); }
   // The serialized RegistrationReference that PollSubscriptions sends for
   // each subscription that receives it; until set, none is sent, and
   // subscriptions to "registration" do not count as data subscriptions.
@@ -103,11 +112,12 @@ class Publisher {
   // Reads the subscriptions that arrived (never blocks), sending the
   // registration reference to those that receive it; returns how many
   // subscriptions to the depth, mesh (or, with a reference set,
-  // registration) topic have arrived so far.
+  // registration; with the viseme topic on, viseme) topic have arrived so far.
   int PollSubscriptions();
   uint64_t published() const { return depth_sequence_.load(); }
   uint64_t meshes_published() const { return mesh_sequence_.load(); }
   uint64_t registrations_published() const { return registration_sequence_.load(); }
+  uint64_t visemes_published() const { return viseme_sequence_.load(); }
   uint64_t references_sent() const { return references_sent_; }  // the polling thread only
   // Lossless data messages given up because a subscriber's queue stayed
   // full past the shutdown bound (each still took its publish_sequence).
@@ -141,16 +151,18 @@ class Publisher {
   io::DepthEncoding encoding_;
   io::DepthEncoder encoder_;
   std::vector<uint8_t> depth_payload_, texture_payload_;
-  std::string header_bytes_, mesh_header_bytes_, status_bytes_, registration_bytes_, reference_bytes_;
+  std::string header_bytes_, mesh_header_bytes_, status_bytes_, registration_bytes_, viseme_bytes_,
+      reference_bytes_;
   std::vector<uint32_t> faces_;  // the mesh's faces as uint32 (Eigen stores int)
   std::mutex mu_;                // the socket
   std::unique_ptr<BoundSocket> bound_;
   void* socket_ = nullptr;  // bound_'s
-  std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0}, registration_sequence_{0};
+  std::atomic<uint64_t> depth_sequence_{0}, mesh_sequence_{0}, status_sequence_{0}, registration_sequence_{0},
+      viseme_sequence_{0};
   uint64_t references_sent_ = 0;
   int references_pending_ = 0;  // subscriptions still owed the reference
   std::atomic<uint64_t> unsent_{0}, status_skipped_{0};
-  std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true};
+  std::atomic<bool> streaming_{true}, texture_{false}, mesh_{true}, viseme_topic_{false};
   std::atomic<bool> broken_{false};  // a message was left half-sent: no more sends
   std::atomic<bool> lingering_{false};
   std::atomic<Clock::rep> linger_until_{Clock::time_point::max().time_since_epoch().count()};

@@ -78,6 +78,12 @@ proto::DaemonStatus StatusMessage(const StatusInputs& in) {
     p.set_registration_compute_p99_ms(g.compute_p99_ms);
     p.set_registration_published(in.registrations_published);
   }
+  if (in.viseme) {
+    p.set_viseme(true);
+    p.set_viseme_published(in.visemes_published);
+    p.set_viseme_compute_p50_ms(in.viseme_compute.p50_ms);
+    p.set_viseme_compute_p99_ms(in.viseme_compute.p99_ms);
+  }
   return p;
 }
 

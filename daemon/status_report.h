@@ -9,6 +9,7 @@
 
 #include "articula/stream.pb.h"
 #include "daemon/dataflow.h"
+#include "daemon/latency_window.h"
 #include "daemon/recorder.h"
 #include "daemon/registration_stage.h"
 #include "drivers/frame_source.h"
@@ -27,6 +28,9 @@ struct StatusInputs {
   RecordingStatus recording;
   std::string startup_recording_error;  // a recording the config asked for that could not start
   std::optional<RegistrationStatus> registration;  // when the stage is on
+  bool viseme = false;                             // a viseme space is loaded
+  uint64_t visemes_published = 0;
+  LatencySummary viseme_compute;
 };
 
 proto::DaemonStatus StatusMessage(const StatusInputs& in);

@@ -70,6 +70,14 @@ control_endpoint: "tcp://127.0.0.1:5556"
 registration_reference: ""
 registration_frame: 0
 registration_cell_mm: 1
+# A viseme space (`articula train -o SPACE.mcap`, off while empty): every
+# registered 3D frame projected into it and published on topic "viseme"
+# (coordinates, nearest phone, distance), right after its registration.
+# Needs registration on, and the space trained against this very reference
+# (same session, frame and grid: registration_cell_mm 0.5 for a space from
+# `articula train`); otherwise the daemon stops at start naming both (exit 2).
+# Takes effect at the next restart.
+viseme_space: ""
 
 # --- Recording and logs -------------------------------------------------
 record_path: ""         # non-empty: record every frame and trigger from the start (an existing file is kept: NAME-2.mcap, ...)

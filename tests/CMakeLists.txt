@@ -34,7 +34,8 @@ articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticul
 articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
   sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
-articula_test(model_test SOURCES model/weighted_pca_test.cc model/phone_clusters_test.cc model/trainer_test.cc LIBS articula_model)
+articula_test(model_test SOURCES model/weighted_pca_test.cc model/phone_clusters_test.cc model/trainer_test.cc
+  model/viseme_projector_test.cc LIBS articula_model)
 articula_test(preprocess_test SOURCES preprocess/hole_fill_test.cc preprocess/mouth_interior_test.cc
   LIBS articula_preprocess articula_sim articula_codec articula_triangulate)
 articula_test(register_test SOURCES register/rigid_align_test.cc register/markers_test.cc register/cylinder_map_test.cc
@@ -69,7 +70,8 @@ articula_test(articulad_timing_test SERIAL SOURCES daemon/articulad_timing_test.
 target_compile_definitions(articulad_timing_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>"
   ARTICULA_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/deploy/articulad.yaml")
 add_dependencies(articulad_timing_test articulad articula)
-articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.cc LIBS articula_daemon
+articula_test(daemon_registration_test SOURCES daemon/daemon_registration_test.cc daemon/daemon_viseme_test.cc
+  LIBS articula_daemon
   articula_reconstruct articula_register_io articula_stream_client PkgConfig::ZMQ)
 target_compile_definitions(daemon_registration_test PRIVATE ARTICULA_DAEMON="$<TARGET_FILE:articulad>")
 add_dependencies(daemon_registration_test articulad articula)

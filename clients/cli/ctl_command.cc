@@ -60,6 +60,9 @@ void PrintStatus(const proto::DaemonStatus& s) {
                 s.registration_compute_p99_ms());
     if (!s.registration_error().empty()) std::printf("register error: %s\n", s.registration_error().c_str());
   }
+  if (s.viseme())
+    std::printf("viseme  %" PRIu64 " published; projection p50 %.3f ms, p99 %.3f ms\n", s.viseme_published(),
+                s.viseme_compute_p50_ms(), s.viseme_compute_p99_ms());
 }
 
 }  // namespace

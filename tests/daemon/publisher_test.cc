@@ -325,7 +325,7 @@ TEST(Publisher, AStalledSubscriberHoldsALosslessSendOnlyUntilTheShutdownBound) {
   const std::string lost = (*pub)->Close();
   std::printf("stalled lossless subscriber, at close: %s\n", lost.c_str());
   EXPECT_NE(lost.find("ran out"), std::string::npos) << lost;
-  EXPECT_NE(lost.find(std::to_string((*pub)->unsent()) + " depth/mesh/registration message(s) never sent"),
+  EXPECT_NE(lost.find(std::to_string((*pub)->unsent()) + " depth/mesh/registration/viseme message(s) never sent"),
             std::string::npos)
       << lost;
   EXPECT_FALSE((*pub)->PublishDepth(item, 64));  // closed
