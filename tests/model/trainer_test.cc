@@ -254,3 +254,43 @@ TEST(VisemeSpaceFile, ForeignAndCorruptFilesGetOneClearError) {
 
 }  // namespace
 }  // namespace articula::model
+
+namespace articula::model {
+namespace {
+
+// --weights FILE: one positive weight per reference vertex; all ones is plain PCA.
+TEST(Trainer, AWeightFileOfOnesIsPlainPcaAndABadOneIsNamed) {
+  const fs::path dir = Scratch("weights");
+  const Face face;
+  const std::vector<Truth> frames = Script();
+  WriteRegistered(dir / "r.mcap", face, frames);
+  {
+    std::ofstream w(dir / "ones.txt");
+    w << "# one per reference vertex\n";
+    for (size_t i = 0; i < face.count(); ++i) w << "1" << (i % 10 == 9 ? "\n" : " ");
+  }
+  TrainOptions o;
+  o.pca.components = 3;
+  TrainCounts counts;
+  o.weights = "none";
+  auto plain = TrainVisemeSpace({{(dir / "r.mcap").string(), {0}}}, {Labels(frames)}, o, &counts);
+  ASSERT_TRUE(plain) << plain.message();
+  o.weights = (dir / "ones.txt").string();
+  auto ones = TrainVisemeSpace({{(dir / "r.mcap").string(), {0}}}, {Labels(frames)}, o, &counts);
+  ASSERT_TRUE(ones) << ones.message();
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(ones->shape.variance[j], plain->shape.variance[j], 1e-6 * plain->shape.variance[0]);
+  { std::ofstream(dir / "short.txt") << "1 1 1\n"; }
+  o.weights = (dir / "short.txt").string();
+  auto short_file = TrainVisemeSpace({{(dir / "r.mcap").string(), {0}}}, {Labels(frames)}, o, &counts);
+  ASSERT_FALSE(short_file);
+  EXPECT_NE(short_file.message().find("short.txt: 3 weights, expected one per reference vertex (546)"), std::string::npos)
+      << short_file.message();
+  { std::ofstream(dir / "zero.txt") << "1 1\n0 1\n"; }
+  o.weights = (dir / "zero.txt").string();
+  auto zero = TrainVisemeSpace({{(dir / "r.mcap").string(), {0}}}, {Labels(frames)}, o, &counts);
+  ASSERT_FALSE(zero);
+  EXPECT_NE(zero.message().find("zero.txt line 2: '0' is not a positive number"), std::string::npos) << zero.message();
+}
+
+}  // namespace
+}  // namespace articula::model
