@@ -76,6 +76,10 @@ add_library(articula_model STATIC model/weighted_pca.cc model/phone_clusters.cc 
   model/lip_gap.cc model/viseme_space.cc model/viseme_space_file.cc model/viseme_projector.cc model/trainer.cc)
 target_link_libraries(articula_model PUBLIC articula_core articula_proto articula_io articula_register_io)
 
+# Synthesis: an aligned utterance to a path through a viseme space.
+add_library(articula_synth STATIC synth/phone_slots.cc synth/paper_path.cc synth/trajectory.cc)
+target_link_libraries(articula_synth PUBLIC articula_model articula_speech)
+
 # Whole recorded sessions offline: grouped as the daemon grouped them,
 # reconstructed, labelled for speech.
 add_library(articula_reconstruct STATIC reconstruct/session_depth.cc reconstruct/session_speech.cc
