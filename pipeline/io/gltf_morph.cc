@@ -51,6 +51,40 @@ std::string Target(size_t t, const MorphTarget& target) {
   return "morph target " + std::to_string(t) + " (" + JsonString(target.name) + ")";
 }
 
+// The shortest decimal that reads back as the same float: 0.04, not
+// 0.03999999910593033, in messages.
+std::string Short(float v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+Status CheckAnimation(const MorphMesh& mesh, const std::string& path) {
+  const MorphAnimation& a = *mesh.animation;
+  const std::string what = "the animation " + JsonString(a.name);
+  const auto error = [&](const std::string& why) { return Status::Error(path + ": " + what + why); };
+  const size_t nk = a.times_s.size(), nt = mesh.targets.size();
+  if (nt == 0) return error(" animates morph weights, but the mesh has no morph targets");
+  if (nk == 0) return error(" has no keys");
+  for (size_t k = 0; k < nk; ++k) {
+    const float t = a.times_s[k];
+    const std::string key = ": the time of key " + std::to_string(k) + " (" + Short(t) + " s)";
+    if (!std::isfinite(t)) return error(key + " is not finite");
+    if (t < 0) return error(key + " is negative (times start at 0 or later)");
+    if (k > 0 && !(t > a.times_s[k - 1]))
+      return error(key + " is not after key " + std::to_string(k - 1) + "'s (" + Short(a.times_s[k - 1]) +
+                   " s): times must strictly increase");
+  }
+  if (a.weights.size() != nk * nt)
+    return error(" has " + std::to_string(a.weights.size()) + " weights for " + std::to_string(nk) + " keys x " +
+                 std::to_string(nt) + " targets (" + std::to_string(nk * nt) + ", key-major)");
+  for (size_t i = 0; i < a.weights.size(); ++i)
+    if (!std::isfinite(a.weights[i]))
+      return error(": the weight of " + Target(i % nt, mesh.targets[i % nt]) + " at key " + std::to_string(i / nt) +
+                   " is not finite (" + Short(a.weights[i]) + ")");
+  return Status::Ok();
+}
+
 Status Check(const MorphMesh& mesh, const std::string& path) {
   const auto error = [&](const std::string& what) { return Status::Error(path + ": " + what); };
   const size_t nv = mesh.vertices.size();
@@ -81,6 +115,7 @@ Status Check(const MorphMesh& mesh, const std::string& path) {
         return error(Target(t, target) + ": the displacement of vertex " + std::to_string(i) + " is not finite " +
                      Vec(target.displacements[i]));
   }
+  if (mesh.animation) return CheckAnimation(mesh, path);
   return Status::Ok();
 }
 
@@ -103,6 +138,10 @@ std::vector<cv::Vec3f> AreaWeightedNormals(const std::vector<cv::Vec3f>& v, cons
 }
 
 // The binary buffer, one bufferView per accessor, each starting on 4 bytes.
+// Animation data has no target (kNoTarget): it is not for the GPU, and the
+// validator reports a target there as a usage conflict.
+constexpr int kNoTarget = 0;
+
 struct BinBuilder {
   std::string bin;
   std::string views;  // the bufferViews' JSON objects, comma-separated
@@ -110,8 +149,9 @@ struct BinBuilder {
 
   int Add(const void* data, size_t bytes, int target) {
     if (count > 0) views += ",";
-    views += "{\"buffer\":0,\"byteOffset\":" + std::to_string(bin.size()) + ",\"byteLength\":" + std::to_string(bytes) +
-             ",\"target\":" + std::to_string(target) + "}";
+    views += "{\"buffer\":0,\"byteOffset\":" + std::to_string(bin.size()) + ",\"byteLength\":" + std::to_string(bytes);
+    if (target != kNoTarget) views += ",\"target\":" + std::to_string(target);
+    views += "}";
     bin.append(static_cast<const char*>(data), bytes);
     bin.append((4 - bin.size() % 4) % 4, '\0');
     return count++;
@@ -197,6 +237,22 @@ Expected<std::string> EncodeGlb(const MorphMesh& mesh, const std::string& path) 
     json += ",\"targets\":[" + list + "]}],\"weights\":[" + weights + "],\"extras\":{\"targetNames\":[" + names + "]}}]";
   } else {
     json += "}]}]";
+  }
+  if (mesh.animation) {
+    // The one channel drives node 0's weights: the sampler's output holds
+    // #targets values per key, key after key, as glTF lays out morph weights.
+    const MorphAnimation& a = *mesh.animation;
+    const size_t nk = a.times_s.size();
+    const int input = static_cast<int>(accessors.size());
+    accessors.push_back(Accessor(bin.Add(a.times_s.data(), nk * 4, kNoTarget), kFloat, nk, "SCALAR",
+                                 ",\"min\":[" + Num(a.times_s.front()) + "],\"max\":[" + Num(a.times_s.back()) + "]"));
+    const int output = static_cast<int>(accessors.size());
+    accessors.push_back(
+        Accessor(bin.Add(a.weights.data(), a.weights.size() * 4, kNoTarget), kFloat, a.weights.size(), "SCALAR"));
+    json += ",\"animations\":[{";
+    if (!a.name.empty()) json += "\"name\":" + JsonString(a.name) + ",";
+    json += "\"samplers\":[{\"input\":" + std::to_string(input) + ",\"output\":" + std::to_string(output) +
+            ",\"interpolation\":\"LINEAR\"}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"weights\"}}]}]";
   }
   // glTF's default material is fully metallic, which renders black without
   // an environment (three.js): a white dielectric (roughness 1, the

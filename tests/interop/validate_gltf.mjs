@@ -43,6 +43,7 @@ console.log(
       totalVertexCount: info.totalVertexCount,
       totalTriangleCount: info.totalTriangleCount,
       hasMorphTargets: info.hasMorphTargets,
+      animationCount: info.animationCount,
       hasMaterials: info.hasMaterials,
     },
   }),

@@ -1,7 +1,8 @@
 // The morph-target GLB writer: the container read back byte by byte (header,
-// chunks, JSON, BIN data against the camera-frame input), the winding and
-// normals of a camera-facing surface in glTF's frame, the Khronos glTF
-// Validator's verdict, and bad input refused with one error and no file.
+// chunks, JSON, BIN data against the camera-frame input), the morph-weights
+// animation's structure and bytes, the winding and normals of a
+// camera-facing surface in glTF's frame, the Khronos glTF Validator's
+// verdict, and bad input refused with one error and no file.
 #include "pipeline/io/gltf_morph.h"
 
 #include <algorithm>
@@ -285,6 +286,29 @@ void AddTargets(MorphMesh* m) {
   m->targets = {bulge, shear};
 }
 
+// A talking face's weights at 25 fps: key k at k / 25 s (floats, not round
+// in binary), target t's weight a sine of its own frequency and sign.
+MorphAnimation Speech(size_t keys, size_t targets) {
+  MorphAnimation a;
+  a.name = "speech";
+  for (size_t k = 0; k < keys; ++k) {
+    a.times_s.push_back(static_cast<float>(k / 25.0));
+    for (size_t t = 0; t < targets; ++t)
+      a.weights.push_back(static_cast<float>((t % 2 == 0 ? 1.3 : -0.45) * std::sin(0.7 * (t + 1) * k)));
+  }
+  return a;
+}
+
+std::vector<float> FloatAccessor(const Glb& glb, int accessor) {
+  const Json& a = glb.json["accessors"][accessor];
+  EXPECT_EQ(a["componentType"].Int(), 5126) << "FLOAT";
+  EXPECT_EQ(a["type"].string, "SCALAR");
+  const std::string bytes = AccessorBytes(glb, accessor, 4);
+  std::vector<float> out(bytes.size() / 4);
+  std::memcpy(out.data(), bytes.data(), bytes.size());
+  return out;
+}
+
 TEST(Gltf, ContainerAndDataRoundTrip) {
   const fs::path dir = ::articula::testing::TempDir("gltf_roundtrip");
   MorphMesh m = GridSurface(0.0);
@@ -322,6 +346,7 @@ TEST(Gltf, ContainerAndDataRoundTrip) {
     EXPECT_EQ(mesh["extras"]["targetNames"][t].string, m.targets[t].name);
     EXPECT_EQ(prim["targets"][t].keys, std::vector<std::string>{"POSITION"});
   }
+  EXPECT_FALSE(j.Has("animations")) << "no animation given";
   ASSERT_EQ(j["buffers"].size(), 1u);
   EXPECT_FALSE(j["buffers"][0].Has("uri")) << "the GLB's own BIN chunk";
   EXPECT_EQ(static_cast<size_t>(j["buffers"][0]["byteLength"].Int()), glb.bin.size());
@@ -381,6 +406,93 @@ TEST(Gltf, ContainerAndDataRoundTrip) {
     if (static_cast<int>(v) == ia["bufferView"].Int()) continue;
     EXPECT_EQ(j["bufferViews"][v]["target"].Int(), 34962) << "bufferView " << v << ": ARRAY_BUFFER for vertex data";
   }
+}
+
+// The animation: one sampler from key times to key-major weights, one
+// channel on the mesh's node, the data after the mesh's in the same BIN
+// chunk, and the mesh itself written exactly as without the animation.
+TEST(Gltf, MorphWeightsAnimationRoundTrip) {
+  const fs::path dir = ::articula::testing::TempDir("gltf_animation");
+  MorphMesh m = GridSurface(0.0);
+  AddTargets(&m);
+  const std::string still_path = (dir / "still.glb").string(), path = (dir / "speech.glb").string();
+  ASSERT_TRUE(WriteMorphGlb(m, still_path));
+  m.animation = Speech(6, 2);  // 0.2 s at 25 fps
+  const MorphAnimation& anim = *m.animation;
+  const Status s = WriteMorphGlb(m, path);
+  ASSERT_TRUE(s) << s.message();
+  Glb still, glb;
+  ReadGlb(still_path, &still);
+  ReadGlb(path, &glb);
+  if (::testing::Test::HasFatalFailure()) return;
+  const Json& j = glb.json;
+
+  ASSERT_EQ(j["animations"].size(), 1u);
+  const Json& a = j["animations"][0];
+  EXPECT_EQ(a["name"].string, "speech");
+  ASSERT_EQ(a["samplers"].size(), 1u);
+  ASSERT_EQ(a["channels"].size(), 1u);
+  const Json& sampler = a["samplers"][0];
+  EXPECT_EQ(sampler["interpolation"].string, "LINEAR");
+  const Json& channel = a["channels"][0];
+  EXPECT_EQ(channel["sampler"].Int(), 0);
+  EXPECT_EQ(channel["target"].keys, (std::vector<std::string>{"node", "path"}));
+  EXPECT_EQ(channel["target"]["node"].Int(), 0) << "the mesh's node";
+  EXPECT_EQ(j["nodes"][0]["mesh"].Int(), 0);
+  EXPECT_EQ(channel["target"]["path"].string, "weights");
+
+  // Input: 6 float times with min and max (required by glTF for sampler
+  // input) equal to the first and last as the float's exact value.
+  const int input = sampler["input"].Int(), output = sampler["output"].Int();
+  const Json& ia = j["accessors"][input];
+  EXPECT_EQ(ia["count"].Int(), 6);
+  ASSERT_EQ(ia["min"].size(), 1u);
+  ASSERT_EQ(ia["max"].size(), 1u);
+  EXPECT_EQ(ia["min"][0].number, 0.0);
+  EXPECT_EQ(ia["max"][0].number, static_cast<double>(static_cast<float>(5 / 25.0)));
+  const std::vector<float> times = FloatAccessor(glb, input);
+  ASSERT_EQ(times.size(), 6u);
+  EXPECT_EQ(std::memcmp(times.data(), anim.times_s.data(), 6 * 4), 0) << "the times' bytes as given";
+  // Output: 6 keys x 2 targets, key-major, bytes as given.
+  const Json& oa = j["accessors"][output];
+  EXPECT_EQ(oa["count"].Int(), 12) << "keys x targets";
+  const std::vector<float> weights = FloatAccessor(glb, output);
+  ASSERT_EQ(weights.size(), 12u);
+  EXPECT_EQ(std::memcmp(weights.data(), anim.weights.data(), 12 * 4), 0) << "the weights' bytes as given";
+  EXPECT_EQ(weights[2 * 3 + 1], static_cast<float>(-0.45 * std::sin(0.7 * 2 * 3))) << "key 3, target 1";
+  // Not GPU data: no bufferView target (the validator reports one as a
+  // usage conflict) and no stride (glTF forbids it for animation data).
+  for (const int accessor : {input, output}) {
+    const Json& view = j["bufferViews"][j["accessors"][accessor]["bufferView"].Int()];
+    EXPECT_FALSE(view.Has("target")) << "accessor " << accessor;
+    EXPECT_FALSE(view.Has("byteStride")) << "accessor " << accessor;
+  }
+
+  // The mesh as without the animation: same accessors and views first, and
+  // the still file's BIN a prefix of this one, the animation after it on
+  // 4 bytes.
+  ASSERT_EQ(j["accessors"].size(), still.json["accessors"].size() + 2);
+  EXPECT_EQ(input, static_cast<int>(still.json["accessors"].size()));
+  EXPECT_EQ(j["bufferViews"].size(), still.json["bufferViews"].size() + 2);
+  ASSERT_GE(glb.bin.size(), still.bin.size() + (6 + 12) * 4);
+  EXPECT_EQ(glb.bin.substr(0, still.bin.size()), still.bin);
+  EXPECT_EQ(j["bufferViews"][ia["bufferView"].Int()]["byteOffset"].Int(), static_cast<int>(still.bin.size()));
+  EXPECT_EQ(static_cast<size_t>(j["buffers"][0]["byteLength"].Int()), glb.bin.size());
+  EXPECT_EQ(j["meshes"][0]["weights"].size(), 2u) << "still opens on the mean face where animations are off";
+  EXPECT_FALSE(still.json.Has("animations"));
+
+  // Unnamed, one key: no name, and min = max.
+  m.animation = MorphAnimation{"", {0.5f}, {0.25f, -1.f}};
+  ASSERT_TRUE(WriteMorphGlb(m, path));
+  ReadGlb(path, &glb);
+  if (::testing::Test::HasFatalFailure()) return;
+  EXPECT_FALSE(glb.json["animations"][0].Has("name"));
+  const Json& one = glb.json["accessors"][glb.json["animations"][0]["samplers"][0]["input"].Int()];
+  EXPECT_EQ(one["count"].Int(), 1);
+  EXPECT_EQ(one["min"][0].number, 0.5);
+  EXPECT_EQ(one["max"][0].number, 0.5);
+  EXPECT_EQ(FloatAccessor(glb, glb.json["animations"][0]["samplers"][0]["output"].Int()),
+            (std::vector<float>{0.25f, -1.f}));
 }
 
 // Normals of a plane facing the camera, fronto-parallel and slanted by
@@ -453,7 +565,14 @@ TEST(Gltf, KhronosValidatorFindsNoErrorsOrWarnings) {
   MorphMesh bare = GridSurface(0.0);
   bare.grey.clear();
   bare.name.clear();
-  for (const auto& [name, m] : {std::pair<const char*, const MorphMesh*>{"targets_grey", &with}, {"bare", &bare}}) {
+  MorphMesh animated = with;
+  animated.animation = Speech(26, 2);  // 1 s at 25 fps
+  MorphMesh one_key = with;
+  one_key.animation = MorphAnimation{"", {0.f}, {1.f, 0.5f}};
+  for (const auto& [name, m] : {std::pair<const char*, const MorphMesh*>{"targets_grey", &with},
+                                {"bare", &bare},
+                                {"animated", &animated},
+                                {"one_key", &one_key}}) {
     SCOPED_TRACE(name);
     const std::string path = (dir / (std::string(name) + ".glb")).string();
     const Status s = WriteMorphGlb(*m, path);
@@ -467,6 +586,7 @@ TEST(Gltf, KhronosValidatorFindsNoErrorsOrWarnings) {
     EXPECT_EQ(report["info"]["totalVertexCount"].Int(), 20);
     EXPECT_EQ(report["info"]["totalTriangleCount"].Int(), 24);
     EXPECT_EQ(report["info"]["hasMorphTargets"].boolean, !m->targets.empty());
+    EXPECT_EQ(report["info"]["animationCount"].Int(), m->animation ? 1 : 0);
     std::cout << "glTF Validator " << report["validator"].string << ", " << name << ".glb: "
               << report["numErrors"].Int() << " errors, " << report["numWarnings"].Int() << " warnings, "
               << report["numInfos"].Int() << " infos, " << report["numHints"].Int() << " hints\n"
@@ -493,6 +613,20 @@ TEST(Gltf, KhronosValidatorFindsNoErrorsOrWarnings) {
   EXPECT_NE(raw.find("ACCESSOR_MAX_MISMATCH"), std::string::npos) << raw;
   EXPECT_NE(std::system(("node " + (interop / "validate_gltf.mjs").string() + " '" + broken + "' >/dev/null").c_str()), 0)
       << "the script exits non-zero on errors";
+
+  // Nor for the animation: key 2's time set to key 1's is an error.
+  const std::string animated_path = (dir / "animated.glb").string();
+  ReadGlb(animated_path, &glb);
+  if (::testing::Test::HasFatalFailure()) return;
+  const Json& ta = glb.json["accessors"][glb.json["animations"][0]["samplers"][0]["input"].Int()];
+  bytes = ReadBytes(animated_path);
+  const size_t times_at =
+      20 + glb.json_text.size() + 8 + glb.json["bufferViews"][ta["bufferView"].Int()]["byteOffset"].Int();
+  std::memcpy(bytes.data() + times_at + 2 * 4, bytes.data() + times_at + 1 * 4, 4);
+  std::ofstream(broken, std::ios::binary) << bytes;
+  ASSERT_TRUE(Validate(broken, &report, &raw)) << raw;
+  EXPECT_GE(report["numErrors"].Int(), 1) << raw;
+  EXPECT_NE(raw.find("ACCESSOR_ANIMATION_INPUT_NON_INCREASING"), std::string::npos) << raw;
 }
 
 TEST(Gltf, BadInputIsOneClearErrorAndNoFile) {
@@ -518,6 +652,57 @@ TEST(Gltf, BadInputIsOneClearErrorAndNoFile) {
       {"NaN vertex", [nan](MorphMesh* m) { m->vertices[3][1] = nan; }, "vertex 3 is not finite"},
       {"infinite displacement", [inf](MorphMesh* m) { m->targets[0].displacements[5][2] = inf; },
        "morph target 0 (\"PC1\"): the displacement of vertex 5 is not finite"},
+      // The animation: 6 keys at 0, 0.04, ... 0.2 s for the 2 targets.
+      {"animation without targets",
+       [](MorphMesh* m) {
+         m->targets.clear();
+         m->animation = Speech(6, 2);
+       },
+       "the animation \"speech\" animates morph weights, but the mesh has no morph targets"},
+      {"no keys", [](MorphMesh* m) { m->animation = MorphAnimation{"speech", {}, {}}; },
+       "the animation \"speech\" has no keys"},
+      {"weights size",
+       [](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->weights.pop_back();
+       },
+       "the animation \"speech\" has 11 weights for 6 keys x 2 targets (12, key-major)"},
+      {"repeated time",
+       [](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->times_s[3] = m->animation->times_s[2];
+       },
+       "the animation \"speech\": the time of key 3 (0.08 s) is not after key 2's (0.08 s)"},
+      {"decreasing time",
+       [](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->times_s[4] = 0.1f;
+       },
+       "the animation \"speech\": the time of key 4 (0.1 s) is not after key 3's (0.12 s)"},
+      {"negative time",
+       [](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->times_s[0] = -0.04f;
+       },
+       "the animation \"speech\": the time of key 0 (-0.04 s) is negative"},
+      {"NaN time",
+       [nan](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->times_s[2] = nan;
+       },
+       "the animation \"speech\": the time of key 2 (nan s) is not finite"},
+      {"infinite time",
+       [inf](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->times_s[5] = inf;
+       },
+       "the animation \"speech\": the time of key 5 (inf s) is not finite"},
+      {"NaN weight",
+       [nan](MorphMesh* m) {
+         m->animation = Speech(6, 2);
+         m->animation->weights[2 * 3 + 1] = nan;
+       },
+       "the animation \"speech\": the weight of morph target 1 (\"PC2 (jaw)\") at key 3 is not finite"},
   };
   for (const Case& c : cases) {
     MorphMesh m = good;
