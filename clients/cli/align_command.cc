@@ -52,14 +52,6 @@ int Fail(const std::string& message) {
   return 2;
 }
 
-Expected<std::string> ReadTextFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(path + ": cannot open text file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
-}
-
 int Evaluate(const Args& args, const speech::AlignerOptions& options) {
   auto sentences = ReadSentences(args.Get("--evaluate"));
   if (!sentences) return Fail(sentences.message());

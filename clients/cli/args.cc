@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 namespace articula::cli {
 
@@ -56,6 +58,14 @@ Expected<Args> ParseArgs(int argc, char** argv, int first, const std::vector<std
     }
   }
   return args;
+}
+
+Expected<std::string> ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error(path + ": cannot open text file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return buf.str();
 }
 
 }  // namespace articula::cli

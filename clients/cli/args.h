@@ -26,4 +26,7 @@ struct Args {
 Expected<Args> ParseArgs(int argc, char** argv, int first, const std::vector<std::string>& known,
                          const std::vector<std::string>& switches, const std::vector<std::string>& repeatable);
 
+// A text file's whole content (--text-file); the error names the file.
+Expected<std::string> ReadTextFile(const std::string& path);
+
 }  // namespace articula::cli

@@ -13,5 +13,6 @@ int CtlCommand(int argc, char** argv);        // argv[0] is "ctl"
 int RegisterCommand(int argc, char** argv);   // argv[0] is "register"
 int AlignCommand(int argc, char** argv);      // argv[0] is "align"
 int TrainCommand(int argc, char** argv);      // argv[0] is "train"
+int AnimateCommand(int argc, char** argv);    // argv[0] is "animate"
 
 }  // namespace articula::cli

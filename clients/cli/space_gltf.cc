@@ -7,7 +7,9 @@
 
 namespace articula::cli {
 
-Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, int components) {
+namespace {
+
+io::MorphMesh SpaceMesh(const model::VisemeSpace& space, int components) {
   io::MorphMesh mesh;
   mesh.name = "viseme space mean face";
   const size_t m = space.vertices.size();
@@ -32,6 +34,28 @@ Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, 
     }
     mesh.targets.push_back(std::move(t));
   }
+  return mesh;
+}
+
+}  // namespace
+
+Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, int components) {
+  return io::WriteMorphGlb(SpaceMesh(space, components), path);
+}
+
+Status WriteAnimatedGltf(const model::VisemeSpace& space, const Eigen::MatrixXf& coordinates, double fps,
+                         const std::string& path) {
+  const int k = space.components();
+  io::MorphMesh mesh = SpaceMesh(space, k);
+  mesh.name = "animated face";
+  io::MorphAnimation anim;
+  anim.name = "speech";
+  for (Eigen::Index f = 0; f < coordinates.cols(); ++f) {
+    anim.times_s.push_back(static_cast<float>(static_cast<double>(f) / fps));
+    for (int c = 0; c < k; ++c)
+      anim.weights.push_back(coordinates(c, f) / static_cast<float>(std::sqrt(space.shape.variance[c])));
+  }
+  mesh.animation = std::move(anim);
   return io::WriteMorphGlb(mesh, path);
 }
 

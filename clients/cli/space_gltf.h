@@ -13,4 +13,10 @@ namespace articula::cli {
 
 Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, int components);
 
+// The same with every component as a target and the weights animated:
+// frame f of `coordinates` (k x frames) at time f / fps, each weight the
+// coordinate in standard deviations (`articula animate`).
+Status WriteAnimatedGltf(const model::VisemeSpace& space, const Eigen::MatrixXf& coordinates, double fps,
+                         const std::string& path);
+
 }  // namespace articula::cli

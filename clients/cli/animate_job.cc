@@ -1,0 +1,216 @@
+#include "clients/cli/animate_job.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "clients/cli/space_gltf.h"
+#include "pipeline/io/atomic_file.h"
+#include "pipeline/io/mesh_picture.h"
+#include "pipeline/io/ply.h"
+#include "pipeline/io/wav_io.h"
+#include "pipeline/model/viseme_space_file.h"
+#include "pipeline/speech/resample.h"
+#include "pipeline/speech/text_words.h"
+#include "pipeline/synth/animation.h"
+
+namespace articula::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+bool IsDirectoryOutput(const std::string& o) { return !o.empty() && (o.back() == '/' || fs::is_directory(o)); }
+
+// "DIR/" as the directory's own path (no trailing separator).
+fs::path DirectoryOf(const std::string& o) {
+  fs::path p = fs::path(o).lexically_normal();
+  return p.filename().empty() ? p.parent_path() : p;
+}
+
+Status CheckOutputs(const AnimateJob& job) {
+  if (job.outputs.empty()) return Status::Error("missing -o OUT.glb (or -o DIR/ for a PLY per frame)");
+  for (const std::string& o : job.outputs) {
+    const fs::path p(o);
+    if (IsDirectoryOutput(o)) {
+      if (fs::is_directory(o) && !fs::is_empty(o)) return Status::Error("-o " + o + ": the directory is not empty");
+      const fs::path parent = DirectoryOf(o).parent_path();
+      if (!parent.empty() && !fs::is_directory(parent) && !fs::is_directory(o))
+        return Status::Error("-o " + o + ": directory " + parent.string() + " does not exist");
+      continue;
+    }
+    if (p.extension() != ".glb") return Status::Error("-o " + o + ": expected a .glb file or a directory ending in /");
+    if (!p.parent_path().empty() && !fs::is_directory(p.parent_path()))
+      return Status::Error("-o " + o + ": directory " + p.parent_path().string() + " does not exist");
+  }
+  if (!job.picture.empty()) {
+    const fs::path p(job.picture);
+    if (p.extension() != ".png") return Status::Error("--picture " + job.picture + ": expected a .png path");
+    if (!p.parent_path().empty() && !fs::is_directory(p.parent_path()))
+      return Status::Error("--picture " + job.picture + ": directory " + p.parent_path().string() + " does not exist");
+  }
+  return Status::Ok();
+}
+
+std::vector<cv::Vec3f> ToCv(const std::vector<Eigen::Vector3f>& v) {
+  std::vector<cv::Vec3f> out(v.size());
+  for (size_t i = 0; i < v.size(); ++i) out[i] = {v[i].x(), v[i].y(), v[i].z()};
+  return out;
+}
+
+// A strip of frames, a few a second, each captioned with its time and phone.
+cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, double fps,
+                const speech::Alignment& alignment) {
+  io::MeshView view;
+  view.width = 180;
+  view.height = 204;
+  const std::vector<cv::Vec3f> mean = ToCv(model::FaceAt(space, Eigen::VectorXf::Zero(space.components())));
+  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+  for (const cv::Vec3f& p : mean) {
+    x0 = std::min(x0, p[0]);
+    x1 = std::max(x1, p[0]);
+    y0 = std::min(y0, p[1]);
+    y1 = std::max(y1, p[1]);
+  }
+  // The lower face, where speech shows.
+  view.box_mm = cv::Rect2d(x0, y0 + 0.45 * (y1 - y0), x1 - x0, 0.55 * (y1 - y0));
+  const int step = std::max(1, static_cast<int>(std::lround(fps / 8)));
+  std::vector<cv::Mat3b> tiles;
+  std::vector<std::string> captions;
+  for (Eigen::Index f = 0; f < path.cols() && tiles.size() < 60; f += step) {
+    tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, path.col(f))), space.faces, view));
+    const double t = (static_cast<double>(f) + 0.5) / fps;
+    const speech::AlignedPhone* p = alignment.PhoneAt(t);
+    char cap[48];
+    std::snprintf(cap, sizeof cap, "%.2f s %s", t, p ? p->phone.c_str() : "");
+    captions.push_back(cap);
+  }
+  return io::Gallery(tiles, captions, 10);
+}
+
+}  // namespace
+
+Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
+  if (Status s = CheckOutputs(job); !s) return s;
+  auto method = synth::MethodNamed(job.method);
+  if (!method) return method.status();
+  std::string error;
+  if (!job.trajectory.IsValid(&error)) return Status::Error(error);
+  if (!(job.fps > 0 && job.fps <= 100)) return Status::Error("--fps: expected a rate in (0, 100] frames per second");
+  if (job.text.empty()) return Status::Error("no text: give --text \"...\" or --text-file FILE");
+  if (auto words = speech::SplitWords(job.text); !words) {
+    std::string m = words.message();
+    if (m.rfind("text: ", 0) == 0) m = m.substr(6);
+    return Status::Error(job.text_source + ": " + m);
+  }
+  const auto say = [&](const std::string& line) {
+    if (!job.quiet) std::fprintf(stderr, "[animate] %s\n", line.c_str());
+  };
+  auto space = model::ReadVisemeSpace(job.space);
+  if (!space) return Status::Error("--space " + space.message());
+  auto audio = io::ReadAudio(job.audio);
+  if (!audio) return audio.status();
+  auto mono = speech::ToMono(*audio);
+  if (!mono) return Status::Error(job.audio + ": " + mono.message());
+  AnimateSummary summary;
+  summary.audio_s = static_cast<double>(mono->size()) / speech::kRecognitionRateHz;
+
+  auto t = Clock::now();
+  auto aligner = speech::Aligner::Create(job.aligner);
+  if (!aligner) return aligner.status();
+  auto alignment = (*aligner)->Align(*mono, job.text);
+  if (!alignment) return Status::Error(job.audio + ": " + alignment.message());
+  summary.align_s = std::chrono::duration<double>(Clock::now() - t).count();
+  for (const speech::AlignedPhone& p : alignment->phones) summary.phones += p.phone == "SIL" ? 0 : 1;
+  char line[160];
+  std::snprintf(line, sizeof line, "%s: %.2f s of audio, %d phones aligned in %.2f s", job.audio.c_str(),
+                summary.audio_s, summary.phones, summary.align_s);
+  say(line);
+
+  t = Clock::now();
+  auto path = synth::AnimatePath(*space, *alignment, *method, job.fps, job.trajectory);
+  if (!path) return path.status();
+  summary.path_ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  summary.frames = static_cast<int>(path->cols());
+  std::snprintf(line, sizeof line, "%s path: %d frames at %g fps in %.1f ms", synth::MethodName(*method),
+                summary.frames, job.fps, summary.path_ms);
+  say(line);
+
+  // Everything to temporaries first, renamed once all were written.
+  t = Clock::now();
+  std::vector<io::AtomicFile> files;
+  std::vector<std::pair<std::string, std::string>> dirs;  // scratch, target
+  const auto cleanup = [&]() {
+    std::error_code ec;
+    for (const auto& [scratch, target] : dirs) fs::remove_all(scratch, ec);
+  };
+  for (const std::string& o : job.outputs) {
+    if (IsDirectoryOutput(o)) {
+      const fs::path target = DirectoryOf(o);
+      const std::string scratch = (target.parent_path() / ("." + target.filename().string() + ".partial")).string();
+      std::error_code ec;
+      fs::remove_all(scratch, ec);
+      fs::create_directories(scratch, ec);
+      if (ec) {
+        cleanup();
+        return Status::Error("-o " + o + ": cannot create the directory (" + ec.message() + ")");
+      }
+      dirs.emplace_back(scratch, target.string());
+      Mesh mesh;
+      for (size_t i = 0; i + 2 < space->faces.size(); i += 3)
+        mesh.faces.emplace_back(space->faces[i], space->faces[i + 1], space->faces[i + 2]);
+      for (Eigen::Index f = 0; f < path->cols(); ++f) {
+        mesh.vertices_mm = model::FaceAt(*space, path->col(f));
+        char name[32];
+        std::snprintf(name, sizeof name, "%06lld.ply", static_cast<long long>(f));
+        if (Status s = io::WritePly(mesh, (fs::path(scratch) / name).string()); !s) {
+          cleanup();
+          return s;
+        }
+      }
+      continue;
+    }
+    files.emplace_back(o);
+    if (Status s = WriteAnimatedGltf(*space, *path, job.fps, files.back().temp_path()); !s) {
+      cleanup();
+      return Status::Error("-o " + o + ": " + s.message());
+    }
+    files.emplace_back(fs::path(o).replace_extension(".wav").string());
+    if (Status s = io::WriteWav(*audio, files.back().temp_path()); !s) {
+      cleanup();
+      return s;
+    }
+  }
+  if (!job.picture.empty()) {
+    files.emplace_back(job.picture);
+    if (!cv::imwrite(files.back().temp_path(), Strip(*space, *path, job.fps, *alignment))) {
+      cleanup();
+      return Status::Error("--picture " + job.picture + ": cannot write the picture");
+    }
+  }
+  for (io::AtomicFile& f : files) {
+    if (Status s = f.Commit(); !s) {
+      cleanup();
+      return s;
+    }
+    summary.written.push_back(f.target());
+  }
+  for (const auto& [scratch, target] : dirs) {
+    std::error_code ec;
+    if (fs::is_directory(target)) fs::remove(target, ec);  // empty, checked above
+    fs::rename(scratch, target, ec);
+    if (ec) {
+      cleanup();
+      return Status::Error("-o " + target + ": cannot rename into place (" + ec.message() + ")");
+    }
+    summary.written.push_back(target + "/");
+  }
+  summary.write_s = std::chrono::duration<double>(Clock::now() - t).count();
+  return summary;
+}
+
+}  // namespace articula::cli
