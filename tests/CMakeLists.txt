@@ -32,7 +32,8 @@ articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticul
   speech/boundary_errors_test.cc
   LIBS articula_speech PkgConfig::SNDFILE)
 articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
-  sim/rig_simulator_test.cc LIBS articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
+  sim/rig_simulator_test.cc sim/vertex_truth_test.cc
+  LIBS articula_sim articula_codec articula_triangulate articula_register OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(model_test SOURCES model/weighted_pca_test.cc model/phone_clusters_test.cc model/trainer_test.cc
   model/viseme_projector_test.cc LIBS articula_model)
