@@ -11,7 +11,7 @@ packages=(
   libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev libsoxr-dev
   libzmq3-dev libsystemd-dev
   python3 python3-zmq python3-protobuf python3-numpy python3-zstandard
-  festival festvox-kallpc16k
+  festival festvox-kallpc16k festvox-kdlpc16k  # kd: the second voice of the animation evaluation
   libpocketsphinx-dev pocketsphinx-en-us libespeak-ng-dev alsa-utils
   libgtest-dev libgmock-dev libbenchmark-dev
   praat  # test side: reads the TextGrids `articula align` writes

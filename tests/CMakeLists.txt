@@ -87,7 +87,7 @@ add_test(NAME viseme_corpus COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/model/make_vi
   $<TARGET_FILE:articula> ${ARTICULA_SHARED_DIR} ${ARTICULA_VISEME_CORPUS})
 set_tests_properties(viseme_corpus PROPERTIES FIXTURES_SETUP viseme_corpus SKIP_RETURN_CODE 77 TIMEOUT 1200)
 add_executable(viseme_proof_test model/viseme_proof_test.cc)
-target_link_libraries(viseme_proof_test PRIVATE articula_model OpenCV::calib3d GTest::gtest_main)
+target_link_libraries(viseme_proof_test PRIVATE articula_model articula_synth OpenCV::calib3d GTest::gtest_main)
 target_include_directories(viseme_proof_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(viseme_proof_test PRIVATE ARTICULA_VISEME_CORPUS="${ARTICULA_VISEME_CORPUS}")
 add_dependencies(viseme_proof_test articula)

@@ -1,10 +1,14 @@
 // articula animate --space SPACE.mcap AUDIO (--text "..." | --text-file F) -o OUT.glb [-o DIR/] [options]
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
 #include "clients/cli/animate_job.h"
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
+#include "clients/cli/speech_script.h"
+#include "pipeline/model/viseme_space_file.h"
+#include "pipeline/synth/animation_evaluation.h"
 
 namespace articula::cli {
 
@@ -25,23 +29,103 @@ constexpr const char* kHelp =
     "  --method M           trajectory (default: phone targets weighted by the space's clusters, closures\n"
     "                       pinned) or paper (the paper's filtered cluster means, the baseline)\n"
     "  --picture OUT.png    a strip of frames with their phones\n"
-    "  --quiet              no progress lines\n";
+    "  --quiet              no progress lines\n\n"
+    "usage: articula animate --evaluate SENTENCES --space SPACE.mcap --truth GROUND_TRUTH_DIR\n"
+    "                        [--voices kal_diphone,ked_diphone] [--fps 25]\n\n"
+    "Scores both methods on the virtual rig: each sentence (one per line) spoken by Festival in each voice,\n"
+    "aligned, animated, and compared with where the head model puts every reference vertex (the space's\n"
+    "reference frame's truth from `articula simulate --ground-truth`): lip vertex error (LVE), mouth error,\n"
+    "lip gap RMS and correlation, /p b m/ closed.\n";
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "articula animate: error: %s\n", message.c_str());
   return 2;
 }
 
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t end = s.find(',', start);
+    out.push_back(s.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return out;
+}
+
+void PrintScore(const char* method, const synth::AnimationScore& s) {
+  std::printf("  %-10s LVE %5.2f mm  mouth %5.2f mm  lip gap RMS %5.2f mm  r %5.3f  closed %2d/%-2d (truth %2d)  max %.1f sd%s\n",
+              method, s.lve_mm, s.mouth_mm, s.aperture_rms_mm, s.aperture_r, s.closed, s.bilabials, s.truth_closed,
+              s.max_sd, s.finite ? "" : "  NOT FINITE");
+}
+
+int Evaluate(const Args& args) {
+  if (!args.Has("--space") || !args.Has("--truth"))
+    return Fail("--evaluate needs --space SPACE.mcap and --truth GROUND_TRUTH_DIR");
+  auto sentences = ReadSentences(args.Get("--evaluate"));
+  if (!sentences) return Fail(sentences.message());
+  auto space = model::ReadVisemeSpace(args.Get("--space"));
+  if (!space) return Fail("--space " + space.message());
+  auto reference = synth::ReadReferenceTruth(args.Get("--truth"), space->reference.frame_index());
+  if (!reference) return Fail("--truth " + reference.message());
+  const float* v = reinterpret_cast<const float*>(space->reference.vertices().data());
+  // Each vertex's material point is sought along its cell's radial ray
+  // from the reference grid's axis, as registration places it.
+  std::vector<cv::Vec3f> vertices, directions;
+  const auto& grid = space->reference.grid();
+  for (uint32_t i : space->vertices) {
+    vertices.emplace_back(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    const cv::Vec3f radial(v[3 * i] - static_cast<float>(grid.axis_x_mm()), 0, v[3 * i + 2] - static_cast<float>(grid.axis_z_mm()));
+    directions.push_back(radial * (1.0f / std::max(1e-6f, static_cast<float>(cv::norm(radial)))));
+  }
+  const sim::HeadModel head;
+  auto truth = sim::VertexTruth::Create(head, *reference, vertices, directions);
+  if (!truth) return Fail("--truth " + args.Get("--truth") + ": " + truth.message());
+  synth::EvaluationOptions options;
+  if (args.Has("--voices")) options.voices = SplitComma(args.Get("--voices"));
+  auto fps = args.GetDouble("--fps", options.fps);
+  if (!fps) return Fail(fps.message());
+  options.fps = *fps;
+  std::fprintf(stderr, "[evaluate] %zu of %zu shape vertices have a material point on the truth\n", truth->known(),
+               vertices.size());
+  auto scores = synth::EvaluateAnimation(*space, *truth, *sentences, options, [](const synth::SentenceScore& s) {
+    std::printf("%s (%s, %.2f s)\n", s.text.c_str(), s.voice.c_str(), s.audio_s);
+    PrintScore("paper", s.paper);
+    PrintScore("trajectory", s.trajectory);
+    PrintScore("oracle", s.oracle);
+    std::fflush(stdout);
+  });
+  if (!scores) return Fail(scores.message());
+  for (const std::string& voice : options.voices) {
+    std::vector<synth::AnimationScore> paper, traj, oracle;
+    for (const auto& s : *scores)
+      if (s.voice == voice) {
+        paper.push_back(s.paper);
+        traj.push_back(s.trajectory);
+        oracle.push_back(s.oracle);
+      }
+    std::printf("all sentences, voice %s:\n", voice.c_str());
+    PrintScore("paper", synth::Combine(paper));
+    PrintScore("trajectory", synth::Combine(traj));
+    PrintScore("oracle", synth::Combine(oracle));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int AnimateCommand(int argc, char** argv) {
-  auto args = ParseArgs(argc, argv, 1, {"--space", "--text", "--text-file", "-o", "--fps", "--method", "--picture"},
+  auto args = ParseArgs(argc, argv, 1,
+                        {"--space", "--text", "--text-file", "-o", "--fps", "--method", "--picture", "--evaluate",
+                         "--truth", "--voices"},
                         {"--help", "-h", "--quiet"}, {"-o"});
   if (!args) return Fail(args.message() + " (see articula animate --help)");
   if (args->Has("--help") || args->Has("-h")) {
     std::fputs(kHelp, stdout);
     return 0;
   }
+  if (args->Has("--evaluate")) return Evaluate(*args);
   AnimateJob job;
   if (!args->Has("--space")) return Fail("missing --space SPACE.mcap");
   job.space = args->Get("--space");

@@ -26,7 +26,9 @@ std::string SchemeString(const std::string& s) {
 
 }  // namespace
 
-Expected<Utterance> Synthesize(const std::string& text) {
+Expected<Utterance> Synthesize(const std::string& text, const std::string& voice) {
+  if (voice.empty() || voice.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
+    return Status::Error("festival: voice '" + voice + "': expected a voice name such as kal_diphone");
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Status::Error("festival: empty text");
   std::error_code ec;
   const fs::path dir = fs::temp_directory_path() / ("articula_festival_" + std::to_string(::getpid()) + "_" +
@@ -43,7 +45,7 @@ Expected<Utterance> Synthesize(const std::string& text) {
   const fs::path script = dir / "say.scm", wav = dir / "say.wav", segs = dir / "say.segs", log = dir / "log.txt";
   {
     std::ofstream s(script);
-    s << "(voice_kal_diphone)\n"
+    s << "(voice_" << voice << ")\n"
       << "(set! utt (Utterance Text " << SchemeString(text) << "))\n"
       << "(utt.synth utt)\n"
       << "(utt.save.wave utt " << SchemeString(wav.string()) << " 'riff)\n"
@@ -55,7 +57,8 @@ Expected<Utterance> Synthesize(const std::string& text) {
     std::ifstream l(log);
     std::string first;
     std::getline(l, first);
-    return Status::Error("festival failed (is Debian's festival with festvox-kallpc16k installed?)" +
+    return Status::Error("festival failed with voice " + voice +
+                         " (is Debian's festival with festvox-kallpc16k, or festvox-kdlpc16k for ked_diphone, installed?)" +
                          (first.empty() ? std::string() : ": " + first));
   }
   Utterance u;

@@ -18,6 +18,8 @@ struct Utterance {
 };
 
 // Runs `festival --batch` in a scratch directory (removed afterwards).
-Expected<Utterance> Synthesize(const std::string& text);
+// `voice` is a Festival voice: kal_diphone (festvox-kallpc16k, the
+// default) or ked_diphone (festvox-kdlpc16k, another male US voice).
+Expected<Utterance> Synthesize(const std::string& text, const std::string& voice = "kal_diphone");
 
 }  // namespace articula::speech

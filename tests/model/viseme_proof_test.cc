@@ -292,3 +292,58 @@ TEST_F(VisemeProof, TheClosuresCoresAreClosedAndTheirPlainMeansAreNot) {
 
 }  // namespace
 }  // namespace articula
+
+// Synthesis on the held-out sentences (issue 17, in progress): spoken by
+// Festival in the space's voice and in another, animated by both methods
+// and scored against the head model's truth for every vertex.
+#include "pipeline/synth/animation_evaluation.h"
+
+namespace articula {
+namespace {
+
+TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
+  auto reference = synth::ReadReferenceTruth((kCorpus / "gt_train").string(), space_->reference.frame_index());
+  ASSERT_TRUE(reference) << reference.message();
+  const float* v = reinterpret_cast<const float*>(space_->reference.vertices().data());
+  const auto& grid = space_->reference.grid();
+  std::vector<cv::Vec3f> vertices, directions;
+  for (uint32_t i : space_->vertices) {
+    vertices.emplace_back(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    const cv::Vec3f radial(v[3 * i] - static_cast<float>(grid.axis_x_mm()), 0, v[3 * i + 2] - static_cast<float>(grid.axis_z_mm()));
+    directions.push_back(radial * (1.0f / static_cast<float>(cv::norm(radial))));
+  }
+  const sim::HeadModel head;
+  auto truth = sim::VertexTruth::Create(head, *reference, vertices, directions);
+  ASSERT_TRUE(truth) << truth.message();
+  EXPECT_GT(truth->known(), vertices.size() * 99 / 100);
+  const std::vector<std::string> sentences = {"Help the woman get back to her feet.",
+                                              "A pot of tea helps to pass the evening."};
+  auto scores = synth::EvaluateAnimation(*space_, *truth, sentences, {});
+  ASSERT_TRUE(scores) << scores.message();
+  ASSERT_EQ(scores->size(), 4u);
+  std::vector<synth::AnimationScore> paper, traj, oracle;
+  for (const auto& s : *scores) {
+    paper.push_back(s.paper);
+    traj.push_back(s.trajectory);
+    oracle.push_back(s.oracle);
+  }
+  const synth::AnimationScore p = synth::Combine(paper), t = synth::Combine(traj), o = synth::Combine(oracle);
+  for (const auto* s : {&p, &t, &o})
+    std::printf("%s: LVE %.3f mm, mouth %.3f mm, lip gap RMS %.3f mm, r %.3f, closed %d/%d (truth %d), max %.2f sd\n",
+                s == &p ? "paper" : s == &t ? "trajectory" : "oracle", s->lve_mm, s->mouth_mm, s->aperture_rms_mm,
+                s->aperture_r, s->closed, s->bilabials, s->truth_closed, s->max_sd);
+  // The truth closes every bilabial on this measure; so must the default.
+  EXPECT_EQ(t.truth_closed, t.bilabials);
+  EXPECT_GE(t.closed, t.bilabials * 95 / 100);
+  EXPECT_TRUE(t.finite);
+  EXPECT_TRUE(p.finite);
+  EXPECT_LE(t.max_sd, 4.0);
+  // Measured 0.38-0.45 against 0.42-0.47 mm and r 0.87-0.93 against 0.77-0.91:
+  // the trajectory is the better path, and no path beats the space's own floor.
+  EXPECT_LT(t.mouth_mm, p.mouth_mm);
+  EXPECT_GT(t.aperture_r, p.aperture_r);
+  EXPECT_LE(o.lve_mm, t.lve_mm);
+}
+
+}  // namespace
+}  // namespace articula

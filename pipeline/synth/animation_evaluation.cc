@@ -1,0 +1,247 @@
+#include "pipeline/synth/animation_evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/calib3d.hpp>
+
+#include "pipeline/io/npy.h"
+#include "pipeline/io/pcd.h"
+#include "pipeline/sim/default_rig.h"
+#include "pipeline/speech/coarticulation.h"
+#include "pipeline/speech/festival.h"
+#include "pipeline/speech/resample.h"
+#include "pipeline/synth/phone_slots.h"
+
+namespace articula::synth {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kSlotS = 0.01;
+
+std::string Stem(uint64_t frame) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%06llu", static_cast<unsigned long long>(frame));
+  return buf;
+}
+
+double LipGap(const std::vector<cv::Vec3f>& v, const model::LipVertices& lips) {
+  return cv::norm(v[static_cast<size_t>(lips.upper)] - v[static_cast<size_t>(lips.lower)]) - lips.reference_distance_mm;
+}
+
+struct Accumulator {
+  AnimationScore s;
+  double lve = 0, mouth = 0, sq = 0;
+  long mouth_n = 0;
+  std::vector<double> synth_gap, true_gap;
+};
+
+}  // namespace
+
+Expected<sim::ReferenceFrameTruth> ReadReferenceTruth(const std::string& dir, uint64_t frame) {
+  const fs::path d(dir);
+  sim::ReferenceFrameTruth t;
+  auto surface = io::ReadNpy((d / (Stem(frame) + "_surface.npy")).string());
+  if (!surface) return surface.status();
+  t.surface_xy = *surface;
+  auto pcd = io::ReadPcd((d / (Stem(frame) + ".pcd")).string());
+  if (!pcd) return pcd.status();
+  t.points_mm = pcd->points_mm;
+  t.camera_matrix = sim::DefaultRigCalibration().camera_matrix;
+  const std::string csv = (d / "frames.csv").string();
+  std::ifstream in(csv);
+  if (!in) return Status::Error(csv + ": cannot open (the ground truth's frame table)");
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+    if (v.size() < 15 || static_cast<uint64_t>(v[0]) != frame) continue;
+    speech::Articulation& a = t.pose.head.articulation;
+    a.jaw_open_mm = v[2];
+    a.lip_round = v[3];
+    a.lip_spread = v[4];
+    a.lip_closure = v[5];
+    a.tongue_up = v[6];
+    t.pose.head.blink = v[8];
+    t.pose.cam_from_head_translation_mm = {v[9], v[10], v[11]};
+    t.pose.rotation_deg = {v[12], v[13], v[14]};
+    cv::Rodrigues(t.pose.rotation_deg * (CV_PI / 180), t.pose.cam_from_head_rotation);
+    return t;
+  }
+  return Status::Error(csv + ": no row for 3D frame " + std::to_string(frame));
+}
+
+bool OnLips(const cv::Vec2d& m) { return std::abs(m[0]) <= 25 && std::abs(m[1] - 50) <= 8; }
+bool InMouth(const cv::Vec2d& m) { return std::abs(m[0]) <= 35 && m[1] >= 35 && m[1] <= 70; }
+
+AnimationScore Combine(const std::vector<AnimationScore>& scores) {
+  AnimationScore out;
+  double lve = 0, mouth = 0, sq = 0, r = 0;
+  for (const AnimationScore& s : scores) {
+    out.frames += s.frames;
+    lve += s.lve_mm * s.frames;
+    mouth += s.mouth_mm * s.frames;
+    sq += s.aperture_rms_mm * s.aperture_rms_mm * s.frames;
+    r += s.aperture_r * s.frames;
+    out.bilabials += s.bilabials;
+    out.closed += s.closed;
+    out.truth_closed += s.truth_closed;
+    out.max_sd = std::max(out.max_sd, s.max_sd);
+    out.finite = out.finite && s.finite;
+  }
+  if (out.frames > 0) {
+    out.lve_mm = lve / out.frames;
+    out.mouth_mm = mouth / out.frames;
+    out.aperture_rms_mm = std::sqrt(sq / out.frames);
+    out.aperture_r = r / out.frames;  // the sentences' correlations, frame-weighted
+  }
+  return out;
+}
+
+Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace& space, const sim::VertexTruth& truth,
+                                                       const std::vector<std::string>& sentences,
+                                                       const EvaluationOptions& options,
+                                                       const std::function<void(const SentenceScore&)>& progress) {
+  if (truth.material().size() != space.vertices.size())
+    return Status::Error("animation evaluation: the truth has " + std::to_string(truth.material().size()) +
+                         " vertices, the space " + std::to_string(space.vertices.size()));
+  if (!space.lips.found()) return Status::Error("animation evaluation: the space has no lip vertices");
+  const auto& material = truth.material();
+  const auto known = [&](size_t i) { return std::isfinite(material[i][0]); };
+  if (!known(static_cast<size_t>(space.lips.upper)) || !known(static_cast<size_t>(space.lips.lower)))
+    return Status::Error("animation evaluation: the space's lip vertices have no material point in the truth");
+  auto aligner = speech::Aligner::Create(options.aligner);
+  if (!aligner) return aligner.status();
+  const sim::HeadModel head;
+  std::vector<SentenceScore> out;
+  std::vector<cv::Vec3f> slot_truth, frame_truth;
+  for (const std::string& text : sentences)
+    for (const std::string& voice : options.voices) {
+      SentenceScore score;
+      score.text = text;
+      score.voice = voice;
+      auto u = speech::Synthesize(text, voice);
+      if (!u) return u.status();
+      auto mono = speech::ToMono(u->audio);
+      if (!mono) return mono.status();
+      score.audio_s = static_cast<double>(mono->size()) / speech::kRecognitionRateHz;
+      auto alignment = (*aligner)->Align(*mono, text);
+      if (!alignment) return Status::Error("'" + text + "' (" + voice + "): " + alignment.message());
+      const speech::Coarticulation speech_truth(u->phones, speech::CoarticulationOptions());
+      // The truth per frame, averaged over the frame's slots as the paths are.
+      const double duration = static_cast<double>(SlotsOf(*alignment).size()) * kSlotS;
+      const Eigen::Index frames =
+          std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::ceil(duration * options.fps - 1e-9)));
+      std::vector<std::vector<cv::Vec3f>> truth_frames(static_cast<size_t>(frames));
+      for (Eigen::Index f = 0; f < frames; ++f) {
+        frame_truth.assign(space.vertices.size(), cv::Vec3f(0, 0, 0));
+        int slots = 0;
+        for (double t = (std::floor(static_cast<double>(f) / options.fps / kSlotS) + 0.5) * kSlotS;
+             t < static_cast<double>(f + 1) / options.fps; t += kSlotS, ++slots) {
+          sim::HeadPose pose;
+          pose.articulation = speech_truth.At(t);
+          truth.At(head, pose, &slot_truth);
+          for (size_t i = 0; i < slot_truth.size(); ++i) frame_truth[i] += slot_truth[i];
+        }
+        for (cv::Vec3f& v : frame_truth) v *= 1.0f / static_cast<float>(std::max(1, slots));
+        truth_frames[static_cast<size_t>(f)] = frame_truth;
+      }
+      // The best the space can do: each true frame projected into it.
+      Eigen::MatrixXf oracle(space.components(), frames);
+      for (Eigen::Index f = 0; f < frames; ++f) {
+        Eigen::VectorXf x = space.shape.mean;
+        for (size_t i = 0; i < space.vertices.size(); ++i)
+          if (known(i))
+            for (int c = 0; c < 3; ++c) x[static_cast<Eigen::Index>(3 * i) + c] = truth_frames[static_cast<size_t>(f)][i][c];
+        oracle.col(f) = model::Project(space.shape, x);
+      }
+      for (int m = 0; m < 3; ++m) {
+        Eigen::MatrixXf path;
+        if (m == 2) {
+          path = oracle;
+        } else {
+          auto p = AnimatePath(space, *alignment, m == 0 ? Method::kPaper : Method::kTrajectory, options.fps,
+                               options.trajectory);
+          if (!p) return p.status();
+          path = std::move(*p);
+        }
+        Accumulator acc;
+        const Eigen::Index n_frames = std::min(frames, path.cols());
+        for (Eigen::Index f = 0; f < n_frames; ++f) {
+          const std::vector<cv::Vec3f>& ft = truth_frames[static_cast<size_t>(f)];
+          const Eigen::VectorXf& a = path.col(f);
+          for (Eigen::Index j = 0; j < a.size(); ++j) {
+            acc.s.finite = acc.s.finite && std::isfinite(a[j]);
+            acc.s.max_sd = std::max(acc.s.max_sd, std::abs(a[j]) / std::sqrt(space.shape.variance[j]));
+          }
+          const std::vector<Eigen::Vector3f> face = model::FaceAt(space, a);
+          std::vector<cv::Vec3f> synth(face.size());
+          double worst = 0;
+          for (size_t i = 0; i < face.size(); ++i) {
+            synth[i] = {face[i].x(), face[i].y(), face[i].z()};
+            if (!known(i)) continue;
+            const double e = cv::norm(synth[i] - ft[i]);
+            if (OnLips(material[i])) worst = std::max(worst, e);
+            if (InMouth(material[i])) {
+              acc.mouth += e;
+              ++acc.mouth_n;
+            }
+          }
+          acc.lve += worst;
+          acc.synth_gap.push_back(LipGap(synth, space.lips));
+          acc.true_gap.push_back(LipGap(ft, space.lips));
+        }
+        AnimationScore& s = acc.s;
+        s.frames = static_cast<int>(n_frames);
+        s.lve_mm = acc.lve / static_cast<double>(std::max<Eigen::Index>(1, n_frames));
+        s.mouth_mm = acc.mouth / static_cast<double>(std::max(1L, acc.mouth_n));
+        double ms = 0, mt = 0;
+        for (size_t i = 0; i < acc.synth_gap.size(); ++i) {
+          ms += acc.synth_gap[i];
+          mt += acc.true_gap[i];
+        }
+        const double n = static_cast<double>(std::max<size_t>(1, acc.synth_gap.size()));
+        ms /= n;
+        mt /= n;
+        double sxy = 0, sxx = 0, syy = 0, se = 0;
+        for (size_t i = 0; i < acc.synth_gap.size(); ++i) {
+          const double x = acc.synth_gap[i] - ms, y = acc.true_gap[i] - mt;
+          sxy += x * y;
+          sxx += x * x;
+          syy += y * y;
+          se += (acc.synth_gap[i] - acc.true_gap[i]) * (acc.synth_gap[i] - acc.true_gap[i]);
+        }
+        s.aperture_rms_mm = std::sqrt(se / n);
+        s.aperture_r = sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0;
+        // Bilabials on Festival's own timing (the truth's).
+        for (const speech::Phone& p : u->phones) {
+          if (p.name != "p" && p.name != "b" && p.name != "m") continue;
+          ++s.bilabials;
+          double synth_min = 1e9, true_min = 1e9;
+          for (Eigen::Index f = 0; f < n_frames; ++f) {
+            const double t0 = static_cast<double>(f) / options.fps, t1 = static_cast<double>(f + 1) / options.fps;
+            if (t1 <= p.start_s || t0 >= p.end_s) continue;
+            synth_min = std::min(synth_min, acc.synth_gap[static_cast<size_t>(f)]);
+            true_min = std::min(true_min, acc.true_gap[static_cast<size_t>(f)]);
+          }
+          s.closed += synth_min <= 1.0 ? 1 : 0;
+          s.truth_closed += true_min <= 1.0 ? 1 : 0;
+        }
+        (m == 0 ? score.paper : m == 1 ? score.trajectory : score.oracle) = s;
+      }
+      if (progress) progress(score);
+      out.push_back(std::move(score));
+    }
+  return out;
+}
+
+}  // namespace articula::synth
