@@ -21,7 +21,7 @@ io::MorphMesh SpaceMesh(const model::VisemeSpace& space, int components) {
   }
   mesh.faces = space.faces;
   const std::string& grey = space.reference.grey();
-  if (grey.size() == space.reference.vertex_count())
+  if (!grey.empty() && grey.size() == space.reference.vertex_count())
     for (uint32_t v : space.vertices) mesh.grey.push_back(static_cast<uint8_t>(grey[v]));
   for (int c = 0; c < std::min(components, space.components()); ++c) {
     io::MorphTarget t;
