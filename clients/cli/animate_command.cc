@@ -16,7 +16,7 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: articula animate --space SPACE.mcap AUDIO (--text \"...\" | --text-file FILE) -o OUT.glb [-o DIR/]\n"
-    "                        [--fps 25] [--method trajectory|paper] [--picture OUT.png] [--quiet]\n\n"
+    "                        [--fps 25] [--method trajectory|paper] [--picture OUT.png] [--video OUT.mp4] [--quiet]\n\n"
     "Animates a face from speech: the audio aligned with its text (PocketSphinx, 10 ms), the phones turned\n"
     "into a path through the viseme space, the faces written at --fps (docs/VISEMES.md, \"Synthesis\").\n\n"
     "  --space SPACE.mcap   a viseme space from `articula train`\n"
@@ -29,6 +29,7 @@ constexpr const char* kHelp =
     "  --method M           trajectory (default: phone targets weighted by the space's clusters, closures\n"
     "                       pinned) or paper (the paper's filtered cluster means, the baseline)\n"
     "  --picture OUT.png    a strip of frames with their phones\n"
+    "  --video OUT.mp4      the shaded face with the phones under it and the audio (needs Debian's ffmpeg)\n"
     "  --quiet              no progress lines\n\n"
     "usage: articula animate --evaluate SENTENCES --space SPACE.mcap --truth GROUND_TRUTH_DIR\n"
     "                        [--voices kal_diphone,ked_diphone] [--fps 25]\n\n"
@@ -117,7 +118,7 @@ int Evaluate(const Args& args) {
 
 int AnimateCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1,
-                        {"--space", "--text", "--text-file", "-o", "--fps", "--method", "--picture", "--evaluate",
+                        {"--space", "--text", "--text-file", "-o", "--fps", "--method", "--picture", "--video", "--evaluate",
                          "--truth", "--voices"},
                         {"--help", "-h", "--quiet"}, {"-o"});
   if (!args) return Fail(args.message() + " (see articula animate --help)");
@@ -142,6 +143,7 @@ int AnimateCommand(int argc, char** argv) {
   }
   job.outputs = args->All("-o");
   job.picture = args->Get("--picture");
+  job.video = args->Get("--video");
   job.method = args->Get("--method", "trajectory");
   job.quiet = args->Has("--quiet");
   auto fps = args->GetDouble("--fps", job.fps);

@@ -6,6 +6,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "clients/cli/animate_video.h"
 #include "clients/cli/space_gltf.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/mesh_picture.h"
@@ -46,6 +47,12 @@ Status CheckOutputs(const AnimateJob& job) {
     if (p.extension() != ".glb") return Status::Error("-o " + o + ": expected a .glb file or a directory ending in /");
     if (!p.parent_path().empty() && !fs::is_directory(p.parent_path()))
       return Status::Error("-o " + o + ": directory " + p.parent_path().string() + " does not exist");
+  }
+  if (!job.video.empty()) {
+    const fs::path p(job.video);
+    if (p.extension() != ".mp4") return Status::Error("--video " + job.video + ": expected a .mp4 path");
+    if (!p.parent_path().empty() && !fs::is_directory(p.parent_path()))
+      return Status::Error("--video " + job.video + ": directory " + p.parent_path().string() + " does not exist");
   }
   if (!job.picture.empty()) {
     const fs::path p(job.picture);
@@ -190,6 +197,18 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
     if (!cv::imwrite(files.back().temp_path(), Strip(*space, *path, job.fps, *alignment))) {
       cleanup();
       return Status::Error("--picture " + job.picture + ": cannot write the picture");
+    }
+  }
+  if (!job.video.empty()) {
+    io::AtomicFile wav(fs::path(job.video).replace_extension(".wav").string());  // never committed: ffmpeg's input
+    if (Status s = io::WriteWav(*audio, wav.temp_path()); !s) {
+      cleanup();
+      return s;
+    }
+    files.emplace_back(job.video);
+    if (Status s = WriteAnimationVideo(*space, *path, job.fps, *alignment, wav.temp_path(), files.back().temp_path()); !s) {
+      cleanup();
+      return s;
     }
   }
   for (io::AtomicFile& f : files) {

@@ -21,6 +21,7 @@ struct AnimateJob {
   std::string text_source = "--text";
   std::vector<std::string> outputs;  // OUT.glb (with OUT.wav beside it) and/or DIR/ (a PLY per frame)
   std::string picture;               // optional .png: a strip of frames with their phones
+  std::string video;                 // optional .mp4: the shaded face with the audio (ffmpeg)
   double fps = 25;
   std::string method = "trajectory";  // or "paper"
   synth::TrajectoryOptions trajectory;

@@ -1,7 +1,8 @@
 // `articula animate` end to end: a space trained on a short virtual-rig
 // session, a sentence it never heard spoken by Festival (and the same at
 // 48 kHz), animated into a .glb the Khronos validator accepts, a .wav
-// beside it, a PLY per frame and a picture strip; and the bad inputs it
+// beside it, a PLY per frame, a picture strip and an MP4 with the audio;
+// and the bad inputs it
 // must refuse, each one error, exit 2, nothing written.
 #include <cmath>
 #include <filesystem>
@@ -48,7 +49,8 @@ class AnimateCli : public ::testing::Test {
 TEST_F(AnimateCli, WritesAGltfAWavPlyFramesAndAPicture) {
   const auto r = RunCli("animate --space " + (dir_ / "space.mcap").string() + " " + (dir_ / "new.wav").string() +
                             " --text \"" + kNewText + "\" -o " + (dir_ / "out.glb").string() + " -o " +
-                            (dir_ / "frames/").string() + " --picture " + (dir_ / "strip.png").string(),
+                            (dir_ / "frames/").string() + " --picture " + (dir_ / "strip.png").string() + " --video " +
+                            (dir_ / "face.mp4").string(),
                         dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("trajectory path"), std::string::npos) << r.err;
@@ -62,6 +64,13 @@ TEST_F(AnimateCli, WritesAGltfAWavPlyFramesAndAPicture) {
   for (const auto& e : fs::directory_iterator(dir_ / "frames")) plys += e.path().extension() == ".ply" ? 1 : 0;
   EXPECT_EQ(plys, static_cast<int>(std::ceil(audio_s_ * 25 - 1e-9))) << audio_s_;
   EXPECT_FALSE(cv::imread((dir_ / "strip.png").string()).empty());
+  // The video: H.264 frames at 25 fps for the audio's length, and the audio.
+  const std::string probe = RunCapture("ffprobe -v error -count_frames -show_entries stream=codec_name,nb_read_frames "
+                                       "-of csv=p=0 '" + (dir_ / "face.mp4").string() + "' 2>&1");
+  EXPECT_NE(probe.find("h264," + std::to_string(static_cast<int>(std::ceil(audio_s_ * 25 - 1e-9)))), std::string::npos)
+      << probe;
+  EXPECT_NE(probe.find("aac,"), std::string::npos) << probe;
+  EXPECT_FALSE(fs::exists(dir_ / "face.wav"));
 
   const fs::path interop = ARTICULA_INTEROP_DIR;
   if (!fs::is_regular_file(interop / "node_modules" / "gltf-validator" / "package.json") ||
@@ -94,15 +103,34 @@ TEST_F(AnimateCli, AudioAtAnotherRateIsResampledAndThePapersMethodRuns) {
       << r.out;
 }
 
+// A person's recording (alsa-utils' Front_Center.wav, 44.1 kHz): animates
+// without error, as many frames as its audio.
+TEST_F(AnimateCli, AHumanRecordingAnimates) {
+  const fs::path wav = "/usr/share/sounds/alsa/Front_Center.wav";
+  if (!fs::exists(wav)) GTEST_SKIP() << wav << " not found (Debian's alsa-utils installs it)";
+  auto a = io::ReadAudio(wav.string());
+  ASSERT_TRUE(a) << a.message();
+  const auto r = RunCli("animate --space " + (dir_ / "space.mcap").string() + " " + wav.string() +
+                            " --text \"Front center\" -o " + (dir_ / "human.glb").string() + " --picture " +
+                            (dir_ / "human.png").string(),
+                        dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(std::to_string(static_cast<int>(std::ceil(a->duration_s() * 25 - 1e-9))) + " frames at 25 fps"),
+            std::string::npos)
+      << r.out;
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "human.glb"));
+}
+
 TEST_F(AnimateCli, BadInputIsOneErrorAndNothingIsWritten) {
   const std::string space = (dir_ / "space.mcap").string(), audio = (dir_ / "new.wav").string();
   const std::string outputs = " -o " + (dir_ / "x.glb").string() + " -o " + (dir_ / "xdir/").string() + " --picture " +
-                              (dir_ / "x.png").string();
+                              (dir_ / "x.png").string() + " --video " + (dir_ / "x.mp4").string();
   const auto expect_error = [&](const std::string& args, const std::string& needle) {
     const auto r = RunCli("animate " + args, dir_);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << args << "\n" << r.err;
-    for (const char* name : {"x.glb", "x.wav", "xdir", "x.png", ".xdir.partial"}) EXPECT_FALSE(fs::exists(dir_ / name)) << args;
+    for (const char* name : {"x.glb", "x.wav", "xdir", "x.png", "x.mp4", ".xdir.partial"})
+      EXPECT_FALSE(fs::exists(dir_ / name)) << args;
   };
   expect_error("--space " + (dir_ / "s.mcap").string() + " " + audio + " --text \"" + kNewText + "\"" + outputs,
                "not a viseme space");
