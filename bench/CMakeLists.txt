@@ -41,5 +41,5 @@ target_include_directories(articula_bench_viseme PRIVATE ${PROJECT_SOURCE_DIR})
 
 # Synthesis: the trajectory solve, the paper's path, 10 s of speech to a .glb.
 add_executable(articula_bench_animate bench_animate.cc)
-target_link_libraries(articula_bench_animate PRIVATE articula_cli_lib articula_synth benchmark::benchmark)
+target_link_libraries(articula_bench_animate PRIVATE articula_synth benchmark::benchmark)
 target_include_directories(articula_bench_animate PRIVATE ${PROJECT_SOURCE_DIR})

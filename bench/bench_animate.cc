@@ -12,7 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "clients/cli/space_gltf.h"
+#include "pipeline/model/space_gltf.h"
 #include "pipeline/speech/aligner.h"
 #include "pipeline/speech/festival.h"
 #include "pipeline/speech/resample.h"
@@ -110,7 +110,7 @@ void BM_AnimateTenSeconds(benchmark::State& state) {
   for (auto _ : state) {
     auto alignment = (*aligner)->Align(audio, kText);
     auto path = synth::AnimatePath(Space(), *alignment, synth::Method::kTrajectory, 25);
-    const Status s = cli::WriteAnimatedGltf(Space(), *path, 25, out);
+    const Status s = model::WriteAnimatedGltf(Space(), *path, 25, out);
     if (!s) state.SkipWithError(s.message().c_str());
   }
   state.counters["audio_s"] = static_cast<double>(audio.size()) / speech::kRecognitionRateHz;

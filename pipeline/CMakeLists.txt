@@ -73,7 +73,8 @@ target_include_directories(articula_speech PRIVATE ${PROJECT_BINARY_DIR}/generat
 # The viseme space: weighted PCA, per-phone clusters, the trainer and the
 # space's file.
 add_library(articula_model STATIC model/weighted_pca.cc model/phone_clusters.cc model/mouth_weights.cc
-  model/lip_gap.cc model/viseme_space.cc model/viseme_space_file.cc model/viseme_projector.cc model/trainer.cc)
+  model/lip_gap.cc model/viseme_space.cc model/viseme_space_file.cc model/viseme_projector.cc model/trainer.cc
+  model/space_gltf.cc)
 target_link_libraries(articula_model PUBLIC articula_core articula_proto articula_io articula_register_io)
 
 # Synthesis: an aligned utterance to a path through a viseme space.

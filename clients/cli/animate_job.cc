@@ -7,7 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "clients/cli/animate_video.h"
-#include "clients/cli/space_gltf.h"
+#include "pipeline/model/space_gltf.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/mesh_picture.h"
 #include "pipeline/io/ply.h"
@@ -182,7 +182,7 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
       continue;
     }
     files.emplace_back(o);
-    if (Status s = WriteAnimatedGltf(*space, *path, job.fps, files.back().temp_path()); !s) {
+    if (Status s = model::WriteAnimatedGltf(*space, *path, job.fps, files.back().temp_path()); !s) {
       cleanup();
       return Status::Error("-o " + o + ": " + s.message());
     }

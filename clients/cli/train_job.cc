@@ -7,7 +7,7 @@
 #include <set>
 
 #include "clients/cli/register_session.h"
-#include "clients/cli/space_gltf.h"
+#include "pipeline/model/space_gltf.h"
 #include "clients/cli/space_pictures.h"
 #include "pipeline/model/viseme_space_file.h"
 #include "pipeline/reconstruct/session_depth.h"
@@ -239,7 +239,7 @@ Expected<TrainSummary> RunTrain(const TrainJob& job) {
   // The glTF and the pictures first, the space last: a failure leaves no space behind.
   t = Clock::now();
   if (!job.gltf.empty()) {
-    if (Status s = WriteSpaceGltf(*space, job.gltf, job.gltf_components); !s) return s;
+    if (Status s = model::WriteSpaceGltf(*space, job.gltf, job.gltf_components); !s) return s;
     say("wrote %s: the mean face with %d components as morph targets", job.gltf.c_str(),
         std::min(job.gltf_components, space->components()));
   }

@@ -1,15 +1,15 @@
-#include "clients/cli/space_gltf.h"
+#include "pipeline/model/space_gltf.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "pipeline/io/gltf_morph.h"
 
-namespace articula::cli {
+namespace articula::model {
 
 namespace {
 
-io::MorphMesh SpaceMesh(const model::VisemeSpace& space, int components) {
+io::MorphMesh SpaceMesh(const VisemeSpace& space, int components) {
   io::MorphMesh mesh;
   mesh.name = "viseme space mean face";
   const size_t m = space.vertices.size();
@@ -39,11 +39,11 @@ io::MorphMesh SpaceMesh(const model::VisemeSpace& space, int components) {
 
 }  // namespace
 
-Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, int components) {
+Status WriteSpaceGltf(const VisemeSpace& space, const std::string& path, int components) {
   return io::WriteMorphGlb(SpaceMesh(space, components), path);
 }
 
-Status WriteAnimatedGltf(const model::VisemeSpace& space, const Eigen::MatrixXf& coordinates, double fps,
+Status WriteAnimatedGltf(const VisemeSpace& space, const Eigen::MatrixXf& coordinates, double fps,
                          const std::string& path) {
   const int k = space.components();
   io::MorphMesh mesh = SpaceMesh(space, k);
@@ -59,4 +59,4 @@ Status WriteAnimatedGltf(const model::VisemeSpace& space, const Eigen::MatrixXf&
   return io::WriteMorphGlb(mesh, path);
 }
 
-}  // namespace articula::cli
+}  // namespace articula::model

@@ -9,14 +9,14 @@
 #include "pipeline/core/status.h"
 #include "pipeline/model/viseme_space.h"
 
-namespace articula::cli {
+namespace articula::model {
 
-Status WriteSpaceGltf(const model::VisemeSpace& space, const std::string& path, int components);
+Status WriteSpaceGltf(const VisemeSpace& space, const std::string& path, int components);
 
 // The same with every component as a target and the weights animated:
 // frame f of `coordinates` (k x frames) at time f / fps, each weight the
 // coordinate in standard deviations (`articula animate`).
-Status WriteAnimatedGltf(const model::VisemeSpace& space, const Eigen::MatrixXf& coordinates, double fps,
+Status WriteAnimatedGltf(const VisemeSpace& space, const Eigen::MatrixXf& coordinates, double fps,
                          const std::string& path);
 
-}  // namespace articula::cli
+}  // namespace articula::model
