@@ -149,7 +149,9 @@ class PrerenderedSource final : public drivers::FrameSource {
 }  // namespace
 }  // namespace articula::daemon
 
-extern std::atomic<uint64_t> g_daemon_test_allocations;  // frame_pool_test.cc's operator new
+namespace articula::testing {
+extern std::atomic<uint64_t> g_allocations;  // tests/support/allocation_counter.h, in frame_pool_test.cc
+}  // namespace articula::testing
 
 namespace articula::daemon {
 namespace {
@@ -179,8 +181,8 @@ void ExpectSteadyStateAllocatesNothing(sync::PatternAssignerOptions::Mode mode, 
                                [&](const DepthItem& item, const OutputTiming&) {
                                  if (record_and_mesh) (void)mesh.Build(item.depth);
                                  ++out;
-                                 if (out == 6) at_warm = g_daemon_test_allocations.load();
-                                 if (out == 16) at_end = g_daemon_test_allocations.load();
+                                 if (out == 6) at_warm = testing::g_allocations.load();
+                                 if (out == 16) at_end = testing::g_allocations.load();
                                },
                                options);
   ASSERT_TRUE(flow);

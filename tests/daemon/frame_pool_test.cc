@@ -13,47 +13,11 @@
 
 #include <gtest/gtest.h>
 
-// Every heap allocation of this test binary, counted (the daemon tests read
-// it to show that steady states allocate nothing): malloc and its kin are
-// interposed here and passed on to glibc's own, so that OpenCV's and TBB's
-// allocations (which bypass operator new) count too.
-std::atomic<uint64_t> g_daemon_test_allocations{0};
+#include "tests/support/allocation_counter.h"
+
 namespace {
-std::atomic<uint64_t>& g_allocations = g_daemon_test_allocations;
+const auto& g_allocations = articula::testing::g_allocations;
 }  // namespace
-
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-
-void* malloc(size_t n) {
-  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t size) {
-  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, size_t n) {
-  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-void* memalign(size_t alignment, size_t n) {
-  g_daemon_test_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(alignment, n);
-}
-void* aligned_alloc(size_t alignment, size_t n) { return memalign(alignment, n); }
-int posix_memalign(void** out, size_t alignment, size_t n) {
-  void* p = memalign(alignment, n);
-  if (!p) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void free(void* p) { __libc_free(p); }
-}
 
 namespace articula::daemon {
 namespace {
