@@ -127,7 +127,8 @@ int SpeakingFace(const fs::path& out) {
   std::printf("      session      %s (%.1f s, %llu camera frames, %.0f MB; rendered at %.0f frames/s)\n",
               session.string().c_str(), sim->seconds, static_cast<unsigned long long>(sim->frames),
               fs::file_size(session) / 1e6, sim->frames_per_s);
-  std::printf("      ground truth %s (every 10th 3D frame: depth, surface coordinates, markers; phones; truth.json)\n",
+  std::printf("      ground truth %s (every 10th 3D frame: depth, surface coordinates; every frame: markers, "
+              "articulation, pose; phones; truth.json)\n",
               truth.string().c_str());
 
   std::printf("[2/3] reconstruct every 3D frame of the session\n");
