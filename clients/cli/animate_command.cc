@@ -1,5 +1,4 @@
 // articula animate --space SPACE.mcap AUDIO (--text "..." | --text-file F) -o OUT.glb [-o DIR/] [options]
-#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -70,18 +69,8 @@ int Evaluate(const Args& args) {
   if (!space) return Fail("--space " + space.message());
   auto reference = synth::ReadReferenceTruth(args.Get("--truth"), space->reference.frame_index());
   if (!reference) return Fail("--truth " + reference.message());
-  const float* v = reinterpret_cast<const float*>(space->reference.vertices().data());
-  // Each vertex's material point is sought along its cell's radial ray
-  // from the reference grid's axis, as registration places it.
-  std::vector<cv::Vec3f> vertices, directions;
-  const auto& grid = space->reference.grid();
-  for (uint32_t i : space->vertices) {
-    vertices.emplace_back(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-    const cv::Vec3f radial(v[3 * i] - static_cast<float>(grid.axis_x_mm()), 0, v[3 * i + 2] - static_cast<float>(grid.axis_z_mm()));
-    directions.push_back(radial * (1.0f / std::max(1e-6f, static_cast<float>(cv::norm(radial)))));
-  }
   const sim::HeadModel head;
-  auto truth = sim::VertexTruth::Create(head, *reference, vertices, directions);
+  auto truth = synth::SpaceVertexTruth(*space, head, *reference);
   if (!truth) return Fail("--truth " + args.Get("--truth") + ": " + truth.message());
   synth::EvaluationOptions options;
   if (args.Has("--voices")) options.voices = SplitComma(args.Get("--voices"));
@@ -89,7 +78,7 @@ int Evaluate(const Args& args) {
   if (!fps) return Fail(fps.message());
   options.fps = *fps;
   std::fprintf(stderr, "[evaluate] %zu of %zu shape vertices have a material point on the truth\n", truth->known(),
-               vertices.size());
+               space->vertices.size());
   auto scores = synth::EvaluateAnimation(*space, *truth, *sentences, options, [](const synth::SentenceScore& s) {
     std::printf("%s (%s, %.2f s)\n", s.text.c_str(), s.voice.c_str(), s.audio_s);
     PrintScore("paper", s.paper);

@@ -63,33 +63,20 @@ Status CheckOutputs(const AnimateJob& job) {
   return Status::Ok();
 }
 
-std::vector<cv::Vec3f> ToCv(const std::vector<Eigen::Vector3f>& v) {
-  std::vector<cv::Vec3f> out(v.size());
-  for (size_t i = 0; i < v.size(); ++i) out[i] = {v[i].x(), v[i].y(), v[i].z()};
-  return out;
-}
-
 // A strip of frames, a few a second, each captioned with its time and phone.
 cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, double fps,
                 const speech::Alignment& alignment) {
   io::MeshView view;
   view.width = 180;
   view.height = 204;
-  const std::vector<cv::Vec3f> mean = ToCv(model::FaceAt(space, Eigen::VectorXf::Zero(space.components())));
-  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-  for (const cv::Vec3f& p : mean) {
-    x0 = std::min(x0, p[0]);
-    x1 = std::max(x1, p[0]);
-    y0 = std::min(y0, p[1]);
-    y1 = std::max(y1, p[1]);
-  }
+  const cv::Rect2d face = io::MeshBox(model::FacePointsAt(space, Eigen::VectorXf::Zero(space.components())));
   // The lower face, where speech shows.
-  view.box_mm = cv::Rect2d(x0, y0 + 0.45 * (y1 - y0), x1 - x0, 0.55 * (y1 - y0));
+  view.box_mm = cv::Rect2d(face.x, face.y + 0.45 * face.height, face.width, 0.55 * face.height);
   const int step = std::max(1, static_cast<int>(std::lround(fps / 8)));
   std::vector<cv::Mat3b> tiles;
   std::vector<std::string> captions;
   for (Eigen::Index f = 0; f < path.cols() && tiles.size() < 60; f += step) {
-    tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, path.col(f))), space.faces, view));
+    tiles.push_back(io::RenderMesh(model::FacePointsAt(space, path.col(f)), space.faces, view));
     const double t = (static_cast<double>(f) + 0.5) / fps;
     const speech::AlignedPhone* p = alignment.PhoneAt(t);
     char cap[48];

@@ -28,17 +28,7 @@ Status WriteAnimationVideo(const model::VisemeSpace& space, const Eigen::MatrixX
   io::MeshView view;
   view.width = 480;
   view.height = 560;
-  {
-    const std::vector<Eigen::Vector3f> mean = model::FaceAt(space, Eigen::VectorXf::Zero(space.components()));
-    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-    for (const Eigen::Vector3f& p : mean) {
-      x0 = std::min(x0, p.x());
-      x1 = std::max(x1, p.x());
-      y0 = std::min(y0, p.y());
-      y1 = std::max(y1, p.y());
-    }
-    view.box_mm = cv::Rect2d(x0, y0, x1 - x0, y1 - y0);
-  }
+  view.box_mm = io::MeshBox(model::FacePointsAt(space, Eigen::VectorXf::Zero(space.components())));
   constexpr int kBand = 40;  // the caption under the face
   const int width = view.width, height = view.height + kBand;
   char size[32], rate[32];
@@ -51,11 +41,9 @@ Status WriteAnimationVideo(const model::VisemeSpace& space, const Eigen::MatrixX
                           " 2>" + Quoted(log);
   FILE* pipe = popen(cmd.c_str(), "w");
   if (pipe == nullptr) return Status::Error("--video " + mp4 + ": cannot start ffmpeg");
-  std::vector<cv::Vec3f> face(space.vertices.size());
   bool written = true;
   for (Eigen::Index f = 0; f < path.cols() && written; ++f) {
-    const std::vector<Eigen::Vector3f> v = model::FaceAt(space, path.col(f));
-    for (size_t i = 0; i < v.size(); ++i) face[i] = {v[i].x(), v[i].y(), v[i].z()};
+    const std::vector<cv::Vec3f> face = model::FacePointsAt(space, path.col(f));
     cv::Mat3b frame(height, width, io::kMeshBackground);
     io::RenderMesh(face, space.faces, view).copyTo(frame(cv::Rect(0, 0, view.width, view.height)));
     const double t = (static_cast<double>(f) + 0.5) / fps;

@@ -19,24 +19,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<cv::Vec3f> ToCv(const std::vector<Eigen::Vector3f>& v) {
-  std::vector<cv::Vec3f> out(v.size());
-  for (size_t i = 0; i < v.size(); ++i) out[i] = {v[i].x(), v[i].y(), v[i].z()};
-  return out;
-}
-
-cv::Rect2d BoxOf(const std::vector<cv::Vec3f>& v) {
-  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-  for (const cv::Vec3f& p : v) {
-    if (!std::isfinite(p[0]) || !std::isfinite(p[1])) continue;
-    x0 = std::min(x0, p[0]);
-    x1 = std::max(x1, p[0]);
-    y0 = std::min(y0, p[1]);
-    y1 = std::max(y1, p[1]);
-  }
-  // Room for the faces moved by 3 standard deviations.
-  const double pad = 0.08 * std::max(x1 - x0, y1 - y0);
-  return {x0 - pad, y0 - pad, x1 - x0 + 2 * pad, y1 - y0 + 2 * pad};
+// The box of the faces moved by 3 standard deviations: the mean's, widened.
+cv::Rect2d PaddedBox(const std::vector<cv::Vec3f>& v) {
+  const cv::Rect2d b = io::MeshBox(v);
+  const double pad = 0.08 * std::max(b.width, b.height);
+  return {b.x - pad, b.y - pad, b.width + 2 * pad, b.height + 2 * pad};
 }
 
 std::string Sd(double s) {
@@ -53,11 +40,11 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
   if (!fs::is_directory(dir)) return Status::Error("--pictures " + dir + ": cannot create the directory");
   const int k = space.components();
   const Eigen::VectorXf zero = Eigen::VectorXf::Zero(k);
-  const std::vector<cv::Vec3f> mean = ToCv(model::FaceAt(space, zero));
+  const std::vector<cv::Vec3f> mean = model::FacePointsAt(space, zero);
   io::MeshView view;
   view.width = 300;
   view.height = 340;
-  view.box_mm = BoxOf(mean);
+  view.box_mm = PaddedBox(mean);
   std::map<std::string, cv::Mat3b> pictures;
   std::vector<std::string> order;
   const auto add = [&](const std::string& name, cv::Mat3b image) {
@@ -80,7 +67,7 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
     std::vector<uint32_t> faces(r.faces().size() / 4);
     std::memcpy(faces.data(), r.faces().data(), faces.size() * 4);
     io::MeshView big;
-    big.box_mm = BoxOf(vertices);
+    big.box_mm = PaddedBox(vertices);
     add("reference.png", io::Gallery({io::RenderMesh(vertices, faces, big, tint)},
                                      {"reference: " + r.session() + " 3D frame " + std::to_string(r.frame_index())}, 1));
   }
@@ -103,7 +90,7 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
           tint[i] = cv::Vec3b(static_cast<uint8_t>(150 * (1 - t) + 40 * t), static_cast<uint8_t>(180 * (1 - t) + 40 * t),
                               static_cast<uint8_t>(225 * (1 - t) + 230 * t));
         }
-        tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, a)), space.faces, view, tint));
+        tiles.push_back(io::RenderMesh(model::FacePointsAt(space, a), space.faces, view, tint));
         char moved[48];
         std::snprintf(moved, sizeof moved, " (red: %.1f mm)", largest);
         captions.push_back("component " + std::to_string(j + 1) + " " + (s == 0 ? "mean" : Sd(s) + moved));
@@ -126,10 +113,10 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
       const model::PhoneCluster& cl = space.clusters[c];
       char gap[64];
       std::snprintf(gap, sizeof gap, " %.1f mm", cl.aperture_mean_mm);
-      tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, cl.mean.cast<float>())), space.faces, small));
+      tiles.push_back(io::RenderMesh(model::FacePointsAt(space, cl.mean.cast<float>()), space.faces, small));
       captions.push_back(cl.phone + " mean" + gap);
       std::snprintf(gap, sizeof gap, " %.1f mm", cl.core_aperture_mean_mm);
-      tiles.push_back(io::RenderMesh(ToCv(model::FaceAt(space, cl.core_mean.cast<float>())), space.faces, small));
+      tiles.push_back(io::RenderMesh(model::FacePointsAt(space, cl.core_mean.cast<float>()), space.faces, small));
       captions.push_back(cl.phone + " core" + gap);
     }
     if (!tiles.empty()) add("phones.png", io::Gallery(tiles, captions, 10));

@@ -24,17 +24,26 @@ struct Projection {
   double scale = 1, u0 = 0, v0 = 0;
 };
 
+}  // namespace
+
+cv::Rect2d MeshBox(const std::vector<cv::Vec3f>& vertices) {
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const cv::Vec3f& v : vertices) {
+    if (!Finite(v)) continue;
+    x0 = std::min<double>(x0, v[0]), x1 = std::max<double>(x1, v[0]);
+    y0 = std::min<double>(y0, v[1]), y1 = std::max<double>(y1, v[1]);
+  }
+  if (!(x1 >= x0)) return cv::Rect2d(0, 0, -1, -1);
+  return cv::Rect2d(x0, y0, x1 - x0, y1 - y0);
+}
+
+namespace {
+
 bool Fit(const std::vector<cv::Vec3f>& vertices, const MeshView& view, Projection* p) {
   cv::Rect2d box = view.box_mm;
   if (!(box.width > 0 && box.height > 0)) {
-    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-    for (const cv::Vec3f& v : vertices) {
-      if (!Finite(v)) continue;
-      x0 = std::min<double>(x0, v[0]), x1 = std::max<double>(x1, v[0]);
-      y0 = std::min<double>(y0, v[1]), y1 = std::max<double>(y1, v[1]);
-    }
-    if (!(x1 >= x0)) return false;  // no finite vertex
-    box = cv::Rect2d(x0, y0, x1 - x0, y1 - y0);
+    box = MeshBox(vertices);
+    if (!(box.width >= 0)) return false;  // no finite vertex
   }
   // A mesh that is a line or a point in x, y is fitted along the dimension it has, or shown at 1 px/mm.
   const double sx = box.width > 0 ? view.width * (1 - 2 * view.margin) / box.width : HUGE_VAL;

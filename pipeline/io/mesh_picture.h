@@ -34,6 +34,9 @@ struct MeshView {
 // z-buffered (nearest wins); triangles with a non-finite vertex are left out (holes). `colour`: per-vertex
 // BGR tint, empty for a warm skin tone. Throws std::invalid_argument, naming the field, for an invalid
 // view, a face count not a multiple of 3, a face index out of range or a colour count other than #V.
+// The x, y extent of the finite vertices (mm); empty when there are none.
+cv::Rect2d MeshBox(const std::vector<cv::Vec3f>& vertices);
+
 cv::Mat3b RenderMesh(const std::vector<cv::Vec3f>& vertices, const std::vector<uint32_t>& faces,
                      const MeshView& view, const std::vector<cv::Vec3b>& colour = {});
 

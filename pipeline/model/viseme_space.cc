@@ -33,6 +33,16 @@ std::vector<Eigen::Vector3f> FaceAt(const VisemeSpace& space, const Eigen::Vecto
   return out;
 }
 
+std::vector<cv::Vec3f> FacePointsAt(const VisemeSpace& space, const Eigen::VectorXf& coordinates) {
+  const Eigen::VectorXf x = Reconstruct(space.shape, coordinates);
+  std::vector<cv::Vec3f> out(space.vertices.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const Eigen::Index j = static_cast<Eigen::Index>(3 * i);
+    out[i] = {x[j], x[j + 1], x[j + 2]};
+  }
+  return out;
+}
+
 NearestPhone NearestCluster(const VisemeSpace& space, const Eigen::VectorXf& a) {
   NearestPhone best;
   best.distance = std::numeric_limits<double>::infinity();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/core.hpp>
 
 #include "articula/registration.pb.h"
 #include "pipeline/model/lip_gap.h"
@@ -59,6 +60,8 @@ int ShapeVectorOf(const VisemeSpace& space, const std::string& shape_bytes, cons
 
 // The face at `coordinates`: mean + components * coordinates, per shape vertex.
 std::vector<Eigen::Vector3f> FaceAt(const VisemeSpace& space, const Eigen::VectorXf& coordinates);
+// The same as OpenCV points, as the mesh renderer and the glTF writer take them.
+std::vector<cv::Vec3f> FacePointsAt(const VisemeSpace& space, const Eigen::VectorXf& coordinates);
 
 struct NearestPhone {
   int cluster = -1;

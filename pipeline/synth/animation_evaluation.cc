@@ -80,6 +80,20 @@ Expected<sim::ReferenceFrameTruth> ReadReferenceTruth(const std::string& dir, ui
   return Status::Error(csv + ": no row for 3D frame " + std::to_string(frame));
 }
 
+Expected<sim::VertexTruth> SpaceVertexTruth(const model::VisemeSpace& space, const sim::HeadModel& head,
+                                            const sim::ReferenceFrameTruth& reference) {
+  const float* v = reinterpret_cast<const float*>(space.reference.vertices().data());
+  const auto& grid = space.reference.grid();
+  std::vector<cv::Vec3f> vertices, directions;
+  for (uint32_t i : space.vertices) {
+    vertices.emplace_back(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    const cv::Vec3f radial(v[3 * i] - static_cast<float>(grid.axis_x_mm()), 0,
+                           v[3 * i + 2] - static_cast<float>(grid.axis_z_mm()));
+    directions.push_back(radial * (1.0f / std::max(1e-6f, static_cast<float>(cv::norm(radial)))));
+  }
+  return sim::VertexTruth::Create(head, reference, vertices, directions);
+}
+
 bool OnLips(const cv::Vec2d& m) { return std::abs(m[0]) <= 25 && std::abs(m[1] - 50) <= 8; }
 bool InMouth(const cv::Vec2d& m) { return std::abs(m[0]) <= 35 && m[1] >= 35 && m[1] <= 70; }
 

@@ -24,6 +24,12 @@ namespace articula::synth {
 // on the virtual rig's default camera. Errors name the file.
 Expected<sim::ReferenceFrameTruth> ReadReferenceTruth(const std::string& ground_truth_dir, uint64_t frame);
 
+// The truth of the space's shape vertices: each one's material point sought
+// along its cell's radial ray from the reference grid's axis, as
+// registration places it.
+Expected<sim::VertexTruth> SpaceVertexTruth(const model::VisemeSpace& space, const sim::HeadModel& head,
+                                            const sim::ReferenceFrameTruth& reference);
+
 struct AnimationScore {
   int frames = 0;
   double lve_mm = 0;          // per frame the largest lip-vertex error, averaged over frames

@@ -304,18 +304,10 @@ namespace {
 TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
   auto reference = synth::ReadReferenceTruth((kCorpus / "gt_train").string(), space_->reference.frame_index());
   ASSERT_TRUE(reference) << reference.message();
-  const float* v = reinterpret_cast<const float*>(space_->reference.vertices().data());
-  const auto& grid = space_->reference.grid();
-  std::vector<cv::Vec3f> vertices, directions;
-  for (uint32_t i : space_->vertices) {
-    vertices.emplace_back(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-    const cv::Vec3f radial(v[3 * i] - static_cast<float>(grid.axis_x_mm()), 0, v[3 * i + 2] - static_cast<float>(grid.axis_z_mm()));
-    directions.push_back(radial * (1.0f / static_cast<float>(cv::norm(radial))));
-  }
   const sim::HeadModel head;
-  auto truth = sim::VertexTruth::Create(head, *reference, vertices, directions);
+  auto truth = synth::SpaceVertexTruth(*space_, head, *reference);
   ASSERT_TRUE(truth) << truth.message();
-  EXPECT_GT(truth->known(), vertices.size() * 99 / 100);
+  EXPECT_GT(truth->known(), space_->vertices.size() * 99 / 100);
   const std::vector<std::string> sentences = {"Help the woman get back to her feet.",
                                               "A pot of tea helps to pass the evening."};
   auto scores = synth::EvaluateAnimation(*space_, *truth, sentences, {});
