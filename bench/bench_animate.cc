@@ -1,12 +1,17 @@
 // Synthesis speed (docs/PERFORMANCE.md): 10 s of speech to a path and a
 // .glb, on a viseme space of the virtual rig's size (12,355 shape vertices,
-// 50 components, 40 phone clusters, made up here).
+// 50 components, 40 phone clusters and 1,500 training frames at 40 Hz
+// (37.5 s), made up here).
 //
 //   BM_TrajectorySolve: the trajectory of 1,000 slots (10 s), 50 components.
+//   BM_DominancePath: the dominance path of the same.
+//   BM_LearnDominance: the dominance model learned from the training
+//     frames (once per space, when it is loaded).
 //   BM_PaperPath: the paper's path of the same.
 //   BM_AnimateTenSeconds: Festival's 10 s of speech (rendered once,
-//     not timed) aligned with its text, the trajectory at 25 fps and the
-//     .glb written: what `articula animate` does after reading the space.
+//     not timed) aligned with its text, the default (dominance) path at
+//     25 fps and the .glb written: what `articula animate` does after
+//     reading the space and learning its model.
 #include <filesystem>
 #include <random>
 
@@ -61,6 +66,19 @@ const model::VisemeSpace& Space() {
       c.covariance = Eigen::MatrixXd::Identity(k, k) * 0.3;
       s.clusters.push_back(c);
     }
+    // Training frames: phones of 2-5 frames, each frame its cluster's mean plus noise.
+    for (int f = 0, occurrence = 0; f < 1500; ++occurrence) {
+      const size_t c = rng() % s.clusters.size();
+      for (int n = 2 + static_cast<int>(rng() % 4); n > 0 && f < 1500; --n, ++f) {
+        model::SpaceFrame frame;
+        frame.time_ns = static_cast<int64_t>(f) * 25000000;
+        frame.phone = s.clusters[c].phone;
+        frame.occurrence = static_cast<uint32_t>(occurrence);
+        frame.coordinates = s.clusters[c].mean.cast<float>();
+        for (int j = 0; j < k; ++j) frame.coordinates[j] += 0.5f * g(rng);
+        s.frames.push_back(frame);
+      }
+    }
     return s;
   }();
   return space;
@@ -90,6 +108,24 @@ void BM_TrajectorySolve(benchmark::State& state) {
 }
 BENCHMARK(BM_TrajectorySolve)->Unit(benchmark::kMillisecond);
 
+const synth::MethodModels& Dominance() {
+  static const synth::MethodModels models = *synth::PrepareMethod(Space(), synth::Method::kDominance);
+  return models;
+}
+
+void BM_LearnDominance(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(synth::LearnDominance(Space()));
+  state.counters["frames"] = static_cast<double>(Space().frames.size());
+}
+BENCHMARK(BM_LearnDominance)->Unit(benchmark::kMillisecond);
+
+void BM_DominancePath(benchmark::State& state) {
+  const auto slots = synth::SlotsOf(TenSecondsOfPhones());
+  for (auto _ : state) benchmark::DoNotOptimize(synth::DominancePath(Space(), *Dominance().dominance, slots, 25));
+  state.counters["slots"] = static_cast<double>(slots.size());
+}
+BENCHMARK(BM_DominancePath)->Unit(benchmark::kMillisecond);
+
 void BM_PaperPath(benchmark::State& state) {
   const auto slots = synth::SlotsOf(TenSecondsOfPhones());
   for (auto _ : state) benchmark::DoNotOptimize(synth::PaperPath(Space(), slots, 25));
@@ -106,10 +142,11 @@ void BM_AnimateTenSeconds(benchmark::State& state) {
     return;
   }
   auto aligner = speech::Aligner::Create();
+  const synth::MethodModels& models = Dominance();
   const std::string out = (std::filesystem::temp_directory_path() / "articula_bench_animate.glb").string();
   for (auto _ : state) {
     auto alignment = (*aligner)->Align(audio, kText);
-    auto path = synth::AnimatePath(Space(), *alignment, synth::Method::kTrajectory, 25);
+    auto path = synth::AnimatePath(Space(), *alignment, synth::Method::kDominance, 25, models);
     const Status s = model::WriteAnimatedGltf(Space(), *path, 25, out);
     if (!s) state.SkipWithError(s.message().c_str());
   }

@@ -13,6 +13,7 @@ packages=(
   python3 python3-zmq python3-protobuf python3-numpy python3-zstandard
   festival festvox-kallpc16k festvox-kdlpc16k  # kd: the second voice of the animation evaluation
   ffmpeg  # articula animate --video encodes with it
+  ktuberling-data  # people saying words with /p b m/ (OGG), the animation test's real speech
   libpocketsphinx-dev pocketsphinx-en-us libespeak-ng-dev alsa-utils
   libgtest-dev libgmock-dev libbenchmark-dev
   praat  # test side: reads the TextGrids `articula align` writes

@@ -78,7 +78,7 @@ add_library(articula_model STATIC model/weighted_pca.cc model/phone_clusters.cc 
 target_link_libraries(articula_model PUBLIC articula_core articula_proto articula_io articula_register_io)
 
 # Synthesis: an aligned utterance to a path through a viseme space.
-add_library(articula_synth STATIC synth/phone_slots.cc synth/paper_path.cc synth/trajectory.cc synth/animation.cc
+add_library(articula_synth STATIC synth/phone_slots.cc synth/paper_path.cc synth/trajectory.cc synth/dominance.cc synth/animation.cc
   synth/animation_evaluation.cc)
 target_link_libraries(articula_synth PUBLIC articula_model articula_speech articula_sim)
 

@@ -15,7 +15,7 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: articula animate --space SPACE.mcap AUDIO (--text \"...\" | --text-file FILE) -o OUT.glb [-o DIR/]\n"
-    "                        [--fps 25] [--method trajectory|paper] [--picture OUT.png] [--video OUT.mp4] [--quiet]\n\n"
+    "                        [--fps 25] [--method dominance|trajectory|paper] [--picture OUT.png] [--video OUT.mp4] [--quiet]\n\n"
     "Animates a face from speech: the audio aligned with its text (PocketSphinx, 10 ms), the phones turned\n"
     "into a path through the viseme space, the faces written at --fps (docs/VISEMES.md, \"Synthesis\").\n\n"
     "  --space SPACE.mcap   a viseme space from `articula train`\n"
@@ -25,14 +25,16 @@ constexpr const char* kHelp =
     "                       animated at --fps; OUT.wav beside it with the audio\n"
     "  -o DIR/              a PLY per frame (DIR must not exist or be empty)\n"
     "  --fps F              frames per second (default 25: 4 slots of 10 ms averaged, the paper's blur)\n"
-    "  --method M           trajectory (default: phone targets weighted by the space's clusters, closures\n"
-    "                       pinned) or paper (the paper's filtered cluster means, the baseline)\n"
+    "  --method M           dominance (default: coarticulation by dominance, targets and rates learned from\n"
+    "                       the space's training frames, closures held to their core), trajectory (a smooth\n"
+    "                       path through the phones' core means weighted by their clusters) or paper (the\n"
+    "                       paper's filtered cluster means, the baseline)\n"
     "  --picture OUT.png    a strip of frames with their phones\n"
     "  --video OUT.mp4      the shaded face with the phones under it and the audio (needs Debian's ffmpeg)\n"
     "  --quiet              no progress lines\n\n"
     "usage: articula animate --evaluate SENTENCES --space SPACE.mcap --truth GROUND_TRUTH_DIR\n"
     "                        [--voices kal_diphone,ked_diphone] [--fps 25]\n\n"
-    "Scores both methods on the virtual rig: each sentence (one per line) spoken by Festival in each voice,\n"
+    "Scores the methods on the virtual rig: each sentence (one per line) spoken by Festival in each voice,\n"
     "aligned, animated, and compared with where the head model puts every reference vertex (the space's\n"
     "reference frame's truth from `articula simulate --ground-truth`): lip vertex error (LVE), mouth error,\n"
     "lip gap RMS and correlation, /p b m/ closed.\n";
@@ -83,21 +85,24 @@ int Evaluate(const Args& args) {
     std::printf("%s (%s, %.2f s)\n", s.text.c_str(), s.voice.c_str(), s.audio_s);
     PrintScore("paper", s.paper);
     PrintScore("trajectory", s.trajectory);
+    PrintScore("dominance", s.dominance);
     PrintScore("oracle", s.oracle);
     std::fflush(stdout);
   });
   if (!scores) return Fail(scores.message());
   for (const std::string& voice : options.voices) {
-    std::vector<synth::AnimationScore> paper, traj, oracle;
+    std::vector<synth::AnimationScore> paper, traj, dom, oracle;
     for (const auto& s : *scores)
       if (s.voice == voice) {
         paper.push_back(s.paper);
         traj.push_back(s.trajectory);
+        dom.push_back(s.dominance);
         oracle.push_back(s.oracle);
       }
     std::printf("all sentences, voice %s:\n", voice.c_str());
     PrintScore("paper", synth::Combine(paper));
     PrintScore("trajectory", synth::Combine(traj));
+    PrintScore("dominance", synth::Combine(dom));
     PrintScore("oracle", synth::Combine(oracle));
   }
   return 0;
@@ -133,7 +138,7 @@ int AnimateCommand(int argc, char** argv) {
   job.outputs = args->All("-o");
   job.picture = args->Get("--picture");
   job.video = args->Get("--video");
-  job.method = args->Get("--method", "trajectory");
+  job.method = args->Get("--method", "dominance");
   job.quiet = args->Has("--quiet");
   auto fps = args->GetDouble("--fps", job.fps);
   if (!fps) return Fail(fps.message());

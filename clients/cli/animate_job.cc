@@ -126,7 +126,19 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
   say(line);
 
   t = Clock::now();
-  auto path = synth::AnimatePath(*space, *alignment, *method, job.fps, job.trajectory);
+  auto models = synth::PrepareMethod(*space, *method, job.trajectory, job.dominance);
+  if (!models) return Status::Error("--space " + job.space + ": " + models.message());
+  if (models->dominance) {
+    const synth::DominanceModel& d = *models->dominance;
+    std::snprintf(line, sizeof line,
+                  "dominance model learned from %d training frames: rate %g/s, closures %g/s and %gx as strong, "
+                  "residual %.2f (core means %.2f) in %.0f ms",
+                  d.frames, d.rate, d.closure_rate, d.closure_strength, d.rms, d.core_rms,
+                  std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    say(line);
+    t = Clock::now();
+  }
+  auto path = synth::AnimatePath(*space, *alignment, *method, job.fps, *models);
   if (!path) return path.status();
   summary.path_ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
   summary.frames = static_cast<int>(path->cols());

@@ -1,7 +1,8 @@
 // `articula animate`: a recording of speech and its text become a face
 // animation in a viseme space. The audio is aligned with its text (10 ms
 // slots), the phones become a path through the space (pipeline/synth/:
-// the trajectory by default, the paper's filter as the baseline), and the
+// coarticulation by dominance by default, the paper's filter as the
+// baseline), and the
 // faces are written at the frame rate asked for.
 #pragma once
 
@@ -10,6 +11,7 @@
 
 #include "pipeline/core/status.h"
 #include "pipeline/speech/aligner.h"
+#include "pipeline/synth/dominance.h"
 #include "pipeline/synth/trajectory.h"
 
 namespace articula::cli {
@@ -23,8 +25,9 @@ struct AnimateJob {
   std::string picture;               // optional .png: a strip of frames with their phones
   std::string video;                 // optional .mp4: the shaded face with the audio (ffmpeg)
   double fps = 25;
-  std::string method = "trajectory";  // or "paper"
+  std::string method = "dominance";  // or "trajectory", "paper"
   synth::TrajectoryOptions trajectory;
+  synth::DominanceOptions dominance;
   speech::AlignerOptions aligner;
   bool quiet = false;
 };

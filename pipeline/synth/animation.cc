@@ -7,19 +7,38 @@ namespace articula::synth {
 Expected<Method> MethodNamed(const std::string& name) {
   if (name == "paper") return Method::kPaper;
   if (name == "trajectory") return Method::kTrajectory;
-  return Status::Error("--method " + name + ": expected paper or trajectory");
+  if (name == "dominance") return Method::kDominance;
+  return Status::Error("--method " + name + ": expected paper, trajectory or dominance");
 }
 
-const char* MethodName(Method method) { return method == Method::kPaper ? "paper" : "trajectory"; }
+const char* MethodName(Method method) {
+  return method == Method::kPaper ? "paper" : method == Method::kTrajectory ? "trajectory" : "dominance";
+}
+
+Expected<MethodModels> PrepareMethod(const model::VisemeSpace& space, Method method,
+                                     const TrajectoryOptions& trajectory, const DominanceOptions& dominance) {
+  MethodModels m;
+  std::string error;
+  if (!trajectory.IsValid(&error)) return Status::Error(error);
+  m.trajectory = trajectory;
+  if (method == Method::kDominance) {
+    auto d = LearnDominance(space, dominance);
+    if (!d) return d.status();
+    m.dominance = std::move(*d);
+  }
+  return m;
+}
 
 Expected<Eigen::MatrixXf> AnimatePath(const model::VisemeSpace& space, const speech::Alignment& alignment, Method method,
-                                      double fps, const TrajectoryOptions& options) {
+                                      double fps, const MethodModels& models) {
   if (!(fps > 0 && fps <= 100)) return Status::Error("--fps: expected a rate in (0, 100] frames per second");
   if (space.clusters.empty()) return Status::Error("the viseme space has no phone clusters");
   const std::vector<PhoneSlot> slots = SlotsOf(alignment);
   if (slots.empty()) return Status::Error("the alignment has no phones");
   if (method == Method::kPaper) return PaperPath(space, slots, fps);
-  return TrajectoryPath(space, slots, fps, options);
+  if (method == Method::kTrajectory) return TrajectoryPath(space, slots, fps, models.trajectory);
+  if (!models.dominance) return Status::Error("the dominance method's model was not learned (PrepareMethod)");
+  return DominancePath(space, *models.dominance, slots, fps);
 }
 
 }  // namespace articula::synth

@@ -1,8 +1,11 @@
 // An aligned utterance to a path through a viseme space at a frame rate,
-// by either method: the paper's (the baseline) or the trajectory (the
-// default). What `articula animate` and the animation evaluation share.
+// by one of the methods: the paper's (the baseline), the smoothed
+// trajectory through the core means, or coarticulation by dominance
+// learned from the space's frames (the default). What `articula animate`
+// and the animation evaluation share.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
@@ -10,16 +13,27 @@
 #include "pipeline/core/status.h"
 #include "pipeline/model/viseme_space.h"
 #include "pipeline/speech/alignment.h"
+#include "pipeline/synth/dominance.h"
 #include "pipeline/synth/trajectory.h"
 
 namespace articula::synth {
 
-enum class Method { kPaper, kTrajectory };
-Expected<Method> MethodNamed(const std::string& name);  // "paper" or "trajectory"
+enum class Method { kPaper, kTrajectory, kDominance };
+Expected<Method> MethodNamed(const std::string& name);  // "paper", "trajectory" or "dominance"
 const char* MethodName(Method method);
+
+// What the methods need besides the space: the trajectory's options and,
+// for the dominance method, its model learned from the space (once per space).
+struct MethodModels {
+  TrajectoryOptions trajectory;
+  std::optional<DominanceModel> dominance;
+};
+// The dominance model is learned only when `method` needs it.
+Expected<MethodModels> PrepareMethod(const model::VisemeSpace& space, Method method,
+                                     const TrajectoryOptions& trajectory = {}, const DominanceOptions& dominance = {});
 
 // k x frames; frame f covers [f / fps, (f + 1) / fps) of the alignment.
 Expected<Eigen::MatrixXf> AnimatePath(const model::VisemeSpace& space, const speech::Alignment& alignment, Method method,
-                                      double fps, const TrajectoryOptions& options = {});
+                                      double fps, const MethodModels& models);
 
 }  // namespace articula::synth

@@ -136,6 +136,8 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
   auto aligner = speech::Aligner::Create(options.aligner);
   if (!aligner) return aligner.status();
   const sim::HeadModel head;
+  auto models = PrepareMethod(space, Method::kDominance, options.trajectory, options.dominance);
+  if (!models) return models.status();
   std::vector<SentenceScore> out;
   std::vector<cv::Vec3f> slot_truth, frame_truth;
   for (const std::string& text : sentences)
@@ -178,13 +180,14 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
             for (int c = 0; c < 3; ++c) x[static_cast<Eigen::Index>(3 * i) + c] = truth_frames[static_cast<size_t>(f)][i][c];
         oracle.col(f) = model::Project(space.shape, x);
       }
-      for (int m = 0; m < 3; ++m) {
+      const Method methods[3] = {Method::kPaper, Method::kTrajectory, Method::kDominance};
+      AnimationScore* scores[4] = {&score.paper, &score.trajectory, &score.dominance, &score.oracle};
+      for (int m = 0; m < 4; ++m) {
         Eigen::MatrixXf path;
-        if (m == 2) {
+        if (m == 3) {
           path = oracle;
         } else {
-          auto p = AnimatePath(space, *alignment, m == 0 ? Method::kPaper : Method::kTrajectory, options.fps,
-                               options.trajectory);
+          auto p = AnimatePath(space, *alignment, methods[m], options.fps, *models);
           if (!p) return p.status();
           path = std::move(*p);
         }
@@ -250,7 +253,7 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
           s.closed += synth_min <= 1.0 ? 1 : 0;
           s.truth_closed += true_min <= 1.0 ? 1 : 0;
         }
-        (m == 0 ? score.paper : m == 1 ? score.trajectory : score.oracle) = s;
+        *scores[m] = s;
       }
       if (progress) progress(score);
       out.push_back(std::move(score));

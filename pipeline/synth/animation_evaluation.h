@@ -1,6 +1,6 @@
 // Synthesis scored against the virtual rig's exact truth: sentences spoken
 // by Festival (in the space's voice or another), aligned and animated by
-// both methods, and compared frame by frame with where the head model puts
+// each method, and compared frame by frame with where the head model puts
 // every reference vertex for Festival's own phone timing
 // (sim::VertexTruth, through the vertices' material coordinates on the
 // reference frame's truth). The true head is held still and does not
@@ -45,7 +45,7 @@ struct AnimationScore {
 struct SentenceScore {
   std::string text, voice;
   double audio_s = 0;
-  AnimationScore paper, trajectory;
+  AnimationScore paper, trajectory, dominance;
   AnimationScore oracle;  // each true frame projected into the space: the floor any path has
 };
 
@@ -53,6 +53,7 @@ struct EvaluationOptions {
   double fps = 25;
   std::vector<std::string> voices = {"kal_diphone", "ked_diphone"};
   TrajectoryOptions trajectory;
+  DominanceOptions dominance;
   speech::AlignerOptions aligner;
 };
 

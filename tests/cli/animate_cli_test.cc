@@ -2,7 +2,7 @@
 // session, a sentence it never heard spoken by Festival (and the same at
 // 48 kHz), animated into a .glb the Khronos validator accepts, a .wav
 // beside it, a PLY per frame, a picture strip and an MP4 with the audio;
-// and the bad inputs it
+// people's recordings whose bilabials close; and the bad inputs it
 // must refuse, each one error, exit 2, nothing written.
 #include <cmath>
 #include <filesystem>
@@ -11,6 +11,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/io/wav_io.h"
+#include "pipeline/model/viseme_space_file.h"
+#include "pipeline/speech/aligner.h"
+#include "pipeline/synth/animation.h"
 #include "pipeline/speech/festival.h"
 #include "pipeline/speech/resample.h"
 #include "tests/support/cli_runner.h"
@@ -53,7 +56,7 @@ TEST_F(AnimateCli, WritesAGltfAWavPlyFramesAndAPicture) {
                             (dir_ / "face.mp4").string(),
                         dir_);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("trajectory path"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("dominance path"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "out.glb"));
   EXPECT_TRUE(fs::is_regular_file(dir_ / "out.wav"));
   auto wav = io::ReadAudio((dir_ / "out.wav").string());
@@ -121,6 +124,50 @@ TEST_F(AnimateCli, AHumanRecordingAnimates) {
   EXPECT_TRUE(fs::is_regular_file(dir_ / "human.glb"));
 }
 
+// People saying words with bilabials (ktuberling-data's recordings, Ogg
+// Vorbis at 44.1 kHz): each animates, and on every aligned /p b m/ the
+// synthesized lips close (gap <= 1 mm, as the evaluation counts closure).
+TEST_F(AnimateCli, APersonsBilabialsClose) {
+  const fs::path sounds = "/usr/share/ktuberling/sounds/en";
+  if (!fs::is_directory(sounds)) GTEST_SKIP() << sounds << " not found (Debian's ktuberling-data installs it)";
+  auto space = model::ReadVisemeSpace((dir_ / "space.mcap").string());
+  ASSERT_TRUE(space) << space.message();
+  auto models = synth::PrepareMethod(*space, synth::Method::kDominance);
+  ASSERT_TRUE(models) << models.message();
+  auto aligner = speech::Aligner::Create();
+  ASSERT_TRUE(aligner) << aligner.message();
+  int bilabials = 0;
+  for (const auto& [file, text] : std::vector<std::pair<std::string, std::string>>{
+           {"pizzeria_pepperoni.ogg", "pepperoni"}, {"umbrella.ogg", "umbrella"}, {"pizzeria_mushroom.ogg", "mushroom"}}) {
+    const fs::path ogg = sounds / file;
+    const std::string png = (dir_ / (text + ".png")).string();
+    const auto r = RunCli("animate --space " + (dir_ / "space.mcap").string() + " " + ogg.string() + " --text " + text +
+                              " -o " + (dir_ / (text + ".glb")).string() + " --picture " + png,
+                          dir_);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_FALSE(cv::imread(png).empty()) << png;
+    auto audio = io::ReadAudio(ogg.string());
+    ASSERT_TRUE(audio) << audio.message();
+    auto mono = speech::ToMono(*audio);
+    ASSERT_TRUE(mono) << mono.message();
+    auto alignment = (*aligner)->Align(*mono, text);
+    ASSERT_TRUE(alignment) << text << ": " << alignment.message();
+    auto path = synth::AnimatePath(*space, *alignment, synth::Method::kDominance, 25, *models);
+    ASSERT_TRUE(path) << path.message();
+    for (const speech::AlignedPhone& p : alignment->phones) {
+      if (p.phone != "P" && p.phone != "B" && p.phone != "M") continue;
+      ++bilabials;
+      double gap = 1e9;
+      for (Eigen::Index f = 0; f < path->cols(); ++f) {
+        if ((f + 1) / 25.0 <= p.start_s || f / 25.0 >= p.end_s) continue;
+        gap = std::min(gap, model::LipGapMm(space->lips, model::Reconstruct(space->shape, path->col(f))));
+      }
+      EXPECT_LE(gap, 1.0) << text << ": /" << p.phone << "/ at " << p.start_s << " s";
+    }
+  }
+  EXPECT_GE(bilabials, 5);  // pepperoni's two /p/, umbrella's /m b/, mushroom's /m/
+}
+
 TEST_F(AnimateCli, BadInputIsOneErrorAndNothingIsWritten) {
   const std::string space = (dir_ / "space.mcap").string(), audio = (dir_ / "new.wav").string();
   const std::string outputs = " -o " + (dir_ / "x.glb").string() + " -o " + (dir_ / "xdir/").string() + " --picture " +
@@ -139,7 +186,7 @@ TEST_F(AnimateCli, BadInputIsOneErrorAndNothingIsWritten) {
   expect_error("--space " + space + " " + audio + " --text \"" + kNewText + "\" -o " + (dir_ / "x.txt").string(),
                "expected a .glb file");
   expect_error("--space " + space + " " + audio + " --text \"" + kNewText + "\" --method best" + outputs,
-               "--method best: expected paper or trajectory");
+               "--method best: expected paper, trajectory or dominance");
   expect_error("--space " + space + " " + (dir_ / "nosuch.wav").string() + " --text \"" + kNewText + "\"" + outputs,
                "nosuch.wav");
   expect_error("--space " + space + " " + audio + outputs, "no text");

@@ -293,9 +293,10 @@ TEST_F(VisemeProof, TheClosuresCoresAreClosedAndTheirPlainMeansAreNot) {
 }  // namespace
 }  // namespace articula
 
-// Synthesis on the held-out sentences (issue 17, in progress): spoken by
-// Festival in the space's voice and in another, animated by both methods
-// and scored against the head model's truth for every vertex.
+// Synthesis on the held-out sentences (the five in held.txt, not in the
+// space's training): spoken by Festival in the space's voice and in
+// another, animated by every method and scored against the head model's
+// truth for every vertex (docs/VISEMES.md, "Synthesis").
 #include "pipeline/synth/animation_evaluation.h"
 
 namespace articula {
@@ -308,33 +309,49 @@ TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
   auto truth = synth::SpaceVertexTruth(*space_, head, *reference);
   ASSERT_TRUE(truth) << truth.message();
   EXPECT_GT(truth->known(), space_->vertices.size() * 99 / 100);
-  const std::vector<std::string> sentences = {"Help the woman get back to her feet.",
-                                              "A pot of tea helps to pass the evening."};
-  auto scores = synth::EvaluateAnimation(*space_, *truth, sentences, {});
-  ASSERT_TRUE(scores) << scores.message();
-  ASSERT_EQ(scores->size(), 4u);
-  std::vector<synth::AnimationScore> paper, traj, oracle;
-  for (const auto& s : *scores) {
-    paper.push_back(s.paper);
-    traj.push_back(s.trajectory);
-    oracle.push_back(s.oracle);
+  std::vector<std::string> sentences;
+  {
+    std::ifstream in(kCorpus / "held.txt");
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) sentences.push_back(line);
   }
-  const synth::AnimationScore p = synth::Combine(paper), t = synth::Combine(traj), o = synth::Combine(oracle);
-  for (const auto* s : {&p, &t, &o})
-    std::printf("%s: LVE %.3f mm, mouth %.3f mm, lip gap RMS %.3f mm, r %.3f, closed %d/%d (truth %d), max %.2f sd\n",
-                s == &p ? "paper" : s == &t ? "trajectory" : "oracle", s->lve_mm, s->mouth_mm, s->aperture_rms_mm,
-                s->aperture_r, s->closed, s->bilabials, s->truth_closed, s->max_sd);
-  // The truth closes every bilabial on this measure; so must the default.
-  EXPECT_EQ(t.truth_closed, t.bilabials);
-  EXPECT_GE(t.closed, t.bilabials * 95 / 100);
-  EXPECT_TRUE(t.finite);
-  EXPECT_TRUE(p.finite);
-  EXPECT_LE(t.max_sd, 4.0);
-  // Measured 0.38-0.45 against 0.42-0.47 mm and r 0.87-0.93 against 0.77-0.91:
-  // the trajectory is the better path, and no path beats the space's own floor.
-  EXPECT_LT(t.mouth_mm, p.mouth_mm);
-  EXPECT_GT(t.aperture_r, p.aperture_r);
-  EXPECT_LE(o.lve_mm, t.lve_mm);
+  ASSERT_EQ(sentences.size(), 5u);
+  const synth::EvaluationOptions options;
+  auto scores = synth::EvaluateAnimation(*space_, *truth, sentences, options);
+  ASSERT_TRUE(scores) << scores.message();
+  ASSERT_EQ(scores->size(), 10u);
+  for (const std::string& voice : options.voices) {
+    std::vector<synth::AnimationScore> paper, traj, dom, oracle;
+    for (const auto& s : *scores)
+      if (s.voice == voice) {
+        paper.push_back(s.paper);
+        traj.push_back(s.trajectory);
+        dom.push_back(s.dominance);
+        oracle.push_back(s.oracle);
+      }
+    const synth::AnimationScore p = synth::Combine(paper), t = synth::Combine(traj), d = synth::Combine(dom),
+                                o = synth::Combine(oracle);
+    for (const auto* s : {&p, &t, &d, &o})
+      std::printf("%s, %s: LVE %.3f mm, mouth %.3f mm, lip gap RMS %.3f mm, r %.3f, closed %d/%d (truth %d), max %.2f sd\n",
+                  voice.c_str(), s == &p ? "paper" : s == &t ? "trajectory" : s == &d ? "dominance" : "oracle", s->lve_mm,
+                  s->mouth_mm, s->aperture_rms_mm, s->aperture_r, s->closed, s->bilabials, s->truth_closed, s->max_sd);
+    // The truth closes every bilabial on this measure; so must the default.
+    EXPECT_EQ(d.truth_closed, d.bilabials) << voice;
+    EXPECT_GE(d.closed, d.bilabials * 95 / 100) << voice;
+    EXPECT_TRUE(d.finite && t.finite && p.finite) << voice;
+    EXPECT_LE(d.max_sd, 4.0) << voice;
+    // The issue's aperture target (measured 0.933 and 0.914).
+    EXPECT_GE(d.aperture_r, 0.9) << voice;
+    // Better than the paper's path on every error (measured LVE 0.82-0.84
+    // against 0.89-0.90 mm, mouth 0.41 against 0.47 mm), and no path beats
+    // the space's own floor (its LVE 0.66 mm is above the issue's 0.7 x the
+    // paper's: docs/VISEMES.md).
+    EXPECT_LT(d.lve_mm, p.lve_mm) << voice;
+    EXPECT_LT(d.mouth_mm, p.mouth_mm) << voice;
+    EXPECT_LT(d.aperture_rms_mm, p.aperture_rms_mm) << voice;
+    EXPECT_GT(d.aperture_r, p.aperture_r) << voice;
+    EXPECT_LE(o.lve_mm, d.lve_mm) << voice;
+  }
 }
 
 }  // namespace
