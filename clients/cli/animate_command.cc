@@ -37,7 +37,8 @@ constexpr const char* kHelp =
     "Scores the methods on the virtual rig: each sentence (one per line) spoken by Festival in each voice,\n"
     "aligned, animated, and compared with where the head model puts every reference vertex (the space's\n"
     "reference frame's truth from `articula simulate --ground-truth`): lip vertex error (LVE), mouth error,\n"
-    "lip gap RMS and correlation, /p b m/ closed.\n";
+    "lip gap RMS and correlation, /p b m/ closed; and, for reference, the space's own training frames against\n"
+    "their truth, and the true frames projected into the space (oracle).\n";
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "articula animate: error: %s\n", message.c_str());
@@ -81,6 +82,11 @@ int Evaluate(const Args& args) {
   options.fps = *fps;
   std::fprintf(stderr, "[evaluate] %zu of %zu shape vertices have a material point on the truth\n", truth->known(),
                space->vertices.size());
+  auto training = synth::ScoreTrainingFrames(*space, *truth, args.Get("--truth"));
+  if (!training) return Fail("--truth " + training.message());
+  std::printf("the space's own training frames against their truth (%d frames):\n"
+              "  training   LVE %5.2f mm  mouth %5.2f mm  lip gap RMS %5.2f mm  r %5.3f\n",
+              training->frames, training->lve_mm, training->mouth_mm, training->aperture_rms_mm, training->aperture_r);
   auto scores = synth::EvaluateAnimation(*space, *truth, *sentences, options, [](const synth::SentenceScore& s) {
     std::printf("%s (%s, %.2f s)\n", s.text.c_str(), s.voice.c_str(), s.audio_s);
     PrintScore("paper", s.paper);

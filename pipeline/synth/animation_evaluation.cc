@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <opencv2/calib3d.hpp>
@@ -35,14 +36,93 @@ double LipGap(const std::vector<cv::Vec3f>& v, const model::LipVertices& lips) {
   return cv::norm(v[static_cast<size_t>(lips.upper)] - v[static_cast<size_t>(lips.lower)]) - lips.reference_distance_mm;
 }
 
-struct Accumulator {
-  AnimationScore s;
-  double lve = 0, mouth = 0, sq = 0;
-  long mouth_n = 0;
-  std::vector<double> synth_gap, true_gap;
+// Frame by frame, a face against its truth: the lips' largest error, the
+// mouth's mean error and both lip gaps; Finish makes the score.
+class FrameScorer {
+ public:
+  FrameScorer(const model::VisemeSpace& space, const std::vector<cv::Vec2d>& material)
+      : space_(space), material_(material) {}
+
+  void Add(const std::vector<cv::Vec3f>& synth, const std::vector<cv::Vec3f>& truth) {
+    double worst = 0;
+    for (size_t i = 0; i < synth.size(); ++i) {
+      if (!std::isfinite(material_[i][0])) continue;
+      const double e = cv::norm(synth[i] - truth[i]);
+      if (OnLips(material_[i])) worst = std::max(worst, e);
+      if (InMouth(material_[i])) {
+        mouth_ += e;
+        ++mouth_n_;
+      }
+    }
+    lve_ += worst;
+    synth_gap.push_back(LipGap(synth, space_.lips));
+    true_gap.push_back(LipGap(truth, space_.lips));
+  }
+
+  AnimationScore Finish() const {
+    AnimationScore s;
+    s.frames = static_cast<int>(synth_gap.size());
+    s.lve_mm = lve_ / static_cast<double>(std::max(1, s.frames));
+    s.mouth_mm = mouth_ / static_cast<double>(std::max(1L, mouth_n_));
+    double ms = 0, mt = 0;
+    for (size_t i = 0; i < synth_gap.size(); ++i) {
+      ms += synth_gap[i];
+      mt += true_gap[i];
+    }
+    const double n = static_cast<double>(std::max<size_t>(1, synth_gap.size()));
+    ms /= n;
+    mt /= n;
+    double sxy = 0, sxx = 0, syy = 0, se = 0;
+    for (size_t i = 0; i < synth_gap.size(); ++i) {
+      const double x = synth_gap[i] - ms, y = true_gap[i] - mt;
+      sxy += x * y;
+      sxx += x * x;
+      syy += y * y;
+      se += (synth_gap[i] - true_gap[i]) * (synth_gap[i] - true_gap[i]);
+    }
+    s.aperture_rms_mm = std::sqrt(se / n);
+    s.aperture_r = sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0;
+    return s;
+  }
+
+  std::vector<double> synth_gap, true_gap;  // per frame
+
+ private:
+  const model::VisemeSpace& space_;
+  const std::vector<cv::Vec2d>& material_;
+  double lve_ = 0, mouth_ = 0;
+  long mouth_n_ = 0;
 };
 
 }  // namespace
+
+Expected<std::map<uint64_t, TruthInstant>> ReadTruthInstants(const std::string& dir) {
+  const std::string csv = (fs::path(dir) / "frames.csv").string();
+  std::ifstream in(csv);
+  if (!in) return Status::Error(csv + ": cannot open (the ground truth's frame table)");
+  std::map<uint64_t, TruthInstant> out;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+    if (v.size() < 15) return Status::Error(csv + ": a row of " + std::to_string(v.size()) + " columns, 15 expected");
+    TruthInstant t;
+    speech::Articulation& a = t.head.articulation;
+    a.jaw_open_mm = v[2];
+    a.lip_round = v[3];
+    a.lip_spread = v[4];
+    a.lip_closure = v[5];
+    a.tongue_up = v[6];
+    t.head.blink = v[8];
+    t.cam_from_head_translation_mm = {v[9], v[10], v[11]};
+    t.rotation_deg = {v[12], v[13], v[14]};
+    out[static_cast<uint64_t>(v[0])] = t;
+  }
+  return out;
+}
 
 Expected<sim::ReferenceFrameTruth> ReadReferenceTruth(const std::string& dir, uint64_t frame) {
   const fs::path d(dir);
@@ -54,30 +134,16 @@ Expected<sim::ReferenceFrameTruth> ReadReferenceTruth(const std::string& dir, ui
   if (!pcd) return pcd.status();
   t.points_mm = pcd->points_mm;
   t.camera_matrix = sim::DefaultRigCalibration().camera_matrix;
-  const std::string csv = (d / "frames.csv").string();
-  std::ifstream in(csv);
-  if (!in) return Status::Error(csv + ": cannot open (the ground truth's frame table)");
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
-    if (v.size() < 15 || static_cast<uint64_t>(v[0]) != frame) continue;
-    speech::Articulation& a = t.pose.head.articulation;
-    a.jaw_open_mm = v[2];
-    a.lip_round = v[3];
-    a.lip_spread = v[4];
-    a.lip_closure = v[5];
-    a.tongue_up = v[6];
-    t.pose.head.blink = v[8];
-    t.pose.cam_from_head_translation_mm = {v[9], v[10], v[11]};
-    t.pose.rotation_deg = {v[12], v[13], v[14]};
-    cv::Rodrigues(t.pose.rotation_deg * (CV_PI / 180), t.pose.cam_from_head_rotation);
-    return t;
-  }
-  return Status::Error(csv + ": no row for 3D frame " + std::to_string(frame));
+  auto instants = ReadTruthInstants(dir);
+  if (!instants) return instants.status();
+  const auto it = instants->find(frame);
+  if (it == instants->end())
+    return Status::Error((d / "frames.csv").string() + ": no row for 3D frame " + std::to_string(frame));
+  t.pose.head = it->second.head;
+  t.pose.cam_from_head_translation_mm = it->second.cam_from_head_translation_mm;
+  t.pose.rotation_deg = it->second.rotation_deg;
+  cv::Rodrigues(t.pose.rotation_deg * (CV_PI / 180), t.pose.cam_from_head_rotation);
+  return t;
 }
 
 Expected<sim::VertexTruth> SpaceVertexTruth(const model::VisemeSpace& space, const sim::HeadModel& head,
@@ -92,6 +158,33 @@ Expected<sim::VertexTruth> SpaceVertexTruth(const model::VisemeSpace& space, con
     directions.push_back(radial * (1.0f / std::max(1e-6f, static_cast<float>(cv::norm(radial)))));
   }
   return sim::VertexTruth::Create(head, reference, vertices, directions);
+}
+
+Expected<AnimationScore> ScoreTrainingFrames(const model::VisemeSpace& space, const sim::VertexTruth& truth,
+                                             const std::string& ground_truth_dir) {
+  if (truth.material().size() != space.vertices.size())
+    return Status::Error("training frames: the truth has " + std::to_string(truth.material().size()) +
+                         " vertices, the space " + std::to_string(space.vertices.size()));
+  auto instants = ReadTruthInstants(ground_truth_dir);
+  if (!instants) return instants.status();
+  const sim::HeadModel head;
+  FrameScorer scorer(space, truth.material());
+  // The reference's session is the one this ground truth belongs to.
+  uint32_t session = 0;
+  for (size_t i = 0; i < space.sessions.size(); ++i)
+    if (space.sessions[i] == space.reference.session()) session = static_cast<uint32_t>(i);
+  std::vector<cv::Vec3f> true_face;
+  for (const model::SpaceFrame& f : space.frames) {
+    if (f.session != session) continue;
+    const auto it = instants->find(f.frame_index);
+    if (it == instants->end()) continue;
+    truth.At(head, it->second.head, &true_face);
+    scorer.Add(model::FacePointsAt(space, f.coordinates), true_face);
+  }
+  AnimationScore s = scorer.Finish();
+  if (s.frames == 0)
+    return Status::Error(ground_truth_dir + ": no training frame of the space has a row in frames.csv");
+  return s;
 }
 
 bool OnLips(const cv::Vec2d& m) { return std::abs(m[0]) <= 25 && std::abs(m[1] - 50) <= 8; }
@@ -191,54 +284,21 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
           if (!p) return p.status();
           path = std::move(*p);
         }
-        Accumulator acc;
+        FrameScorer scorer(space, material);
+        bool finite = true;
+        double max_sd = 0;
         const Eigen::Index n_frames = std::min(frames, path.cols());
         for (Eigen::Index f = 0; f < n_frames; ++f) {
-          const std::vector<cv::Vec3f>& ft = truth_frames[static_cast<size_t>(f)];
           const Eigen::VectorXf& a = path.col(f);
           for (Eigen::Index j = 0; j < a.size(); ++j) {
-            acc.s.finite = acc.s.finite && std::isfinite(a[j]);
-            acc.s.max_sd = std::max(acc.s.max_sd, std::abs(a[j]) / std::sqrt(space.shape.variance[j]));
+            finite = finite && std::isfinite(a[j]);
+            max_sd = std::max(max_sd, std::abs(a[j]) / std::sqrt(space.shape.variance[j]));
           }
-          const std::vector<Eigen::Vector3f> face = model::FaceAt(space, a);
-          std::vector<cv::Vec3f> synth(face.size());
-          double worst = 0;
-          for (size_t i = 0; i < face.size(); ++i) {
-            synth[i] = {face[i].x(), face[i].y(), face[i].z()};
-            if (!known(i)) continue;
-            const double e = cv::norm(synth[i] - ft[i]);
-            if (OnLips(material[i])) worst = std::max(worst, e);
-            if (InMouth(material[i])) {
-              acc.mouth += e;
-              ++acc.mouth_n;
-            }
-          }
-          acc.lve += worst;
-          acc.synth_gap.push_back(LipGap(synth, space.lips));
-          acc.true_gap.push_back(LipGap(ft, space.lips));
+          scorer.Add(model::FacePointsAt(space, a), truth_frames[static_cast<size_t>(f)]);
         }
-        AnimationScore& s = acc.s;
-        s.frames = static_cast<int>(n_frames);
-        s.lve_mm = acc.lve / static_cast<double>(std::max<Eigen::Index>(1, n_frames));
-        s.mouth_mm = acc.mouth / static_cast<double>(std::max(1L, acc.mouth_n));
-        double ms = 0, mt = 0;
-        for (size_t i = 0; i < acc.synth_gap.size(); ++i) {
-          ms += acc.synth_gap[i];
-          mt += acc.true_gap[i];
-        }
-        const double n = static_cast<double>(std::max<size_t>(1, acc.synth_gap.size()));
-        ms /= n;
-        mt /= n;
-        double sxy = 0, sxx = 0, syy = 0, se = 0;
-        for (size_t i = 0; i < acc.synth_gap.size(); ++i) {
-          const double x = acc.synth_gap[i] - ms, y = acc.true_gap[i] - mt;
-          sxy += x * y;
-          sxx += x * x;
-          syy += y * y;
-          se += (acc.synth_gap[i] - acc.true_gap[i]) * (acc.synth_gap[i] - acc.true_gap[i]);
-        }
-        s.aperture_rms_mm = std::sqrt(se / n);
-        s.aperture_r = sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0;
+        AnimationScore s = scorer.Finish();
+        s.finite = finite;
+        s.max_sd = max_sd;
         // Bilabials on Festival's own timing (the truth's).
         for (const speech::Phone& p : u->phones) {
           if (p.name != "p" && p.name != "b" && p.name != "m") continue;
@@ -247,8 +307,8 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
           for (Eigen::Index f = 0; f < n_frames; ++f) {
             const double t0 = static_cast<double>(f) / options.fps, t1 = static_cast<double>(f + 1) / options.fps;
             if (t1 <= p.start_s || t0 >= p.end_s) continue;
-            synth_min = std::min(synth_min, acc.synth_gap[static_cast<size_t>(f)]);
-            true_min = std::min(true_min, acc.true_gap[static_cast<size_t>(f)]);
+            synth_min = std::min(synth_min, scorer.synth_gap[static_cast<size_t>(f)]);
+            true_min = std::min(true_min, scorer.true_gap[static_cast<size_t>(f)]);
           }
           s.closed += synth_min <= 1.0 ? 1 : 0;
           s.truth_closed += true_min <= 1.0 ? 1 : 0;

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,14 @@
 #include "pipeline/synth/animation.h"
 
 namespace articula::synth {
+
+// One instant of the ground truth's frame table (frames.csv): the head's
+// articulation and blink, and where the head was.
+struct TruthInstant {
+  sim::HeadPose head;
+  cv::Vec3d cam_from_head_translation_mm, rotation_deg;
+};
+Expected<std::map<uint64_t, TruthInstant>> ReadTruthInstants(const std::string& ground_truth_dir);
 
 // The truth of the space's reference frame from `articula simulate
 // --ground-truth DIR` (NNNNNN_surface.npy, NNNNNN.pcd and frames.csv's row),
@@ -56,6 +65,13 @@ struct EvaluationOptions {
   DominanceOptions dominance;
   speech::AlignerOptions aligner;
 };
+
+// The space's own training frames (their coordinates, in the space)
+// against the truth of their instants, from the training session's ground
+// truth (frames.csv): how far from the truth the data every learned path
+// is made of already is. Frames of other sessions are skipped.
+Expected<AnimationScore> ScoreTrainingFrames(const model::VisemeSpace& space, const sim::VertexTruth& truth,
+                                             const std::string& ground_truth_dir);
 
 // Regions, on the neutral face's material coordinates (mm): the lips
 // (|x| <= 25, |y - 50| <= 8) and the mouth (|x| <= 35, 35 <= y <= 70).

@@ -316,6 +316,12 @@ TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
       if (!line.empty()) sentences.push_back(line);
   }
   ASSERT_EQ(sentences.size(), 5u);
+  // What every learned path is made of: the training frames, in the space, against their truth.
+  auto training = synth::ScoreTrainingFrames(*space_, *truth, (kCorpus / "gt_train").string());
+  ASSERT_TRUE(training) << training.message();
+  std::printf("training frames (%d): LVE %.3f mm, mouth %.3f mm, lip gap RMS %.3f mm, r %.3f\n", training->frames,
+              training->lve_mm, training->mouth_mm, training->aperture_rms_mm, training->aperture_r);
+  EXPECT_EQ(training->frames, static_cast<int>(space_->frames.size()));
   const synth::EvaluationOptions options;
   auto scores = synth::EvaluateAnimation(*space_, *truth, sentences, options);
   ASSERT_TRUE(scores) << scores.message();
@@ -351,6 +357,9 @@ TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
     EXPECT_LT(d.aperture_rms_mm, p.aperture_rms_mm) << voice;
     EXPECT_GT(d.aperture_r, p.aperture_r) << voice;
     EXPECT_LE(o.lve_mm, d.lve_mm) << voice;
+    // The default's LVE is at the level of its own training data's (measured
+    // 0.82 and 0.84 against 0.84 mm): what is left is the data's, not the path's.
+    EXPECT_LE(d.lve_mm, training->lve_mm + 0.05) << voice;
   }
 }
 
