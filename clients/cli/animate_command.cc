@@ -29,7 +29,7 @@ constexpr const char* kHelp =
     "                       the space's training frames, closures held to their core), trajectory (a smooth\n"
     "                       path through the phones' core means weighted by their clusters) or paper (the\n"
     "                       paper's filtered cluster means, the baseline)\n"
-    "  --picture OUT.png    a strip of frames with their phones\n"
+    "  --picture OUT.png    a strip of frames with their phones, and the lip gap over the phone tier\n"
     "  --video OUT.mp4      the shaded face with the phones under it and the audio (needs Debian's ffmpeg)\n"
     "  --quiet              no progress lines\n\n"
     "usage: articula animate --evaluate SENTENCES --space SPACE.mcap --truth GROUND_TRUTH_DIR\n"
@@ -151,8 +151,9 @@ int AnimateCommand(int argc, char** argv) {
   job.fps = *fps;
   auto s = RunAnimate(job);
   if (!s) return Fail(s.message());
-  std::printf("%.2f s of speech, %d phones: %d frames at %g fps (align %.2f s, path %.1f ms, write %.2f s); wrote",
-              s->audio_s, s->phones, s->frames, job.fps, s->align_s, s->path_ms, s->write_s);
+  std::printf("%.2f s of speech, %d phones: %d frames at %g fps, lips closed on %d of %d /p b m/ (align %.2f s, "
+              "path %.1f ms, write %.2f s); wrote",
+              s->audio_s, s->phones, s->frames, job.fps, s->closed, s->bilabials, s->align_s, s->path_ms, s->write_s);
   for (const std::string& w : s->written) std::printf(" %s", w.c_str());
   std::printf("\n");
   return 0;

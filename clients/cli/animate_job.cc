@@ -1,10 +1,13 @@
 #include "clients/cli/animate_job.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "clients/cli/animate_video.h"
 #include "pipeline/model/space_gltf.h"
@@ -63,7 +66,60 @@ Status CheckOutputs(const AnimateJob& job) {
   return Status::Ok();
 }
 
-// A strip of frames, a few a second, each captioned with its time and phone.
+// The synthesized lip gap over time (the space's lip vertices), the 1 mm
+// line the closure measure uses, and the phone tier under it with /p b m/
+// shaded: where the lips must close, and whether they do.
+cv::Mat3b LipGapPlot(const model::VisemeSpace& space, const Eigen::MatrixXf& path, double fps,
+                     const speech::Alignment& alignment, int width) {
+  const int plot_h = 180, tier_h = 34, left = 60, right = 20, top = 28;
+  cv::Mat3b img(top + plot_h + tier_h + 30, width, cv::Vec3b(255, 255, 255));
+  std::vector<double> gap;
+  double top_mm = 2;
+  for (Eigen::Index f = 0; f < path.cols(); ++f) {
+    gap.push_back(model::LipGapMm(space.lips, model::Reconstruct(space.shape, path.col(f))));
+    top_mm = std::max(top_mm, gap.back());
+  }
+  top_mm = std::ceil(top_mm);
+  const double duration = std::max(alignment.duration_s, static_cast<double>(path.cols()) / fps);
+  const int w = width - left - right;
+  const auto x_of = [&](double t) { return left + static_cast<int>(std::lround(t / duration * w)); };
+  const auto y_of = [&](double mm) {
+    return top + plot_h - static_cast<int>(std::lround(std::clamp(mm, 0.0, top_mm) / top_mm * plot_h));
+  };
+  const cv::Scalar ink(40, 40, 40), grid(210, 210, 210), shade(215, 215, 255), line(160, 60, 20);
+  for (const speech::AlignedPhone& p : alignment.phones)
+    if (p.phone == "P" || p.phone == "B" || p.phone == "M")
+      cv::rectangle(img, cv::Point(x_of(p.start_s), top), cv::Point(x_of(p.end_s), top + plot_h + tier_h), shade,
+                    cv::FILLED);
+  for (int mm = 0; mm <= static_cast<int>(top_mm); ++mm) {
+    cv::line(img, {left, y_of(mm)}, {left + w, y_of(mm)}, mm == 1 ? cv::Scalar(60, 60, 200) : grid, 1);
+    cv::putText(img, std::to_string(mm), {left - 22, y_of(mm) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1,
+                cv::LINE_AA);
+  }
+  std::vector<cv::Point> pts;
+  for (size_t f = 0; f < gap.size(); ++f) pts.emplace_back(x_of((static_cast<double>(f) + 0.5) / fps), y_of(gap[f]));
+  if (pts.size() > 1) cv::polylines(img, pts, false, line, 2, cv::LINE_AA);
+  cv::putText(img, "lip gap (mm), synthesized; red line: 1 mm, closed below; shaded: /p b m/", {left, top - 10},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, ink, 1, cv::LINE_AA);
+  // The phone tier.
+  const int ty = top + plot_h;
+  cv::rectangle(img, cv::Point(left, ty), cv::Point(left + w, ty + tier_h), ink, 1);
+  for (const speech::AlignedPhone& p : alignment.phones) {
+    cv::line(img, {x_of(p.start_s), ty}, {x_of(p.start_s), ty + tier_h}, ink, 1);
+    if (p.phone == "SIL") continue;
+    const cv::Size size = cv::getTextSize(p.phone, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, nullptr);
+    if (size.width + 2 < x_of(p.end_s) - x_of(p.start_s))  // a label that fits its phone
+      cv::putText(img, p.phone, {(x_of(p.start_s) + x_of(p.end_s) - size.width) / 2, ty + tier_h / 2 + 5},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);
+  }
+  char axis[64];
+  std::snprintf(axis, sizeof axis, "time (s), 0 - %.2f", duration);
+  cv::putText(img, axis, {left, ty + tier_h + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);
+  return img;
+}
+
+// A strip of frames, a few a second, each captioned with its time and phone,
+// over the lip gap plot.
 cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, double fps,
                 const speech::Alignment& alignment) {
   io::MeshView view;
@@ -83,7 +139,14 @@ cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, do
     std::snprintf(cap, sizeof cap, "%.2f s %s", t, p ? p->phone.c_str() : "");
     captions.push_back(cap);
   }
-  return io::Gallery(tiles, captions, 10);
+  cv::Mat3b strip = io::Gallery(tiles, captions, 10);
+  if (!space.lips.found() || strip.empty()) return strip;
+  const int width = std::max(strip.cols, 720);
+  if (strip.cols < width)
+    cv::copyMakeBorder(strip, strip, 0, 0, 0, width - strip.cols, cv::BORDER_CONSTANT, strip(0, 0));
+  cv::Mat3b out;
+  cv::vconcat(strip, LipGapPlot(space, path, fps, alignment, width), out);
+  return out;
 }
 
 }  // namespace
@@ -145,6 +208,20 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
   std::snprintf(line, sizeof line, "%s path: %d frames at %g fps in %.1f ms", synth::MethodName(*method),
                 summary.frames, job.fps, summary.path_ms);
   say(line);
+  if (space->lips.found()) {
+    std::vector<double> gap;
+    for (Eigen::Index f = 0; f < path->cols(); ++f)
+      gap.push_back(model::LipGapMm(space->lips, model::Reconstruct(space->shape, path->col(f))));
+    for (const speech::AlignedPhone& p : alignment->phones) {
+      if (p.phone != "P" && p.phone != "B" && p.phone != "M") continue;
+      ++summary.bilabials;
+      double least = 1e9;
+      for (size_t f = 0; f < gap.size(); ++f)
+        if (static_cast<double>(f + 1) / job.fps > p.start_s && static_cast<double>(f) / job.fps < p.end_s)
+          least = std::min(least, gap[f]);
+      summary.closed += least <= 1.0 ? 1 : 0;
+    }
+  }
 
   // Everything to temporaries first, renamed once all were written.
   t = Clock::now();

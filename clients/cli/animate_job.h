@@ -36,6 +36,7 @@ struct AnimateSummary {
   double audio_s = 0;
   int phones = 0, frames = 0;
   double align_s = 0, path_ms = 0, write_s = 0;
+  int bilabials = 0, closed = 0;  // aligned /p b m/, and those whose synthesized lip gap falls to <= 1 mm
   std::vector<std::string> written;
 };
 

@@ -145,6 +145,7 @@ TEST_F(AnimateCli, APersonsBilabialsClose) {
                               " -o " + (dir_ / (text + ".glb")).string() + " --picture " + png,
                           dir_);
     ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("lips closed on 2 of 2 /p b m/"), std::string::npos) << r.out;
     EXPECT_FALSE(cv::imread(png).empty()) << png;
     auto audio = io::ReadAudio(ogg.string());
     ASSERT_TRUE(audio) << audio.message();
@@ -165,7 +166,7 @@ TEST_F(AnimateCli, APersonsBilabialsClose) {
       EXPECT_LE(gap, 1.0) << text << ": /" << p.phone << "/ at " << p.start_s << " s";
     }
   }
-  EXPECT_GE(bilabials, 5);  // pepperoni's two /p/, umbrella's /m b/, mushroom's /m/
+  EXPECT_EQ(bilabials, 6);  // pepperoni's two /p/, umbrella's /m b/, mushroom's two /m/
 }
 
 TEST_F(AnimateCli, BadInputIsOneErrorAndNothingIsWritten) {
