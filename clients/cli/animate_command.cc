@@ -97,19 +97,12 @@ int Evaluate(const Args& args) {
   });
   if (!scores) return Fail(scores.message());
   for (const std::string& voice : options.voices) {
-    std::vector<synth::AnimationScore> paper, traj, dom, oracle;
-    for (const auto& s : *scores)
-      if (s.voice == voice) {
-        paper.push_back(s.paper);
-        traj.push_back(s.trajectory);
-        dom.push_back(s.dominance);
-        oracle.push_back(s.oracle);
-      }
+    const synth::SentenceScore all = synth::CombineVoice(*scores, voice);
     std::printf("all sentences, voice %s:\n", voice.c_str());
-    PrintScore("paper", synth::Combine(paper));
-    PrintScore("trajectory", synth::Combine(traj));
-    PrintScore("dominance", synth::Combine(dom));
-    PrintScore("oracle", synth::Combine(oracle));
+    PrintScore("paper", all.paper);
+    PrintScore("trajectory", all.trajectory);
+    PrintScore("dominance", all.dominance);
+    PrintScore("oracle", all.oracle);
   }
   return 0;
 }

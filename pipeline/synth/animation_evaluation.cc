@@ -214,6 +214,25 @@ AnimationScore Combine(const std::vector<AnimationScore>& scores) {
   return out;
 }
 
+SentenceScore CombineVoice(const std::vector<SentenceScore>& scores, const std::string& voice) {
+  SentenceScore out;
+  out.voice = voice;
+  std::vector<AnimationScore> paper, trajectory, dominance, oracle;
+  for (const SentenceScore& s : scores)
+    if (s.voice == voice) {
+      out.audio_s += s.audio_s;
+      paper.push_back(s.paper);
+      trajectory.push_back(s.trajectory);
+      dominance.push_back(s.dominance);
+      oracle.push_back(s.oracle);
+    }
+  out.paper = Combine(paper);
+  out.trajectory = Combine(trajectory);
+  out.dominance = Combine(dominance);
+  out.oracle = Combine(oracle);
+  return out;
+}
+
 Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace& space, const sim::VertexTruth& truth,
                                                        const std::vector<std::string>& sentences,
                                                        const EvaluationOptions& options,

@@ -80,6 +80,8 @@ bool InMouth(const cv::Vec2d& material);
 
 // Sums several sentences' scores (frame-weighted means, counts added).
 AnimationScore Combine(const std::vector<AnimationScore>& scores);
+// Every method's scores combined over the sentences in one voice (text empty).
+SentenceScore CombineVoice(const std::vector<SentenceScore>& scores, const std::string& voice);
 
 // Per sentence and voice, in order. `progress` is told each one.
 Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace& space, const sim::VertexTruth& truth,

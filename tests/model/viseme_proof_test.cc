@@ -327,16 +327,8 @@ TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
   ASSERT_TRUE(scores) << scores.message();
   ASSERT_EQ(scores->size(), 10u);
   for (const std::string& voice : options.voices) {
-    std::vector<synth::AnimationScore> paper, traj, dom, oracle;
-    for (const auto& s : *scores)
-      if (s.voice == voice) {
-        paper.push_back(s.paper);
-        traj.push_back(s.trajectory);
-        dom.push_back(s.dominance);
-        oracle.push_back(s.oracle);
-      }
-    const synth::AnimationScore p = synth::Combine(paper), t = synth::Combine(traj), d = synth::Combine(dom),
-                                o = synth::Combine(oracle);
+    const synth::SentenceScore all = synth::CombineVoice(*scores, voice);
+    const synth::AnimationScore &p = all.paper, &t = all.trajectory, &d = all.dominance, &o = all.oracle;
     for (const auto* s : {&p, &t, &d, &o})
       std::printf("%s, %s: LVE %.3f mm, mouth %.3f mm, lip gap RMS %.3f mm, r %.3f, closed %d/%d (truth %d), max %.2f sd\n",
                   voice.c_str(), s == &p ? "paper" : s == &t ? "trajectory" : s == &d ? "dominance" : "oracle", s->lve_mm,
