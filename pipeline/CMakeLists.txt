@@ -89,7 +89,7 @@ add_library(articula_reconstruct STATIC reconstruct/session_depth.cc reconstruct
 target_link_libraries(articula_reconstruct PUBLIC articula_io articula_codec articula_triangulate articula_sync
   articula_mesh articula_speech)
 
-add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
+add_library(articula_sim STATIC sim/analytic_scene.cc sim/pattern_renderer.cc sim/default_rig.cc sim/head_model.cc sim/neutral_mesh.cc sim/head_height_map.cc sim/head_renderer.cc sim/head_row_kernel.cc
   sim/head_script.cc sim/rig_simulator.cc sim/vertex_truth.cc)
 target_compile_options(articula_sim PRIVATE ${ARTICULA_HOT_FLAGS} ${ARTICULA_GATHER_FLAGS})
 target_link_libraries(articula_sim PUBLIC articula_core articula_codec articula_speech OpenCV::imgproc OpenCV::calib3d TBB::tbb)

@@ -31,7 +31,7 @@ articula_test(speech_test SOURCES speech/phone_timeline_test.cc speech/coarticul
   speech/alignment_format_test.cc speech/audio_input_test.cc speech/aligner_test.cc speech/speech_coverage_test.cc
   speech/boundary_errors_test.cc
   LIBS articula_speech PkgConfig::SNDFILE)
-articula_test(sim_test SOURCES sim/head_model_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
+articula_test(sim_test SOURCES sim/head_model_test.cc sim/identity_test.cc sim/head_height_map_test.cc sim/head_renderer_test.cc
   sim/rig_simulator_test.cc sim/vertex_truth_test.cc
   LIBS articula_sim articula_codec articula_triangulate articula_register OpenCV::imgcodecs)
 articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)

@@ -12,6 +12,10 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/simulate_job.h"
 #include "clients/cli/speech_script.h"
+#include "pipeline/io/atomic_file.h"
+#include "pipeline/io/npy.h"
+#include "pipeline/io/ply.h"
+#include "pipeline/sim/neutral_mesh.h"
 
 namespace articula::cli {
 
@@ -24,7 +28,8 @@ constexpr const char* kDefaultCorpus = "../shared/data/speech/harvard.txt";
 constexpr const char* kHelp =
     "usage: articula simulate (--text \"...\" | --sentences FILE) [--seconds S] [--seed N] [--noise SCALE]\n"
     "                         [--codec NAME] [--static-groups] [--ground-truth DIR [--truth-every N]]\n"
-    "                         -o SESSION.mcap\n\n"
+    "                         -o SESSION.mcap\n"
+    "       articula simulate --export-neutral FACE.ply [--identity SPEC]\n\n"
     "  --text \"...\"          what the face says (spoken by Festival)\n"
     "  --sentences FILE      one sentence per line, spoken in order with 0.4 s pauses\n"
     "                        (default: ../shared/data/speech/harvard.txt)\n"
@@ -39,18 +44,56 @@ constexpr const char* kHelp =
     "                        markers, articulation, head pose and phones (.csv); DIR/truth.json\n"
     "  --truth-every N       the per-pixel files of every Nth 3D frame only (default 1; each is 7.7 MB;\n"
     "                        the .csv tables keep every 3D frame)\n"
-    "  -o SESSION.mcap       the session file\n";
+    "  -o SESSION.mcap       the session file\n\n"
+    "  --export-neutral FACE.ply   the head's neutral face as a mesh of its own (jittered samples, Delaunay),\n"
+    "                        in metres, y up, facing +z, and FACE.material.npy: each vertex's material\n"
+    "                        point (mm, float64 N x 2), its truth when the head articulates\n"
+    "  --identity SPEC       another person: scales of face_width, face_length, nose, lip_thickness,\n"
+    "                        jaw_width in [0.7, 1.4], e.g. face_width=1.1,nose=1.2 (default: the rig's own)\n";
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "articula simulate: error: %s\n", message.c_str());
   return 2;
 }
 
+int ExportNeutral(const Args& args) {
+  const std::string out = args.Get("--export-neutral");
+  if (fs::path(out).extension() != ".ply") return Fail("--export-neutral " + out + ": expected a .ply path");
+  sim::Identity identity;
+  if (args.Has("--identity")) {
+    auto id = sim::Identity::Parse(args.Get("--identity"));
+    if (!id) return Fail("--identity " + id.message());
+    identity = *id;
+  }
+  const sim::HeadModel head(identity);
+  auto face = sim::MakeNeutralMesh(head);
+  if (!face) return Fail(face.message());
+  Mesh mesh = face->mesh;
+  for (Eigen::Vector3f& v : mesh.vertices_mm) v = sim::HeadToTemplate(v);
+  cv::Mat material(static_cast<int>(face->material.size()), 2, CV_64F);
+  for (size_t i = 0; i < face->material.size(); ++i) {
+    material.at<double>(static_cast<int>(i), 0) = face->material[i][0];
+    material.at<double>(static_cast<int>(i), 1) = face->material[i][1];
+  }
+  const std::string material_path = (fs::path(out).parent_path() / fs::path(out).stem()).string() + ".material.npy";
+  io::AtomicFile ply(out), npy(material_path);
+  if (Status st = io::WritePly(mesh, ply.temp_path()); !st) return Fail(st.message());
+  if (Status st = io::WriteNpy(material, npy.temp_path()); !st) return Fail(st.message());
+  if (Status st = ply.Commit(); !st) return Fail(st.message());
+  if (Status st = npy.Commit(); !st) return Fail(st.message());
+  std::printf("wrote %s: the neutral face of identity %s, %zu vertices, %zu triangles (metres, y up, facing +z); "
+              "material points in %s\n",
+              out.c_str(), identity.ToString().c_str(), mesh.vertices_mm.size(), mesh.faces.size(),
+              material_path.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int SimulateCommand(int argc, char** argv) {
   auto args = ParseArgs(argc, argv, 1,
-                        {"--text", "--sentences", "--seconds", "--seed", "--noise", "--codec", "--ground-truth", "--truth-every", "-o"},
+                        {"--text", "--sentences", "--seconds", "--seed", "--noise", "--codec", "--ground-truth", "--truth-every", "-o",
+                         "--export-neutral", "--identity"},
                         {"--help", "-h", "--static-groups"}, {});
   if (!args) return Fail(args.message() + " (see articula simulate --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -58,6 +101,13 @@ int SimulateCommand(int argc, char** argv) {
     return 0;
   }
   if (!args->positional.empty()) return Fail("unexpected argument '" + args->positional[0] + "'");
+  if (args->Has("--export-neutral")) {
+    if (args->Has("-o") || args->Has("--text") || args->Has("--sentences"))
+      return Fail("--export-neutral writes the face alone: no -o, --text or --sentences");
+    return ExportNeutral(*args);
+  }
+  if (args->Has("--identity"))
+    return Fail("--identity is for --export-neutral (the rig films its own person)");
   if (!args->Has("-o")) return Fail("missing -o SESSION.mcap");
   if (args->Has("--text") && args->Has("--sentences")) return Fail("give --text or --sentences, not both");
   const std::string out = args->Get("-o");

@@ -13,10 +13,12 @@
 // nearly head-on, so what it sees has one depth per direction.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "pipeline/core/status.h"
 #include "pipeline/speech/coarticulation.h"
 
 namespace articula::sim {
@@ -43,9 +45,36 @@ struct MouthShape {
   double aperture_mm() const { return lower_margin_y - upper_margin_y; }
 };
 
+// Who the head is: the parametric face's proportions, as scales of the
+// rig's own person (all 1: person A, the constants below). Another
+// identity is a second person B, whose neutral face can be exported as a
+// mesh and articulated by the same phones (articulation transfer's proof);
+// the rig renders only A (HeadHeightMap and HeadRenderer use the
+// constants).
+struct Identity {
+  double face_width = 1;     // the face's x extent (and the mouth's width, the eyes' spacing)
+  double face_length = 1;    // its y extent (and every feature's height on it)
+  double nose = 1;           // the nose's height above the face and its width
+  double lip_thickness = 1;  // the lips' height and fullness
+  double jaw_width = 1;      // where the jaw hinges and the chin's width
+  bool IsDefault() const;
+  bool IsValid(std::string* error) const;  // each in [0.7, 1.4]
+  // "face_width=1.1,nose=1.2" (unnamed fields stay 1); errors name the field.
+  static Expected<Identity> Parse(const std::string& spec);
+  std::string ToString() const;
+};
+
 class HeadModel {
  public:
-  HeadModel();
+  explicit HeadModel(const Identity& identity = {});
+  const Identity& identity() const { return identity_; }
+  // This identity's extents (the constants below for the default).
+  double half_width() const { return g_.half_width; }
+  double half_height() const { return g_.half_height; }
+  double mouth_y() const { return g_.mouth_y; }
+  double mouth_width() const { return g_.mouth_width; }
+  // The neutral face's depth at material (x, y), head coordinates; infinite off the face.
+  double NeutralDepthAt(double x, double y) const { return NeutralDepth(x, y); }
 
   SurfacePoint At(double x, double y, const HeadPose& pose) const;
   // The same for many samples: `mouth_line_x` is MouthLineX(x, pose) (it
@@ -67,6 +96,15 @@ class HeadModel {
   static constexpr double kMouthY = 50, kNeutralMouthWidth = 50, kMarkerRadius = 1.5;
 
  private:
+  // The identity's geometry (mm, head coordinates).
+  struct Geometry {
+    double half_width, half_height, mouth_y, mouth_width, eye_x, eye_y, eye_half_width, eye_half_height, iris;
+    double lip_half_height, lip_fullness, nose_top, nose_tip, nose_end, nose_height, nose_width, cheek_y, chin_y,
+        chin_width, jaw_inner, jaw_outer, jaw_reach, upper_lift_reach, lip_weight_x, lip_weight_y;
+  };
+  Identity identity_;
+  Geometry g_;
+  double Profile(double x) const;
   double NeutralDepth(double x, double y) const;
   cv::Vec3d Displacement(const cv::Vec2d& X, const HeadPose& pose) const;
   double LipWeight(const cv::Vec2d& X) const;

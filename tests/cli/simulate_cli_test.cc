@@ -1,14 +1,18 @@
 // `articula simulate` as a user runs it: real Festival, real files. Same seed
 // gives the same bytes; the session reads back with its frames, triggers,
 // audio, transcript and rig; the ground truth has one entry per 3D frame and
-// a reconstruction of the session matches it; bad input leaves nothing.
+// a reconstruction of the session matches it; another person's neutral face
+// exports as a mesh in metres with its material points; bad input leaves
+// nothing.
 #include <cmath>
 #include <cstring>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
+#include "pipeline/io/npy.h"
 #include "pipeline/io/pcd.h"
+#include "pipeline/io/ply.h"
 #include "pipeline/io/session.h"
 #include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
@@ -168,6 +172,44 @@ TEST(SimulateCli, TruthEveryThinsTheArraysButTheTablesKeepEveryFrame) {
   const std::string json = Slurp(dir / "gt" / "truth.json");
   EXPECT_NE(json.find("\"frames\": 12"), std::string::npos) << json;
   EXPECT_NE(json.find("\"array_frames\": 3"), std::string::npos) << json;
+}
+
+TEST(SimulateCli, ExportsAnotherPersonsNeutralFaceInMetresYUp) {
+  const fs::path dir = Scratch("neutral");
+  const auto r = RunCli("simulate --export-neutral " + (dir / "b.ply").string() +
+                            " --identity face_width=1.1,face_length=0.92,nose=1.25,lip_thickness=1.3,jaw_width=1.15",
+                        dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto mesh = io::ReadPly((dir / "b.ply").string());
+  ASSERT_TRUE(mesh) << mesh.message();
+  auto material = io::ReadNpy((dir / "b.material.npy").string());
+  ASSERT_TRUE(material) << material.message();
+  ASSERT_EQ(material->rows, static_cast<int>(mesh->vertices_mm.size()));
+  ASSERT_EQ(material->cols, 2);
+  // Metres, y up: the face is 2 x 77 mm wide and 2 x 92 mm long at most
+  // (the rim is cut), the forehead (material y < 0) above the chin.
+  float min_x = 1e9f, max_x = -1e9f, min_y = 1e9f, max_y = -1e9f;
+  for (size_t i = 0; i < mesh->vertices_mm.size(); ++i) {
+    const Eigen::Vector3f& v = mesh->vertices_mm[i];
+    min_x = std::min(min_x, v.x());
+    max_x = std::max(max_x, v.x());
+    min_y = std::min(min_y, v.y());
+    max_y = std::max(max_y, v.y());
+    EXPECT_EQ(v.y() > 0, material->at<double>(static_cast<int>(i), 1) < 0) << i;
+  }
+  EXPECT_GT(max_x - min_x, 0.12f);
+  EXPECT_LT(max_x - min_x, 0.154f);
+  EXPECT_GT(max_y - min_y, 0.15f);
+  EXPECT_LT(max_y - min_y, 0.184f);
+  // A bad identity: one error, nothing written.
+  const auto bad = RunCli("simulate --export-neutral " + (dir / "c.ply").string() + " --identity ears=2", dir);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("unknown field 'ears'"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "c.ply"));
+  EXPECT_FALSE(fs::exists(dir / "c.material.npy"));
+  const auto identity_alone = RunCli(std::string("simulate ") + kText + " --identity nose=1.2 -o " + (dir / "s.mcap").string(), dir);
+  EXPECT_EQ(identity_alone.code, 2);
+  EXPECT_NE(identity_alone.err.find("--identity is for --export-neutral"), std::string::npos) << identity_alone.err;
 }
 
 TEST(SimulateCli, BadInputGivesOneErrorAndNoOutput) {
