@@ -82,6 +82,11 @@ add_library(articula_synth STATIC synth/phone_slots.cc synth/paper_path.cc synth
   synth/animation_evaluation.cc)
 target_link_libraries(articula_synth PUBLIC articula_model articula_speech articula_sim)
 
+# Articulation transfer: a viseme space moved onto another neutral face mesh.
+add_library(articula_transfer STATIC transfer/point_index.cc transfer/face_frame.cc)
+target_include_directories(articula_transfer PRIVATE ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(articula_transfer PUBLIC articula_core articula_model)
+
 # Whole recorded sessions offline: grouped as the daemon grouped them,
 # reconstructed, labelled for speech.
 add_library(articula_reconstruct STATIC reconstruct/session_depth.cc reconstruct/session_speech.cc
