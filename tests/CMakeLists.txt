@@ -38,7 +38,7 @@ articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(model_test SOURCES model/weighted_pca_test.cc model/phone_clusters_test.cc model/trainer_test.cc
   model/viseme_projector_test.cc LIBS articula_model)
 articula_test(synth_test SOURCES synth/synth_test.cc LIBS articula_synth)
-articula_test(transfer_test SOURCES transfer/face_frame_test.cc LIBS articula_transfer articula_sim)
+articula_test(transfer_test SOURCES transfer/face_frame_test.cc transfer/surface_fit_test.cc LIBS articula_transfer articula_sim)
 articula_test(preprocess_test SOURCES preprocess/hole_fill_test.cc preprocess/mouth_interior_test.cc
   LIBS articula_preprocess articula_sim articula_codec articula_triangulate)
 articula_test(register_test SOURCES register/rigid_align_test.cc register/markers_test.cc register/cylinder_map_test.cc
@@ -88,7 +88,7 @@ add_test(NAME viseme_corpus COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/model/make_vi
   $<TARGET_FILE:articula> ${ARTICULA_SHARED_DIR} ${ARTICULA_VISEME_CORPUS})
 set_tests_properties(viseme_corpus PROPERTIES FIXTURES_SETUP viseme_corpus SKIP_RETURN_CODE 77 TIMEOUT 1200)
 add_executable(viseme_proof_test model/viseme_proof_test.cc)
-target_link_libraries(viseme_proof_test PRIVATE articula_model articula_synth OpenCV::calib3d GTest::gtest_main)
+target_link_libraries(viseme_proof_test PRIVATE articula_model articula_synth articula_transfer OpenCV::calib3d GTest::gtest_main)
 target_include_directories(viseme_proof_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(viseme_proof_test PRIVATE ARTICULA_VISEME_CORPUS="${ARTICULA_VISEME_CORPUS}")
 add_dependencies(viseme_proof_test articula)

@@ -352,6 +352,14 @@ void VertexTruth::AtCamera(const HeadModel& head, const ScenePose& pose, std::ve
   });
 }
 
+VertexTruth VertexTruth::FromMaterial(std::vector<cv::Vec2d> material) {
+  VertexTruth t;
+  t.material_ = std::move(material);
+  t.offset_mm_.assign(t.material_.size(), 0.0f);
+  t.summary_.vertices = t.summary_.known = t.material_.size();
+  return t;
+}
+
 void VertexTruth::At(const HeadModel& head, const HeadPose& pose, std::vector<cv::Vec3f>* out) const {
   ScenePose p;
   p.head = pose;

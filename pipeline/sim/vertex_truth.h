@@ -84,6 +84,9 @@ class VertexTruth {
                                       const std::vector<cv::Vec3f>& vertices,
                                       const std::vector<cv::Vec3f>& directions = {},
                                       const VertexTruthOptions& options = {});
+  // Vertices whose material points are known already (a mesh made from the
+  // head model, sim/neutral_mesh.h), in the head model's own coordinates.
+  static VertexTruth FromMaterial(std::vector<cv::Vec2d> material);
 
   // Per vertex: material coordinates (mm on the neutral face), NaN where
   // unknown; the signed distance from its material point at the reference

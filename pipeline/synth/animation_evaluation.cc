@@ -40,18 +40,19 @@ double LipGap(const std::vector<cv::Vec3f>& v, const model::LipVertices& lips) {
 // mouth's mean error and both lip gaps; Finish makes the score.
 class FrameScorer {
  public:
-  FrameScorer(const model::VisemeSpace& space, const std::vector<cv::Vec2d>& material)
-      : space_(space), material_(material) {}
+  FrameScorer(const model::VisemeSpace& space, const std::vector<cv::Vec2d>& material, const sim::HeadModel& head)
+      : space_(space), material_(material), head_(head) {}
 
   void Add(const std::vector<cv::Vec3f>& synth, const std::vector<cv::Vec3f>& truth) {
     double worst = 0;
     for (size_t i = 0; i < synth.size(); ++i) {
       if (!std::isfinite(material_[i][0])) continue;
       const double e = cv::norm(synth[i] - truth[i]);
-      if (OnLips(material_[i])) worst = std::max(worst, e);
-      if (InMouth(material_[i])) {
+      if (OnLips(material_[i], head_)) worst = std::max(worst, e);
+      if (InMouth(material_[i], head_)) {
         mouth_ += e;
         ++mouth_n_;
+        mouth_errors_.push_back(static_cast<float>(e));
       }
     }
     lve_ += worst;
@@ -64,6 +65,16 @@ class FrameScorer {
     s.frames = static_cast<int>(synth_gap.size());
     s.lve_mm = lve_ / static_cast<double>(std::max(1, s.frames));
     s.mouth_mm = mouth_ / static_cast<double>(std::max(1L, mouth_n_));
+    if (!mouth_errors_.empty()) {
+      std::vector<float> e = mouth_errors_;
+      const auto at = [&](double q) {
+        const size_t i = std::min(e.size() - 1, static_cast<size_t>(q * static_cast<double>(e.size())));
+        std::nth_element(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(i), e.end());
+        return static_cast<double>(e[i]);
+      };
+      s.mouth_median_mm = at(0.5);
+      s.mouth_p95_mm = at(0.95);
+    }
     double ms = 0, mt = 0;
     for (size_t i = 0; i < synth_gap.size(); ++i) {
       ms += synth_gap[i];
@@ -90,6 +101,8 @@ class FrameScorer {
  private:
   const model::VisemeSpace& space_;
   const std::vector<cv::Vec2d>& material_;
+  const sim::HeadModel& head_;
+  std::vector<float> mouth_errors_;
   double lve_ = 0, mouth_ = 0;
   long mouth_n_ = 0;
 };
@@ -168,7 +181,7 @@ Expected<AnimationScore> ScoreTrainingFrames(const model::VisemeSpace& space, co
   auto instants = ReadTruthInstants(ground_truth_dir);
   if (!instants) return instants.status();
   const sim::HeadModel head;
-  FrameScorer scorer(space, truth.material());
+  FrameScorer scorer(space, truth.material(), head);
   // The reference's session is the one this ground truth belongs to.
   uint32_t session = 0;
   for (size_t i = 0; i < space.sessions.size(); ++i)
@@ -187,16 +200,24 @@ Expected<AnimationScore> ScoreTrainingFrames(const model::VisemeSpace& space, co
   return s;
 }
 
-bool OnLips(const cv::Vec2d& m) { return std::abs(m[0]) <= 25 && std::abs(m[1] - 50) <= 8; }
-bool InMouth(const cv::Vec2d& m) { return std::abs(m[0]) <= 35 && m[1] >= 35 && m[1] <= 70; }
+bool OnLips(const cv::Vec2d& m, const sim::HeadModel& head) {
+  return std::abs(m[0]) <= head.mouth_width() / 2 && std::abs(m[1] - head.mouth_y()) <= 8 * head.identity().lip_thickness;
+}
+bool InMouth(const cv::Vec2d& m, const sim::HeadModel& head) {
+  const sim::Identity& id = head.identity();
+  return std::abs(m[0]) <= 35 * id.face_width && m[1] >= head.mouth_y() - 15 * id.face_length &&
+         m[1] <= head.mouth_y() + 20 * id.face_length;
+}
 
 AnimationScore Combine(const std::vector<AnimationScore>& scores) {
   AnimationScore out;
-  double lve = 0, mouth = 0, sq = 0, r = 0;
+  double lve = 0, mouth = 0, sq = 0, r = 0, median = 0, p95 = 0;
   for (const AnimationScore& s : scores) {
     out.frames += s.frames;
     lve += s.lve_mm * s.frames;
     mouth += s.mouth_mm * s.frames;
+    median += s.mouth_median_mm * s.frames;
+    p95 += s.mouth_p95_mm * s.frames;
     sq += s.aperture_rms_mm * s.aperture_rms_mm * s.frames;
     r += s.aperture_r * s.frames;
     out.bilabials += s.bilabials;
@@ -208,6 +229,8 @@ AnimationScore Combine(const std::vector<AnimationScore>& scores) {
   if (out.frames > 0) {
     out.lve_mm = lve / out.frames;
     out.mouth_mm = mouth / out.frames;
+    out.mouth_median_mm = median / out.frames;
+    out.mouth_p95_mm = p95 / out.frames;
     out.aperture_rms_mm = std::sqrt(sq / out.frames);
     out.aperture_r = r / out.frames;  // the sentences' correlations, frame-weighted
   }
@@ -247,7 +270,7 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
     return Status::Error("animation evaluation: the space's lip vertices have no material point in the truth");
   auto aligner = speech::Aligner::Create(options.aligner);
   if (!aligner) return aligner.status();
-  const sim::HeadModel head;
+  const sim::HeadModel head(options.identity);
   auto models = PrepareMethod(space, Method::kDominance, options.trajectory, options.dominance);
   if (!models) return models.status();
   std::vector<SentenceScore> out;
@@ -303,7 +326,7 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
           if (!p) return p.status();
           path = std::move(*p);
         }
-        FrameScorer scorer(space, material);
+        FrameScorer scorer(space, material, head);
         bool finite = true;
         double max_sd = 0;
         const Eigen::Index n_frames = std::min(frames, path.cols());

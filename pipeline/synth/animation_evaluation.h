@@ -43,6 +43,7 @@ struct AnimationScore {
   int frames = 0;
   double lve_mm = 0;          // per frame the largest lip-vertex error, averaged over frames
   double mouth_mm = 0;        // mean vertex error over the mouth region
+  double mouth_median_mm = 0, mouth_p95_mm = 0;  // the same errors' median and 95th percentile
   double aperture_rms_mm = 0;  // of the lip gap (the space's lip vertices), against the truth's
   double aperture_r = 0;       // Pearson correlation of the two
   int bilabials = 0, closed = 0;  // /p b m/ spoken, and those whose synthesized lip gap falls to <= 1 mm
@@ -63,6 +64,7 @@ struct EvaluationOptions {
   std::vector<std::string> voices = {"kal_diphone", "ked_diphone"};
   TrajectoryOptions trajectory;
   DominanceOptions dominance;
+  sim::Identity identity;  // whose head the truth is (the rig's own person by default)
   speech::AlignerOptions aligner;
 };
 
@@ -73,12 +75,14 @@ struct EvaluationOptions {
 Expected<AnimationScore> ScoreTrainingFrames(const model::VisemeSpace& space, const sim::VertexTruth& truth,
                                              const std::string& ground_truth_dir);
 
-// Regions, on the neutral face's material coordinates (mm): the lips
-// (|x| <= 25, |y - 50| <= 8) and the mouth (|x| <= 35, 35 <= y <= 70).
-bool OnLips(const cv::Vec2d& material);
-bool InMouth(const cv::Vec2d& material);
+// Regions, on the neutral face's material coordinates (mm), for the rig's
+// own person: the lips (|x| <= 25, |y - 50| <= 8) and the mouth (|x| <= 35,
+// 35 <= y <= 70); another identity's scale with its face, mouth and lips.
+bool OnLips(const cv::Vec2d& material, const sim::HeadModel& head);
+bool InMouth(const cv::Vec2d& material, const sim::HeadModel& head);
 
-// Sums several sentences' scores (frame-weighted means, counts added).
+// Sums several sentences' scores (frame-weighted means, counts added; the
+// percentiles frame-weighted too, an approximation).
 AnimationScore Combine(const std::vector<AnimationScore>& scores);
 // Every method's scores combined over the sentences in one voice (text empty).
 SentenceScore CombineVoice(const std::vector<SentenceScore>& scores, const std::string& voice);

@@ -1,0 +1,388 @@
+#include "pipeline/transfer/articulation_transfer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <Eigen/Cholesky>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include "pipeline/transfer/point_index.h"
+
+namespace articula::transfer {
+
+bool TransferOptions::IsValid(std::string* error) const {
+  if (!(reach_mm > 0) || !(fill_screen > 0) || neutral_phones.empty()) {
+    *error = "transfer: reach and fill_screen > 0 and at least one neutral phone expected";
+    return false;
+  }
+  if (!frame.IsValid(error) || !fit.IsValid(error)) return false;
+  return true;
+}
+
+namespace {
+
+// The point of triangle abc nearest p, as barycentric weights (Ericson,
+// Real-Time Collision Detection, 5.1.5).
+Eigen::Vector3f Barycentric(const Eigen::Vector3f& p, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                            const Eigen::Vector3f& c) {
+  const Eigen::Vector3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
+  const Eigen::Vector3f bp = p - b;
+  const float d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const float v = d1 / (d1 - d3);
+    return {1 - v, v, 0};
+  }
+  const Eigen::Vector3f cp = p - c;
+  const float d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const float w = d2 / (d2 - d6);
+    return {1 - w, 0, w};
+  }
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const float w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return {0, 1 - w, w};
+  }
+  const float denom = 1 / (va + vb + vc);
+  const float v = vb * denom, w = vc * denom;
+  return {1 - v - w, v, w};
+}
+
+Eigen::Vector3f At(const Eigen::VectorXf& shape, uint32_t v) { return shape.segment<3>(3 * static_cast<Eigen::Index>(v)); }
+
+}  // namespace
+
+Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const Mesh& target, const std::string& name,
+                                       const TransferOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) return Status::Error(error);
+  if (source.faces.empty() || source.clusters.empty())
+    return Status::Error("the viseme space has no faces or no phone clusters to transfer");
+  TransferResult out;
+  auto frame = FindFaceFrame(target, name, options.frame);
+  if (!frame) return frame.status();
+  out.frame = *frame;
+  Mesh target_head = target;
+  for (Eigen::Vector3f& v : target_head.vertices_mm) v = out.frame.ToHead(v);
+
+  // The source face: the closures' cores (lips together), and the opening (the widest-open core).
+  const Eigen::Index k = source.components();
+  Eigen::VectorXd neutral = Eigen::VectorXd::Zero(k);
+  int n_neutral = 0;
+  const model::PhoneCluster* open = nullptr;
+  for (const model::PhoneCluster& c : source.clusters) {
+    if (std::find(options.neutral_phones.begin(), options.neutral_phones.end(), c.phone) != options.neutral_phones.end() &&
+        c.core_mean.size() == k) {
+      neutral += c.core_mean;
+      ++n_neutral;
+    }
+    if (c.core_mean.size() == k && (open == nullptr || c.core_aperture_mean_mm > open->core_aperture_mean_mm)) open = &c;
+  }
+  if (n_neutral == 0) return Status::Error("the viseme space has no /p b m/ cluster to take the neutral face from");
+  out.neutral = (neutral / n_neutral).cast<float>();
+  const Eigen::VectorXf open_shape = model::Reconstruct(source.shape, open->core_mean.cast<float>());
+  const size_t m = source.vertices.size();
+  Mesh source_mesh;
+  for (size_t f = 0; f + 2 < source.faces.size(); f += 3)
+    source_mesh.faces.emplace_back(static_cast<int>(source.faces[f]), static_cast<int>(source.faces[f + 1]),
+                                   static_cast<int>(source.faces[f + 2]));
+  Eigen::VectorXf neutral_shape;
+  // Fitted twice: from the closures' cores, then from the target's own
+  // pose in the space (its fitted shape projected, a ridge in standard
+  // deviations), so the jaw and lips of the face fitted are the target's.
+  for (int pass = 0; pass < 2; ++pass) {
+    neutral_shape = model::Reconstruct(source.shape, out.neutral);
+    source_mesh.vertices_mm.clear();
+    for (size_t i = 0; i < m; ++i) source_mesh.vertices_mm.push_back(At(neutral_shape, static_cast<uint32_t>(i)));
+    FaceFrameOptions head_frame;
+    head_frame.units = "mm";
+    head_frame.up = "-y";
+    head_frame.facing = "-z";
+    auto source_frame = FindFaceFrame(source_mesh, "the viseme space's face", head_frame);
+    if (!source_frame) return source_frame.status();
+    auto fit = FitSurface(source_mesh, target_head, source_frame->nose_tip_head, out.frame.nose_tip_head, options.fit);
+    if (!fit) return fit.status();
+    out.fit = std::move(*fit);
+    if (pass == 1) break;
+    // The fitted source, back in the source's frame, projected: weighted ridge.
+    const Similarity& sim = out.fit.similarity;
+    Eigen::VectorXd x(3 * static_cast<Eigen::Index>(m));
+    for (size_t i = 0; i < m; ++i)
+      x.segment<3>(3 * static_cast<Eigen::Index>(i)) =
+          sim.rotation.transpose() * (out.fit.fitted[i].cast<double>() - sim.translation) / sim.scale;
+    const Eigen::MatrixXd c = source.shape.components.cast<double>();
+    Eigen::VectorXd w2(3 * static_cast<Eigen::Index>(m));
+    for (size_t i = 0; i < m; ++i) w2.segment<3>(3 * static_cast<Eigen::Index>(i)).setConstant(source.vertex_weights[i] * source.vertex_weights[i]);
+    Eigen::MatrixXd normal = c.transpose() * w2.asDiagonal() * c;
+    for (Eigen::Index j = 0; j < k; ++j) normal(j, j) += options.pose_ridge / std::max(source.shape.variance[j], 1e-12);
+    const Eigen::VectorXd a = normal.ldlt().solve(c.transpose() * (w2.asDiagonal() * (x - source.shape.mean.cast<double>())));
+    out.neutral = a.cast<float>();
+  }
+  if (out.fit.plausible < 0.5)
+    return Status::Error(name + ": only " + std::to_string(static_cast<int>(100 * out.fit.plausible)) +
+                         "% of the space's face found a surface on it: not a face like the space's (landmarks or "
+                         "--up/--facing may help)");
+
+  // The lip line on the fitted source: per 2 mm of x, midway between the
+  // lowest point that rises as the mouth opens (the upper lip) and the
+  // highest that falls (the lower lip). Within the mouth's extent and 10 mm
+  // of the line a vertex is on the upper or the lower side.
+  const float cx = out.frame.nose_tip_head.x();
+  constexpr int kBins = 50;
+  constexpr float kBin = 2;
+  std::vector<float> upper_low(kBins, -1e9f), lower_high(kBins, 1e9f);
+  const auto bin_of = [&](float x) { return static_cast<int>(std::floor((x - cx) / kBin)) + kBins / 2; };
+  for (size_t i = 0; i < m; ++i) {
+    const float dy = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
+    const int b = bin_of(out.fit.fitted[i].x());
+    if (b < 0 || b >= kBins) continue;
+    const float y = out.fit.fitted[i].y();
+    if (dy < -0.5f) upper_low[static_cast<size_t>(b)] = std::max(upper_low[static_cast<size_t>(b)], y);
+  }
+  for (size_t i = 0; i < m; ++i) {
+    const float dy = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
+    const int b = bin_of(out.fit.fitted[i].x());
+    if (b < 0 || b >= kBins || dy <= 0.5f) continue;
+    const float y = out.fit.fitted[i].y();
+    if (y > upper_low[static_cast<size_t>(b)] - 3) lower_high[static_cast<size_t>(b)] = std::min(lower_high[static_cast<size_t>(b)], y);
+  }
+  std::vector<float> line(kBins, std::numeric_limits<float>::quiet_NaN());
+  int first = kBins, last = -1;
+  for (int b = 0; b < kBins; ++b)
+    if (upper_low[static_cast<size_t>(b)] > -1e8f && lower_high[static_cast<size_t>(b)] < 1e8f &&
+        lower_high[static_cast<size_t>(b)] - upper_low[static_cast<size_t>(b)] < 12) {
+      line[static_cast<size_t>(b)] = 0.5f * (upper_low[static_cast<size_t>(b)] + lower_high[static_cast<size_t>(b)]);
+      first = std::min(first, b);
+      last = std::max(last, b);
+    }
+  for (int b = first + 1; b < last; ++b)  // gaps inside the mouth: linear between neighbours
+    if (std::isnan(line[static_cast<size_t>(b)])) {
+      int l = b - 1, r = b + 1;
+      while (r < last && std::isnan(line[static_cast<size_t>(r)])) ++r;
+      line[static_cast<size_t>(b)] = line[static_cast<size_t>(l)] +
+                                     (line[static_cast<size_t>(r)] - line[static_cast<size_t>(l)]) * static_cast<float>(b - l) / static_cast<float>(r - l);
+    }
+  // -1: not near the mouth; 0: below the line; 1: above it.
+  const auto side = [&](const Eigen::Vector3f& p) {
+    const int b = bin_of(p.x());
+    if (b < first || b > last) return -1;
+    const float y = line[static_cast<size_t>(b)];
+    if (std::isnan(y) || std::abs(p.y() - y) > 10) return -1;
+    return p.y() < y ? 1 : 0;
+  };
+
+  // Each target vertex near the fitted source: the nearest point there (a
+  // triangle and its weights, only its own side's corners across the lip
+  // line) and the displacements of the mean and of every component.
+  std::vector<std::vector<uint32_t>> faces_of(m);
+  for (size_t f = 0; f < source_mesh.faces.size(); ++f)
+    for (int c = 0; c < 3; ++c) faces_of[static_cast<size_t>(source_mesh.faces[f][c])].push_back(static_cast<uint32_t>(f));
+  const PointIndex index(out.fit.fitted);
+  const Eigen::Matrix3f rotation = out.fit.similarity.rotation.cast<float>();
+  const size_t n = target_head.vertices_mm.size();
+  const Eigen::Index cols = 3 * (k + 1) + 2;  // mean xyz, components xyz, weight, reach
+  Eigen::MatrixXd values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), cols);
+  std::vector<bool> known(n, false);
+  out.reach.assign(n, 0);
+  out.upper_lip.assign(n, false);
+  std::vector<int> target_side(n, -1);
+  for (size_t j = 0; j < n; ++j) {
+    const Eigen::Vector3f t = target_head.vertices_mm[j];
+    target_side[j] = side(t);
+    out.upper_lip[j] = target_side[j] == 1;
+    float best = std::numeric_limits<float>::infinity();
+    uint32_t tri = 0;
+    Eigen::Vector3f bary;
+    for (const PointIndex::Hit& h : index.Nearest(t, 3))
+      for (uint32_t f : faces_of[h.index]) {
+        const Eigen::Vector3i& fv = source_mesh.faces[f];
+        Eigen::Vector3f b = Barycentric(t, out.fit.fitted[static_cast<size_t>(fv[0])],
+                                        out.fit.fitted[static_cast<size_t>(fv[1])], out.fit.fitted[static_cast<size_t>(fv[2])]);
+        if (target_side[j] >= 0) {  // across the lip line: only the corners on this vertex's side
+          Eigen::Vector3f kept = b;
+          for (int c = 0; c < 3; ++c)
+            if (side(out.fit.fitted[static_cast<size_t>(fv[c])]) != target_side[j]) kept[c] = 0;
+          if (kept.sum() <= 1e-6f) continue;
+          b = kept / kept.sum();
+        }
+        const Eigen::Vector3f p = b[0] * out.fit.fitted[static_cast<size_t>(fv[0])] +
+                                  b[1] * out.fit.fitted[static_cast<size_t>(fv[1])] +
+                                  b[2] * out.fit.fitted[static_cast<size_t>(fv[2])];
+        const float d = (p - t).norm();
+        if (d < best) {
+          best = d;
+          tri = f;
+          bary = b;
+        }
+      }
+    if (!(best <= options.reach_mm)) continue;
+    known[j] = true;
+    const Eigen::Vector3i& fv = source_mesh.faces[tri];
+    Eigen::Vector3f delta_mean = Eigen::Vector3f::Zero();
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t v = static_cast<uint32_t>(fv[c]);
+      delta_mean += bary[c] * (At(source.shape.mean, v) - At(neutral_shape, v));
+      for (Eigen::Index q = 0; q < k; ++q)
+        values.block<1, 3>(static_cast<Eigen::Index>(j), 3 * (q + 1)) +=
+            (bary[c] * (rotation * source.shape.components.block<3, 1>(3 * static_cast<Eigen::Index>(v), q))).cast<double>().transpose();
+      values(static_cast<Eigen::Index>(j), cols - 2) += bary[c] * source.vertex_weights[v];
+    }
+    values.block<1, 3>(static_cast<Eigen::Index>(j), 0) = (rotation * delta_mean).cast<double>().transpose();
+    values(static_cast<Eigen::Index>(j), cols - 1) = 1;
+  }
+  // A face is nearly symmetric and so is its articulation: a vertex the
+  // source does not reach takes its mirror image's (across the plane x =
+  // the nose tip's), mirrored, when that one is reached (the source's
+  // shadows and holes are mostly on one side).
+  if (options.mirror) {
+    const PointIndex target_index(target_head.vertices_mm);
+    const std::vector<bool> reached = known;
+    for (size_t j = 0; j < n; ++j) {
+      if (reached[j]) continue;
+      const Eigen::Vector3f& t = target_head.vertices_mm[j];
+      const Eigen::Vector3f mirror(2 * cx - t.x(), t.y(), t.z());
+      const PointIndex::Hit h = target_index.Nearest(mirror);
+      if (!reached[h.index] || h.distance_sq > options.reach_mm * options.reach_mm) continue;
+      if (target_side[j] != target_side[h.index]) continue;
+      values.row(static_cast<Eigen::Index>(j)) = values.row(h.index);
+      for (Eigen::Index q = 0; q <= k; ++q) values(static_cast<Eigen::Index>(j), 3 * q) *= -1;  // x flips
+      known[j] = true;
+      ++out.mirrored;
+    }
+  }
+  // The rest, filled from their neighbours (holes in the source's face:
+  // shadows, markers, the mouth's slit) and fading to nothing away from it
+  // (eyes, the back of the head): (L + epsilon) u = 0 with the known
+  // vertices fixed, the mesh cut along the lip line.
+  {
+    std::vector<int> unknown_index(n, -1);
+    int n_unknown = 0;
+    for (size_t j = 0; j < n; ++j)
+      if (!known[j]) unknown_index[j] = n_unknown++;
+    if (n_unknown > 0) {
+      std::vector<std::pair<int, int>> edges;
+      {
+        std::vector<std::pair<int, int>> all;
+        for (const Eigen::Vector3i& f : target.faces)
+          for (int c = 0; c < 3; ++c) all.emplace_back(std::min(f[c], f[(c + 1) % 3]), std::max(f[c], f[(c + 1) % 3]));
+        std::sort(all.begin(), all.end());
+        all.erase(std::unique(all.begin(), all.end()), all.end());
+        for (const auto& [a, b] : all) {
+          const int sa = target_side[static_cast<size_t>(a)], sb = target_side[static_cast<size_t>(b)];
+          if (sa >= 0 && sb >= 0 && sa != sb) continue;  // the lip line
+          edges.emplace_back(a, b);
+        }
+      }
+      const double epsilon = options.fill_screen;
+      std::vector<Eigen::Triplet<double>> t;
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n_unknown, cols);
+      std::vector<double> degree(static_cast<size_t>(n_unknown), epsilon);
+      for (const auto& [a, b] : edges) {
+        const int ua = unknown_index[static_cast<size_t>(a)], ub = unknown_index[static_cast<size_t>(b)];
+        if (ua >= 0) degree[static_cast<size_t>(ua)] += 1;
+        if (ub >= 0) degree[static_cast<size_t>(ub)] += 1;
+        if (ua >= 0 && ub >= 0) {
+          t.emplace_back(ua, ub, -1);
+          t.emplace_back(ub, ua, -1);
+        } else if (ua >= 0) {
+          rhs.row(ua) += values.row(b);
+        } else if (ub >= 0) {
+          rhs.row(ub) += values.row(a);
+        }
+      }
+      for (int u = 0; u < n_unknown; ++u) t.emplace_back(u, u, degree[static_cast<size_t>(u)]);
+      Eigen::SparseMatrix<double> A(n_unknown, n_unknown);
+      A.setFromTriplets(t.begin(), t.end());
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+      if (solver.info() != Eigen::Success) return Status::Error("transfer: the fill did not factorise");
+      const Eigen::MatrixXd filled = solver.solve(rhs);
+      for (size_t j = 0; j < n; ++j)
+        if (unknown_index[j] >= 0) values.row(static_cast<Eigen::Index>(j)) = filled.row(unknown_index[j]);
+    }
+  }
+  Eigen::VectorXf mean(3 * static_cast<Eigen::Index>(n));
+  Eigen::MatrixXf components(3 * static_cast<Eigen::Index>(n), k);
+  std::vector<float> weights(n);
+  for (size_t j = 0; j < n; ++j) {
+    const Eigen::Index r = static_cast<Eigen::Index>(j);
+    mean.segment<3>(3 * r) = target_head.vertices_mm[j] + values.block<1, 3>(r, 0).transpose().cast<float>();
+    for (Eigen::Index q = 0; q < k; ++q)
+      components.block<3, 1>(3 * r, q) = values.block<1, 3>(r, 3 * (q + 1)).transpose().cast<float>();
+    out.reach[j] = static_cast<float>(std::clamp(values(r, cols - 1), 0.0, 1.0));
+    weights[j] = static_cast<float>(values(r, cols - 2)) + (1 - out.reach[j]) * 0.05f;
+    if (known[j]) ++out.articulated;  // from the source or its mirror image
+  }
+
+  // The target's space.
+  model::VisemeSpace& s = out.space;
+  s.reference.set_schema_version(1);
+  s.reference.set_session(name);
+  s.reference.set_frame_index(0);
+  s.reference.set_vertex_count(static_cast<uint32_t>(n));
+  {
+    std::string v(12 * n, '\0'), g(n, '\0'), f(12 * target.faces.size(), '\0');
+    for (size_t j = 0; j < n; ++j) {
+      std::memcpy(&v[12 * j], target_head.vertices_mm[j].data(), 12);
+      g[j] = static_cast<char>(target.grey.size() == n ? target.grey[j] : 200);
+    }
+    for (size_t q = 0; q < target.faces.size(); ++q)
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t idx = static_cast<uint32_t>(target.faces[q][c]);
+        std::memcpy(&f[12 * q + 4 * static_cast<size_t>(c)], &idx, 4);
+      }
+    s.reference.set_vertices(v);
+    s.reference.set_grey(g);
+    s.reference.set_faces(f);
+  }
+  s.crop = source.crop;
+  for (size_t j = 0; j < n; ++j) s.vertices.push_back(static_cast<uint32_t>(j));
+  s.vertex_weights = weights;
+  for (const Eigen::Vector3i& f : target.faces)
+    for (int c = 0; c < 3; ++c) s.faces.push_back(static_cast<uint32_t>(f[c]));
+  s.weights_source = "transferred from the source space's (" + source.weights_source + ")";
+  s.shape.mean = mean;
+  s.shape.components = components;
+  s.shape.variance = source.shape.variance;
+  s.shape.samples = source.shape.samples;
+  s.shape.weights.resize(3 * static_cast<Eigen::Index>(n));
+  for (size_t j = 0; j < n; ++j) s.shape.weights.segment<3>(3 * static_cast<Eigen::Index>(j)).setConstant(weights[j]);
+  s.shape.total_weighted_variance = source.shape.total_weighted_variance;
+  {
+    const Eigen::MatrixXd c = components.cast<double>();
+    const Eigen::MatrixXd gram = c.transpose() * c;
+    s.shape.dual = gram.ldlt().solve(c.transpose()).cast<float>();
+  }
+  s.plain_variance_share = source.plain_variance_share;
+  s.clusters = source.clusters;
+  s.cluster_visemes = source.cluster_visemes;
+  s.frames = source.frames;
+  s.sessions = source.sessions;
+  s.provenance = source.provenance;
+  s.provenance["transfer"] = "onto " + name;
+  // The lips: the target vertices nearest the source's lip vertices once fitted, each on its side.
+  if (source.lips.found()) {
+    const PointIndex target_index(target_head.vertices_mm);
+    const auto nearest_on = [&](int source_vertex, bool upper) {
+      for (const PointIndex::Hit& h : target_index.Nearest(out.fit.fitted[static_cast<size_t>(source_vertex)], 16))
+        if (out.reach[h.index] > 0 && out.upper_lip[h.index] == upper) return static_cast<int>(h.index);
+      return -1;
+    };
+    s.lips.upper = nearest_on(source.lips.upper, true);
+    s.lips.lower = nearest_on(source.lips.lower, false);
+    if (s.lips.found())
+      s.lips.reference_distance_mm =
+          (target_head.vertices_mm[static_cast<size_t>(s.lips.upper)] - target_head.vertices_mm[static_cast<size_t>(s.lips.lower)]).norm();
+  }
+  return out;
+}
+
+}  // namespace articula::transfer

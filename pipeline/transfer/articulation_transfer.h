@@ -1,0 +1,65 @@
+// A viseme space moved onto another person's neutral face mesh (its own
+// topology, units and orientation): the paper's transfer of articulation,
+// without an identity model.
+//
+// 1. The target in head coordinates (face_frame.h).
+// 2. The source face fitted onto it (surface_fit.h). The source face is the
+//    space at its closures' cores (/p b m/): the lips together and the jaw
+//    nearly shut, the space's nearest to a neutral face; the space's own
+//    reference frame is not neutral (its mouth is a little open).
+// 3. Each target vertex takes the fitted source surface's point nearest to
+//    it (a triangle, barycentric weights), and every component's
+//    displacement there, turned by the similarity's rotation and **not
+//    scaled**: articulation is carried in millimetres, so lips that meet on
+//    the source meet on the target however large its face (a closure is a
+//    contact, not a proportion). Across the source's lip line only the
+//    target vertex's own side counts (the sign of the opening's vertical
+//    displacement), so a target whose lips touch still parts along its own
+//    line. The other target vertices are filled from their neighbours (the
+//    source's holes: shadows, markers, the mouth's slit), the mesh cut along
+//    the lip line, fading to no motion away from the source's face (eyes,
+//    the back of the head, the inside of the mouth are left alone).
+// 4. The result is a viseme space on the target's vertices: the same
+//    coordinates, clusters and training frames, a mean and components of
+//    its own (coordinates 0 at the space's mean), in the target's head
+//    coordinates.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pipeline/core/mesh.h"
+#include "pipeline/core/status.h"
+#include "pipeline/model/viseme_space.h"
+#include "pipeline/transfer/face_frame.h"
+#include "pipeline/transfer/surface_fit.h"
+
+namespace articula::transfer {
+
+struct TransferOptions {
+  FaceFrameOptions frame;
+  SurfaceFitOptions fit;
+  std::vector<std::string> neutral_phones = {"P", "B", "M"};
+  double reach_mm = 2;         // a target vertex this close to the fitted source takes its articulation
+  double pose_ridge = 1000;      // the target's pose in the space: a standard deviation costs as much as this many mm^2 of fit
+  bool mirror = true;            // unreached vertices take their mirror image's articulation
+  double fill_screen = 0.002;  // the fill's fade: motion falls by e over ~1/sqrt(this) edges (36 mm at 1.6 mm)
+  bool IsValid(std::string* error) const;
+};
+
+struct TransferResult {
+  model::VisemeSpace space;        // on the target's vertices, head coordinates (mm)
+  FaceFrame frame;
+  SurfaceFit fit;
+  std::vector<float> reach;        // per target vertex: 1 articulated from the source .. 0 left alone (filled between)
+  std::vector<bool> upper_lip;     // per target vertex: on the upper side of the lip line (where it matters)
+  Eigen::VectorXf neutral;         // the coordinates of the source face that was fitted (k)
+  int articulated = 0;             // target vertices near the fitted source, or mirror images of such
+  int mirrored = 0;                // of those, mirror images
+};
+
+// `name` names the target in errors and in the provenance.
+Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const Mesh& target, const std::string& name,
+                                       const TransferOptions& options = {});
+
+}  // namespace articula::transfer
