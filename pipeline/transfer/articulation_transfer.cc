@@ -155,15 +155,30 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     const float y = out.fit.fitted[i].y();
     if (y > upper_low[static_cast<size_t>(b)] - 3) lower_high[static_cast<size_t>(b)] = std::min(lower_high[static_cast<size_t>(b)], y);
   }
+  // Where both lips are seen, the line is midway; where the source lost the
+  // lower lip (a shadow, the slit's rim), it lies below the upper lip's
+  // lowest rising point by the median of that distance where both are seen.
   std::vector<float> line(kBins, std::numeric_limits<float>::quiet_NaN());
+  std::vector<float> offsets;
   int first = kBins, last = -1;
-  for (int b = 0; b < kBins; ++b)
-    if (upper_low[static_cast<size_t>(b)] > -1e8f && lower_high[static_cast<size_t>(b)] < 1e8f &&
-        lower_high[static_cast<size_t>(b)] - upper_low[static_cast<size_t>(b)] < 12) {
-      line[static_cast<size_t>(b)] = 0.5f * (upper_low[static_cast<size_t>(b)] + lower_high[static_cast<size_t>(b)]);
-      first = std::min(first, b);
-      last = std::max(last, b);
-    }
+  for (int b = 0; b < kBins; ++b) {
+    const size_t i = static_cast<size_t>(b);
+    if (upper_low[i] < -1e8f) continue;
+    first = std::min(first, b);
+    last = std::max(last, b);
+    if (lower_high[i] < 1e8f && lower_high[i] - upper_low[i] < 12) offsets.push_back(0.5f * (lower_high[i] - upper_low[i]));
+  }
+  float offset = 2;
+  if (!offsets.empty()) {
+    std::nth_element(offsets.begin(), offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2), offsets.end());
+    offset = offsets[offsets.size() / 2];
+  }
+  for (int b = first; b <= last; ++b) {
+    const size_t i = static_cast<size_t>(b);
+    if (upper_low[i] < -1e8f) continue;
+    line[i] = lower_high[i] < 1e8f && lower_high[i] - upper_low[i] < 12 ? 0.5f * (upper_low[i] + lower_high[i])
+                                                                       : upper_low[i] + offset;
+  }
   for (int b = first + 1; b < last; ++b)  // gaps inside the mouth: linear between neighbours
     if (std::isnan(line[static_cast<size_t>(b)])) {
       int l = b - 1, r = b + 1;
@@ -171,6 +186,13 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
       line[static_cast<size_t>(b)] = line[static_cast<size_t>(l)] +
                                      (line[static_cast<size_t>(r)] - line[static_cast<size_t>(l)]) * static_cast<float>(b - l) / static_cast<float>(r - l);
     }
+  // The corners: the line carried on flat for 4 mm each side.
+  for (int e = 1; e <= 2; ++e) {
+    if (first - e >= 0 && first <= last) line[static_cast<size_t>(first - e)] = line[static_cast<size_t>(first)];
+    if (last + e < kBins && first <= last) line[static_cast<size_t>(last + e)] = line[static_cast<size_t>(last)];
+  }
+  first = std::max(0, first - 2);
+  last = std::min(kBins - 1, last + 2);
   // -1: not near the mouth; 0: below the line; 1: above it.
   const auto side = [&](const Eigen::Vector3f& p) {
     const int b = bin_of(p.x());

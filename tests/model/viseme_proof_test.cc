@@ -363,7 +363,7 @@ TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
 // exported in metres, y up, facing +z, a topology of its own), B animated
 // on the held-out sentences and compared with B articulated by the rig with
 // the same phones. What holds so far is asserted; the mouth's 95th
-// percentile (measured 2.26 mm against the 2.0 asked) is printed.
+// percentile (measured 2.12 mm against the 2.0 asked) and the LVE are printed.
 #include "pipeline/sim/neutral_mesh.h"
 #include "pipeline/transfer/articulation_transfer.h"
 
@@ -409,7 +409,7 @@ TEST_F(VisemeProof, TransferAnimatesAnotherPerson) {
   EXPECT_EQ(d.truth_closed, d.bilabials);
   EXPECT_GE(d.closed, d.bilabials * 95 / 100);  // the 95%
   EXPECT_LE(d.mouth_median_mm, 0.8);             // the bound (measured 0.61)
-  EXPECT_LE(d.aperture_rms_mm, 1.5);             // the bound (measured 1.40)
+  EXPECT_LE(d.aperture_rms_mm, 1.5);             // the bound (measured 1.24)
 }
 
 }  // namespace
