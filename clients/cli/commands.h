@@ -14,5 +14,6 @@ int RegisterCommand(int argc, char** argv);   // argv[0] is "register"
 int AlignCommand(int argc, char** argv);      // argv[0] is "align"
 int TrainCommand(int argc, char** argv);      // argv[0] is "train"
 int AnimateCommand(int argc, char** argv);    // argv[0] is "animate"
+int TransferCommand(int argc, char** argv);   // argv[0] is "transfer"
 
 }  // namespace articula::cli

@@ -24,6 +24,8 @@ void Usage(FILE* to) {
                "               a viseme space: mouth-weighted PCA of the registered faces, one cluster per phone\n"
                "  animate      --space SPACE.mcap AUDIO (--text \"...\" | --text-file FILE) -o OUT.glb [-o DIR/]\n"
                "               speech to a face animation through the viseme space (glTF, PLY per frame)\n"
+               "  transfer     --space SPACE.mcap --target NEUTRAL.ply -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
+               "               a viseme space moved onto another person's neutral face mesh\n"
                "  inspect      SESSION.mcap [--json]   channels, counts, duration, frame rate, gaps, rig\n"
                "               SPACE.mcap [--json]     a viseme space: provenance, components, variance, clusters\n"
                "  subscribe    ENDPOINT [--topic depth|mesh|status] [--count N] [-o DIR] [--format pcd,ply,png]\n"
@@ -51,6 +53,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(cmd, "subscribe") == 0) return articula::cli::SubscribeCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "register") == 0) return articula::cli::RegisterCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "animate") == 0) return articula::cli::AnimateCommand(argc - 1, argv + 1);
+    if (std::strcmp(cmd, "transfer") == 0) return articula::cli::TransferCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "train") == 0) return articula::cli::TrainCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "align") == 0) return articula::cli::AlignCommand(argc - 1, argv + 1);
     if (std::strcmp(cmd, "ctl") == 0) return articula::cli::CtlCommand(argc - 1, argv + 1);

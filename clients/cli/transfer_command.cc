@@ -1,0 +1,110 @@
+// articula transfer: a viseme space moved onto another person's neutral face
+// mesh (pipeline/transfer/articulation_transfer.h), so `articula animate`
+// animates that face.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "clients/cli/args.h"
+#include "clients/cli/commands.h"
+#include "pipeline/io/atomic_file.h"
+#include "pipeline/io/ply.h"
+#include "pipeline/model/space_gltf.h"
+#include "pipeline/model/viseme_space_file.h"
+#include "pipeline/transfer/articulation_transfer.h"
+
+namespace articula::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kHelp =
+    "usage: articula transfer --space SPACE.mcap --target NEUTRAL.ply -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
+    "                         [--units mm|m|auto] [--up +y|-y|auto] [--facing +z|-z|auto] [--quiet]\n\n"
+    "Moves a viseme space's articulation onto another person's neutral face mesh (its own topology), so\n"
+    "`articula animate --space TARGET_SPACE.mcap` animates that face (docs/VISEMES.md, \"Transfer\").\n\n"
+    "  --space SPACE.mcap      a viseme space from `articula train`\n"
+    "  --target NEUTRAL.ply    the neutral face: binary PLY with triangles (lips together, mouth closed)\n"
+    "  -o TARGET_SPACE.mcap    the space on the target's vertices (same format; provenance says transfer)\n"
+    "  --gltf TARGET.glb       the target with the space's first 10 components as morph targets\n"
+    "  --units, --up, --facing how the target is stored; found from its shape by default (metres or\n"
+    "                          millimetres by its size, the facing by its nose, up by the nose's profile)\n"
+    "  --quiet                 no progress lines\n";
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "articula transfer: error: %s\n", message.c_str());
+  return 2;
+}
+
+}  // namespace
+
+int TransferCommand(int argc, char** argv) {
+  using Clock = std::chrono::steady_clock;
+  auto args = ParseArgs(argc, argv, 1, {"--space", "--target", "-o", "--gltf", "--units", "--up", "--facing"},
+                        {"--help", "-h", "--quiet"}, {});
+  if (!args) return Fail(args.message() + " (see articula transfer --help)");
+  if (args->Has("--help") || args->Has("-h")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (!args->positional.empty()) return Fail("unexpected argument '" + args->positional[0] + "'");
+  if (!args->Has("--space")) return Fail("missing --space SPACE.mcap");
+  if (!args->Has("--target")) return Fail("missing --target NEUTRAL.ply");
+  if (!args->Has("-o")) return Fail("missing -o TARGET_SPACE.mcap");
+  const std::string out = args->Get("-o"), gltf = args->Get("--gltf"), target_path = args->Get("--target");
+  if (fs::path(out).extension() != ".mcap") return Fail("-o " + out + ": expected a .mcap path");
+  if (!gltf.empty() && fs::path(gltf).extension() != ".glb") return Fail("--gltf " + gltf + ": expected a .glb path");
+  for (const std::string& p : {out, gltf})
+    if (!p.empty() && !fs::path(p).parent_path().empty() && !fs::is_directory(fs::path(p).parent_path()))
+      return Fail(p + ": directory " + fs::path(p).parent_path().string() + " does not exist");
+  if (fs::path(target_path).extension() != ".ply")
+    return Fail("--target " + target_path + ": expected a .ply mesh (OBJ and glTF targets are not read yet)");
+  transfer::TransferOptions options;
+  options.frame.units = args->Get("--units", "auto");
+  options.frame.up = args->Get("--up", "auto");
+  options.frame.facing = args->Get("--facing", "auto");
+  std::string error;
+  if (!options.frame.IsValid(&error)) return Fail(error);
+  const bool quiet = args->Has("--quiet");
+  const auto say = [&](const std::string& line) {
+    if (!quiet) std::fprintf(stderr, "[transfer] %s\n", line.c_str());
+  };
+
+  auto t0 = Clock::now();
+  auto space = model::ReadVisemeSpace(args->Get("--space"));
+  if (!space) return Fail("--space " + space.message());
+  auto target = io::ReadPly(target_path);
+  if (!target) return Fail("--target " + target.message());
+  say(target_path + ": " + std::to_string(target->vertices_mm.size()) + " vertices, " +
+      std::to_string(target->faces.size()) + " triangles");
+  auto result = transfer::TransferSpace(*space, *target, target_path, options);
+  if (!result) return Fail(result.message());
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  // Both outputs to temporaries first, renamed once both were written.
+  io::AtomicFile space_file(out);
+  if (Status s = model::WriteVisemeSpace(result->space, space_file.temp_path()); !s) return Fail(s.message());
+  std::vector<io::AtomicFile> files;
+  files.push_back(std::move(space_file));
+  if (!gltf.empty()) {
+    files.emplace_back(gltf);
+    if (Status s = model::WriteSpaceGltf(result->space, files.back().temp_path(),
+                                         std::min(10, result->space.components()));
+        !s)
+      return Fail(s.message());
+  }
+  for (io::AtomicFile& f : files)
+    if (Status s = f.Commit(); !s) return Fail(s.message());
+  const transfer::TransferResult& r = *result;
+  std::printf("%s: %s, up %s, facing %s; the space's face fitted with scale %.3f (rigid RMS %.2f mm, surface RMS "
+              "%.2f mm, %.0f%% of it on the target); %d of %zu target vertices articulated from it (%d by mirror "
+              "image), the rest filled; %.1f s; wrote %s%s%s\n",
+              target_path.c_str(), r.frame.units == "m" ? "metres" : "millimetres", r.frame.up.c_str(),
+              r.frame.facing.c_str(), r.fit.similarity.scale, r.fit.rigid_rms_mm, r.fit.rms_mm, 100 * r.fit.plausible,
+              r.articulated, target->vertices_mm.size(), r.mirrored, seconds, out.c_str(), gltf.empty() ? "" : " ",
+              gltf.c_str());
+  return 0;
+}
+
+}  // namespace articula::cli

@@ -1,0 +1,98 @@
+// `articula transfer` end to end: a space trained on a short virtual-rig
+// session moved onto another person's neutral face exported by `articula
+// simulate --export-neutral` (metres, y up, facing +z), then animated; and
+// the bad inputs it must refuse, each one error, exit 2, nothing written.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/io/ply.h"
+#include "pipeline/io/wav_io.h"
+#include "pipeline/model/viseme_space_file.h"
+#include "pipeline/speech/festival.h"
+#include "tests/support/cli_runner.h"
+#include "tests/support/test_data.h"
+
+namespace articula {
+namespace {
+
+namespace fs = std::filesystem;
+using ::articula::testing::RunCli;
+
+class TransferCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::TempDir("transfer_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    const auto sim = RunCli("simulate --text \"The birch canoe slid on the smooth planks.\" --seed 2 -o " +
+                                (dir_ / "s.mcap").string(),
+                            dir_);
+    ASSERT_EQ(sim.code, 0) << sim.err;
+    const auto train = RunCli("train " + (dir_ / "s.mcap").string() + " --components 10 --pca-every 4 --quiet -o " +
+                                  (dir_ / "space.mcap").string(),
+                              dir_);
+    ASSERT_EQ(train.code, 0) << train.err;
+    const auto b = RunCli("simulate --export-neutral " + (dir_ / "b.ply").string() +
+                              " --identity face_width=1.1,face_length=0.92,nose=1.25,lip_thickness=1.3,jaw_width=1.15",
+                          dir_);
+    ASSERT_EQ(b.code, 0) << b.err;
+  }
+  fs::path dir_;
+};
+
+TEST_F(TransferCli, MovesTheSpaceOntoAnotherFaceThatThenAnimates) {
+  const auto r = RunCli("transfer --space " + (dir_ / "space.mcap").string() + " --target " + (dir_ / "b.ply").string() +
+                            " -o " + (dir_ / "b_space.mcap").string() + " --gltf " + (dir_ / "b.glb").string(),
+                        dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("metres, up +y, facing +z"), std::string::npos) << r.out;
+  auto mesh = io::ReadPly((dir_ / "b.ply").string());
+  ASSERT_TRUE(mesh);
+  auto space = model::ReadVisemeSpace((dir_ / "b_space.mcap").string());
+  ASSERT_TRUE(space) << space.message();
+  // On the target's own vertices, in head coordinates (mm, y down).
+  EXPECT_EQ(space->vertices.size(), mesh->vertices_mm.size());
+  EXPECT_EQ(space->faces.size(), 3 * mesh->faces.size());
+  EXPECT_EQ(space->provenance.at("transfer"), "onto " + (dir_ / "b.ply").string());
+  EXPECT_NEAR(space->shape.mean[1], -1000 * mesh->vertices_mm[0].y(), 20);  // within the articulation's reach
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "b.glb"));
+  auto u = speech::Synthesize("Help the woman.");
+  ASSERT_TRUE(u) << u.message();
+  ASSERT_TRUE(io::WriteWav(u->audio, (dir_ / "help.wav").string()));
+  const auto a = RunCli("animate --space " + (dir_ / "b_space.mcap").string() + " " + (dir_ / "help.wav").string() +
+                            " --text \"Help the woman.\" -o " + (dir_ / "help.glb").string(),
+                        dir_);
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_NE(a.out.find("lips closed on 2 of 2 /p b m/"), std::string::npos) << a.out;  // "help", "woman"
+}
+
+TEST_F(TransferCli, BadInputIsOneErrorAndNothingIsWritten) {
+  const std::string space = (dir_ / "space.mcap").string();
+  const std::string outputs = " -o " + (dir_ / "x.mcap").string() + " --gltf " + (dir_ / "x.glb").string();
+  std::ofstream(dir_ / "text.ply") << "not a mesh\n";
+  std::ofstream(dir_ / "face.obj") << "v 0 0 0\n";
+  // A flat sheet of triangles: no nose.
+  Mesh flat;
+  for (int r = 0; r < 60; ++r)
+    for (int c = 0; c < 60; ++c) flat.vertices_mm.emplace_back(c * 0.003f - 0.09f, r * 0.003f - 0.09f, 0);
+  for (int r = 0; r + 1 < 60; ++r)
+    for (int c = 0; c + 1 < 60; ++c) flat.faces.emplace_back(r * 60 + c, (r + 1) * 60 + c, r * 60 + c + 1);
+  ASSERT_TRUE(io::WritePly(flat, (dir_ / "flat.ply").string()));
+  const auto expect_error = [&](const std::string& args, const std::string& needle) {
+    const auto r = RunCli("transfer " + args, dir_);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "x.mcap")) << args;
+    EXPECT_FALSE(fs::exists(dir_ / "x.glb")) << args;
+  };
+  expect_error("--space " + space + " --target " + (dir_ / "text.ply").string() + outputs, "text.ply");
+  expect_error("--space " + space + " --target " + (dir_ / "face.obj").string() + outputs, "expected a .ply mesh");
+  expect_error("--space " + space + " --target " + (dir_ / "flat.ply").string() + outputs, "pass --facing");
+  expect_error("--space " + (dir_ / "b.ply").string() + " --target " + (dir_ / "b.ply").string() + outputs, "--space");
+  expect_error("--space " + space + " --target " + (dir_ / "b.ply").string() + " --units inches" + outputs, "units");
+  expect_error("--space " + space + " --target " + (dir_ / "b.ply").string() + " -o " + (dir_ / "x.txt").string(),
+               "expected a .mcap path");
+}
+
+}  // namespace
+}  // namespace articula
