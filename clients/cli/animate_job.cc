@@ -183,7 +183,7 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
   if (!alignment) return Status::Error(job.audio + ": " + alignment.message());
   summary.align_s = std::chrono::duration<double>(Clock::now() - t).count();
   for (const speech::AlignedPhone& p : alignment->phones) summary.phones += p.phone == "SIL" ? 0 : 1;
-  char line[160];
+  char line[256];
   std::snprintf(line, sizeof line, "%s: %.2f s of audio, %d phones aligned in %.2f s", job.audio.c_str(),
                 summary.audio_s, summary.phones, summary.align_s);
   say(line);

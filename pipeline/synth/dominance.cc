@@ -33,6 +33,7 @@ struct Segment {
 // The weights D_i(t) / sum D of the segments near t; `first` is where the
 // search starts (segments in time order, instants increasing).
 struct Blend {
+  Blend(const std::vector<Segment>* s, const DominanceModel* m) : segments(s), model(m) {}
   const std::vector<Segment>* segments;
   const DominanceModel* model;
   size_t first = 0;
@@ -169,7 +170,7 @@ Expected<DominanceModel> LearnDominance(const model::VisemeSpace& space, const D
         offset.setZero();
         Eigen::Index r = 0;
         for (size_t run = 0; run < run_frames.size(); ++run) {
-          Blend blend{&run_segments[run], &trial};
+          Blend blend(&run_segments[run], &trial);
           for (size_t f : run_frames[run]) {
             blend.At(1e-9 * static_cast<double>(space.frames[f].time_ns));
             for (const auto& [i, w] : blend.weights) {
@@ -224,7 +225,7 @@ Eigen::MatrixXf DominancePath(const model::VisemeSpace& space, const DominanceMo
   }
   const int sil = index.Of("SIL");
   Eigen::MatrixXf a = Eigen::MatrixXf::Zero(model.targets.rows(), static_cast<Eigen::Index>(slots.size()));
-  Blend blend{&segments, &model};
+  Blend blend(&segments, &model);
   for (size_t i = 0; i < slots.size(); ++i) {
     blend.At((static_cast<double>(i) + 0.5) * slot_s);
     Eigen::VectorXd v = Eigen::VectorXd::Zero(model.targets.rows());

@@ -87,8 +87,9 @@ Expected<SurfaceFit> FitSurface(const Mesh& source, const Mesh& target, const Ei
       // do not pull the surfaces along each other (point-to-plane).
       const Eigen::Vector3f x = s(source.vertices_mm[i]);
       const uint32_t c = index.Nearest(x).index;
-      const Eigen::Vector3f nc = target_normals[c];
-      dst.col(static_cast<Eigen::Index>(k)) = (x - nc * nc.dot(x - target.vertices_mm[c])).cast<double>();
+      const float along = target_normals[c].dot(x - target.vertices_mm[c]);
+      const Eigen::Index col = static_cast<Eigen::Index>(k);
+      for (Eigen::Index a = 0; a < 3; ++a) dst(a, col) = static_cast<double>(x[a] - along * target_normals[c][a]);
       sq += pairs[k].first;
     }
     fit.rigid_rms_mm = std::sqrt(sq / static_cast<double>(keep));

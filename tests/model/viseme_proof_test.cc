@@ -382,7 +382,8 @@ TEST_F(VisemeProof, TransferAnimatesAnotherPerson) {
   ASSERT_TRUE(face) << face.message();
   Mesh stored = face->mesh;
   for (Eigen::Vector3f& v : stored.vertices_mm) v = sim::HeadToTemplate(v);
-  auto transferred = transfer::TransferSpace(*space_, stored, "B.ply");
+  const transfer::TransferOptions transfer_options;
+  auto transferred = transfer::TransferSpace(*space_, stored, "B.ply", transfer_options);
   ASSERT_TRUE(transferred) << transferred.message();
   EXPECT_EQ(transferred->frame.units, "m");
   EXPECT_EQ(transferred->frame.up, "+y");

@@ -35,7 +35,9 @@ TEST(Identity, ParsesNamedScalesAndRefusesTheRest) {
   for (const char* bad : {"ears=1.1", "nose", "nose=big", "nose=1.5", "face_width=0.5", "nose=nan"}) {
     auto r = Identity::Parse(bad);
     EXPECT_FALSE(r) << bad;
-    if (!r) EXPECT_NE(r.message().find("identity"), std::string::npos) << r.message();
+    if (!r) {
+      EXPECT_NE(r.message().find("identity"), std::string::npos) << r.message();
+    }
   }
   auto round_trip = Identity::Parse(PersonB().ToString());
   ASSERT_TRUE(round_trip);
