@@ -43,3 +43,7 @@ target_include_directories(articula_bench_viseme PRIVATE ${PROJECT_SOURCE_DIR})
 add_executable(articula_bench_animate bench_animate.cc)
 target_link_libraries(articula_bench_animate PRIVATE articula_synth benchmark::benchmark)
 target_include_directories(articula_bench_animate PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(articula_bench_transfer bench_transfer.cc)
+target_link_libraries(articula_bench_transfer PRIVATE articula_transfer articula_sim benchmark::benchmark)
+target_include_directories(articula_bench_transfer PRIVATE ${PROJECT_SOURCE_DIR})

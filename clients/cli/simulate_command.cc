@@ -49,7 +49,8 @@ constexpr const char* kHelp =
     "                        in metres, y up, facing +z, and FACE.material.npy: each vertex's material\n"
     "                        point (mm, float64 N x 2), its truth when the head articulates\n"
     "  --identity SPEC       another person: scales of face_width, face_length, nose, lip_thickness,\n"
-    "                        jaw_width in [0.7, 1.4], e.g. face_width=1.1,nose=1.2 (default: the rig's own)\n";
+    "                        jaw_width in [0.7, 1.4], e.g. face_width=1.1,nose=1.2, or B (the transfer proof's\n"
+    "                        second person; default: the rig's own)\n";
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "articula simulate: error: %s\n", message.c_str());

@@ -43,6 +43,7 @@ bool Identity::IsValid(std::string* error) const {
 }
 
 Expected<Identity> Identity::Parse(const std::string& spec) {
+  if (spec == "B") return PersonB();
   Identity id;
   size_t start = 0;
   while (start < spec.size()) {
@@ -72,6 +73,16 @@ Expected<Identity> Identity::Parse(const std::string& spec) {
   std::string error;
   if (!id.IsValid(&error)) return Status::Error(error);
   return id;
+}
+
+Identity Identity::PersonB() {
+  Identity b;
+  b.face_width = 1.1;
+  b.face_length = 0.92;
+  b.nose = 1.25;
+  b.lip_thickness = 1.3;
+  b.jaw_width = 1.15;
+  return b;
 }
 
 std::string Identity::ToString() const {

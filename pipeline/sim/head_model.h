@@ -59,9 +59,13 @@ struct Identity {
   double jaw_width = 1;      // where the jaw hinges and the chin's width
   bool IsDefault() const;
   bool IsValid(std::string* error) const;  // each in [0.7, 1.4]
-  // "face_width=1.1,nose=1.2" (unnamed fields stay 1); errors name the field.
+  // "face_width=1.1,nose=1.2" (unnamed fields stay 1), or "B" (PersonB);
+  // errors name the field.
   static Expected<Identity> Parse(const std::string& spec);
   std::string ToString() const;
+  // The second person of articulation transfer's proof: a wider, shorter
+  // face, a bigger nose, fuller lips, a wider jaw (docs/VISEMES.md, "Transfer").
+  static Identity PersonB();
 };
 
 class HeadModel {

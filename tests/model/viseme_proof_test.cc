@@ -371,12 +371,7 @@ namespace articula {
 namespace {
 
 TEST_F(VisemeProof, TransferAnimatesAnotherPerson) {
-  sim::Identity b;
-  b.face_width = 1.1;
-  b.face_length = 0.92;
-  b.nose = 1.25;
-  b.lip_thickness = 1.3;
-  b.jaw_width = 1.15;
+  const sim::Identity b = sim::Identity::PersonB();
   const sim::HeadModel head(b);
   auto face = sim::MakeNeutralMesh(head);
   ASSERT_TRUE(face) << face.message();

@@ -12,15 +12,7 @@
 namespace articula::sim {
 namespace {
 
-Identity PersonB() {
-  Identity b;
-  b.face_width = 1.1;
-  b.face_length = 0.92;
-  b.nose = 1.25;
-  b.lip_thickness = 1.3;
-  b.jaw_width = 1.15;
-  return b;
-}
+Identity PersonB() { return Identity::PersonB(); }
 
 TEST(Identity, ParsesNamedScalesAndRefusesTheRest) {
   auto b = Identity::Parse("face_width=1.1,face_length=0.92,nose=1.25,lip_thickness=1.3,jaw_width=1.15");
@@ -39,6 +31,9 @@ TEST(Identity, ParsesNamedScalesAndRefusesTheRest) {
       EXPECT_NE(r.message().find("identity"), std::string::npos) << r.message();
     }
   }
+  auto named = Identity::Parse("B");
+  ASSERT_TRUE(named);
+  EXPECT_DOUBLE_EQ(named->nose, 1.25);
   auto round_trip = Identity::Parse(PersonB().ToString());
   ASSERT_TRUE(round_trip);
   EXPECT_DOUBLE_EQ(round_trip->lip_thickness, 1.3);

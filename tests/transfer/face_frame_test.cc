@@ -12,15 +12,7 @@
 namespace articula::transfer {
 namespace {
 
-sim::NeutralMesh PersonB() {
-  sim::Identity b;
-  b.face_width = 1.1;
-  b.face_length = 0.92;
-  b.nose = 1.25;
-  b.lip_thickness = 1.3;
-  b.jaw_width = 1.15;
-  return *sim::MakeNeutralMesh(sim::HeadModel(b));
-}
+sim::NeutralMesh PersonB() { return *sim::MakeNeutralMesh(sim::HeadModel(sim::Identity::PersonB())); }
 
 // The head-coordinate mesh stored with units `scale` (per mm), up `su` * y, facing `sf` * z.
 Mesh Stored(const Mesh& head, float scale, int su, int sf) {

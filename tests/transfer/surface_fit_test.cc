@@ -22,6 +22,14 @@ Mesh Face(const sim::Identity& id, double spacing, uint32_t seed) {
   return sim::MakeNeutralMesh(sim::HeadModel(id), o)->mesh;
 }
 
+Eigen::Vector3f NoseTip(const Mesh& m) {
+  FaceFrameOptions o;
+  o.units = "mm";
+  o.up = "-y";
+  o.facing = "-z";
+  return FindFaceFrame(m, "face", o)->nose_tip_head;
+}
+
 TEST(SurfaceFit, FindsATurnedMovedScaledCopy) {
   const Mesh source = Face({}, 2.0, 1);
   Mesh target = Face({}, 1.6, 2);  // the same face, other samples
@@ -29,18 +37,11 @@ TEST(SurfaceFit, FindsATurnedMovedScaledCopy) {
   const float scale = 1.08f;
   const Eigen::Vector3f shift(4, -3, 12);
   for (Eigen::Vector3f& v : target.vertices_mm) v = scale * (r * v) + shift;
-  const auto tip = [](const Mesh& m) {
-    FaceFrameOptions o;
-    o.units = "mm";
-    o.up = "-y";
-    o.facing = "-z";
-    return FindFaceFrame(m, "face", o)->nose_tip_head;
-  };
   // Converged (the default stops at 40 iterations: on another person's face
   // the similarity is only the non-rigid step's start).
   SurfaceFitOptions converged;
   converged.rigid_iterations = 200;
-  auto fit = FitSurface(source, target, tip(source), tip(target), converged);
+  auto fit = FitSurface(source, target, NoseTip(source), NoseTip(target), converged);
   ASSERT_TRUE(fit) << fit.message();
   EXPECT_NEAR(fit->similarity.scale, scale, 0.01);
   const double angle = Eigen::AngleAxisd(fit->similarity.rotation * r.cast<double>().transpose()).angle();
@@ -53,20 +54,8 @@ TEST(SurfaceFit, FindsATurnedMovedScaledCopy) {
 }
 
 TEST(SurfaceFit, MeetsAnotherPersonsFace) {
-  sim::Identity b;
-  b.face_width = 1.1;
-  b.face_length = 0.92;
-  b.nose = 1.25;
-  b.lip_thickness = 1.3;
-  const Mesh source = Face({}, 2.0, 1), target = Face(b, 1.6, 2);
-  const auto tip = [](const Mesh& m) {
-    FaceFrameOptions o;
-    o.units = "mm";
-    o.up = "-y";
-    o.facing = "-z";
-    return FindFaceFrame(m, "face", o)->nose_tip_head;
-  };
-  auto fit = FitSurface(source, target, tip(source), tip(target));
+  const Mesh source = Face({}, 2.0, 1), target = Face(sim::Identity::PersonB(), 1.6, 2);
+  auto fit = FitSurface(source, target, NoseTip(source), NoseTip(target));
   ASSERT_TRUE(fit) << fit.message();
   EXPECT_GT(fit->plausible, 0.9);
   // B's lips are 1.8 mm fuller and its nose 5 mm higher; the membrane at its
@@ -74,11 +63,11 @@ TEST(SurfaceFit, MeetsAnotherPersonsFace) {
   EXPECT_LT(fit->rms_mm, 0.25);
   // The fitted nose tip lands on B's (a landmark pair of the fit).
   const PointIndex fitted(fit->fitted);
-  const PointIndex::Hit h = fitted.Nearest(tip(target));
+  const PointIndex::Hit h = fitted.Nearest(NoseTip(target));
   EXPECT_LT(std::sqrt(h.distance_sq), 3.0f);
   SurfaceFitOptions bad;
   bad.stiffness.clear();
-  EXPECT_FALSE(FitSurface(source, target, tip(source), tip(target), bad));
+  EXPECT_FALSE(FitSurface(source, target, NoseTip(source), NoseTip(target), bad));
 }
 
 }  // namespace
