@@ -99,10 +99,10 @@ int TransferCommand(int argc, char** argv) {
   const transfer::TransferResult& r = *result;
   std::printf("%s: %s, up %s, facing %s; the space's face fitted with scale %.3f (rigid RMS %.2f mm, surface RMS "
               "%.2f mm, %.0f%% of it on the target); %d of %zu target vertices articulated from it (%d by mirror "
-              "image), the rest filled; %.1f s; wrote %s%s%s\n",
+              "image), the rest filled; %zu copied to cut the lip line; %.1f s; wrote %s%s%s\n",
               target_path.c_str(), r.frame.units == "m" ? "metres" : "millimetres", r.frame.up.c_str(),
               r.frame.facing.c_str(), r.fit.similarity.scale, r.fit.rigid_rms_mm, r.fit.rms_mm, 100 * r.fit.plausible,
-              r.articulated, target->vertices_mm.size(), r.mirrored, seconds, out.c_str(), gltf.empty() ? "" : " ",
+              r.articulated, target->vertices_mm.size(), r.mirrored, r.copied_from.size(), seconds, out.c_str(), gltf.empty() ? "" : " ",
               gltf.c_str());
   return 0;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <limits>
 
 #include <Eigen/Cholesky>
@@ -331,17 +332,67 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
         if (unknown_index[j] >= 0) values.row(static_cast<Eigen::Index>(j)) = filled.row(unknown_index[j]);
     }
   }
-  Eigen::VectorXf mean(3 * static_cast<Eigen::Index>(n));
-  Eigen::MatrixXf components(3 * static_cast<Eigen::Index>(n), k);
-  std::vector<float> weights(n);
-  for (size_t j = 0; j < n; ++j) {
+  // The lip line cut: a triangle with corners on both sides goes with its
+  // majority, and its other corners are replaced by copies that move with
+  // that side (the mean of the majority corners it meets), so the lips part
+  // along the target's own line. Copies follow the target's own vertices.
+  Mesh cut = target_head;
+  if (options.cut_lips) {
+    std::map<std::pair<int, int>, int> copy_index;  // (vertex, side) -> its copy
+    std::vector<Eigen::RowVectorXd> sums;
+    std::vector<int> counts;
+    for (Eigen::Vector3i& f : cut.faces) {
+      int sides[3], upper = 0, lower = 0;
+      for (int c = 0; c < 3; ++c) {
+        sides[c] = target_side[static_cast<size_t>(f[c])];
+        upper += sides[c] == 1 ? 1 : 0;
+        lower += sides[c] == 0 ? 1 : 0;
+      }
+      if (upper == 0 || lower == 0) continue;
+      const int side = upper >= lower ? 1 : 0;
+      Eigen::RowVectorXd majority = Eigen::RowVectorXd::Zero(cols);
+      int nm = 0;
+      for (int c = 0; c < 3; ++c)
+        if (sides[c] == side) {
+          majority += values.row(f[c]);
+          ++nm;
+        }
+      majority /= nm;
+      for (int c = 0; c < 3; ++c) {
+        if (sides[c] < 0 || sides[c] == side) continue;
+        const auto [it, fresh] = copy_index.emplace(std::make_pair(f[c], side), static_cast<int>(out.copied_from.size()));
+        if (fresh) {
+          out.copied_from.push_back(static_cast<uint32_t>(f[c]));
+          sums.push_back(Eigen::RowVectorXd::Zero(cols));
+          counts.push_back(0);
+        }
+        sums[static_cast<size_t>(it->second)] += majority;
+        ++counts[static_cast<size_t>(it->second)];
+        f[c] = static_cast<int>(n) + it->second;
+      }
+    }
+    const size_t copies = out.copied_from.size();
+    values.conservativeResize(static_cast<Eigen::Index>(n + copies), cols);
+    for (size_t q = 0; q < copies; ++q) {
+      values.row(static_cast<Eigen::Index>(n + q)) = sums[q] / counts[q];
+      cut.vertices_mm.push_back(target_head.vertices_mm[out.copied_from[q]]);
+      if (cut.grey.size() == n) cut.grey.push_back(cut.grey[out.copied_from[q]]);
+      out.upper_lip.push_back(!out.upper_lip[out.copied_from[q]]);
+    }
+  }
+  const size_t total = cut.vertices_mm.size();
+  out.reach.resize(total, 0);
+  Eigen::VectorXf mean(3 * static_cast<Eigen::Index>(total));
+  Eigen::MatrixXf components(3 * static_cast<Eigen::Index>(total), k);
+  std::vector<float> weights(total);
+  for (size_t j = 0; j < total; ++j) {
     const Eigen::Index r = static_cast<Eigen::Index>(j);
-    mean.segment<3>(3 * r) = target_head.vertices_mm[j] + values.block<1, 3>(r, 0).transpose().cast<float>();
+    mean.segment<3>(3 * r) = cut.vertices_mm[j] + values.block<1, 3>(r, 0).transpose().cast<float>();
     for (Eigen::Index q = 0; q < k; ++q)
       components.block<3, 1>(3 * r, q) = values.block<1, 3>(r, 3 * (q + 1)).transpose().cast<float>();
     out.reach[j] = static_cast<float>(std::clamp(values(r, cols - 1), 0.0, 1.0));
     weights[j] = static_cast<float>(values(r, cols - 2)) + (1 - out.reach[j]) * 0.05f;
-    if (known[j]) ++out.articulated;  // from the source or its mirror image
+    if (j < n && known[j]) ++out.articulated;  // from the source or its mirror image
   }
 
   // The target's space.
@@ -349,16 +400,16 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   s.reference.set_schema_version(1);
   s.reference.set_session(name);
   s.reference.set_frame_index(0);
-  s.reference.set_vertex_count(static_cast<uint32_t>(n));
+  s.reference.set_vertex_count(static_cast<uint32_t>(total));
   {
-    std::string v(12 * n, '\0'), g(n, '\0'), f(12 * target.faces.size(), '\0');
-    for (size_t j = 0; j < n; ++j) {
-      std::memcpy(&v[12 * j], target_head.vertices_mm[j].data(), 12);
-      g[j] = static_cast<char>(target.grey.size() == n ? target.grey[j] : 200);
+    std::string v(12 * total, '\0'), g(total, '\0'), f(12 * cut.faces.size(), '\0');
+    for (size_t j = 0; j < total; ++j) {
+      std::memcpy(&v[12 * j], cut.vertices_mm[j].data(), 12);
+      g[j] = static_cast<char>(cut.grey.size() == total ? cut.grey[j] : 200);
     }
-    for (size_t q = 0; q < target.faces.size(); ++q)
+    for (size_t q = 0; q < cut.faces.size(); ++q)
       for (int c = 0; c < 3; ++c) {
-        const uint32_t idx = static_cast<uint32_t>(target.faces[q][c]);
+        const uint32_t idx = static_cast<uint32_t>(cut.faces[q][c]);
         std::memcpy(&f[12 * q + 4 * static_cast<size_t>(c)], &idx, 4);
       }
     s.reference.set_vertices(v);
@@ -366,17 +417,17 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     s.reference.set_faces(f);
   }
   s.crop = source.crop;
-  for (size_t j = 0; j < n; ++j) s.vertices.push_back(static_cast<uint32_t>(j));
+  for (size_t j = 0; j < total; ++j) s.vertices.push_back(static_cast<uint32_t>(j));
   s.vertex_weights = weights;
-  for (const Eigen::Vector3i& f : target.faces)
+  for (const Eigen::Vector3i& f : cut.faces)
     for (int c = 0; c < 3; ++c) s.faces.push_back(static_cast<uint32_t>(f[c]));
   s.weights_source = "transferred from the source space's (" + source.weights_source + ")";
   s.shape.mean = mean;
   s.shape.components = components;
   s.shape.variance = source.shape.variance;
   s.shape.samples = source.shape.samples;
-  s.shape.weights.resize(3 * static_cast<Eigen::Index>(n));
-  for (size_t j = 0; j < n; ++j) s.shape.weights.segment<3>(3 * static_cast<Eigen::Index>(j)).setConstant(weights[j]);
+  s.shape.weights.resize(3 * static_cast<Eigen::Index>(total));
+  for (size_t j = 0; j < total; ++j) s.shape.weights.segment<3>(3 * static_cast<Eigen::Index>(j)).setConstant(weights[j]);
   s.shape.total_weighted_variance = source.shape.total_weighted_variance;
   {
     const Eigen::MatrixXd c = components.cast<double>();

@@ -19,7 +19,9 @@
 //    source's holes: shadows, markers, the mouth's slit), the mesh cut along
 //    the lip line, fading to no motion away from the source's face (eyes,
 //    the back of the head, the inside of the mouth are left alone).
-// 4. The result is a viseme space on the target's vertices: the same
+// 4. The target's mesh is cut along its lip line (the vertices on it are
+//    copied, one copy moving with each lip), so the mouth opens.
+// 5. The result is a viseme space on the target's vertices: the same
 //    coordinates, clusters and training frames, a mean and components of
 //    its own (coordinates 0 at the space's mean), in the target's head
 //    coordinates.
@@ -42,13 +44,15 @@ struct TransferOptions {
   std::vector<std::string> neutral_phones = {"P", "B", "M"};
   double reach_mm = 2;         // a target vertex this close to the fitted source takes its articulation
   double pose_ridge = 1000;      // the target's pose in the space: a standard deviation costs as much as this many mm^2 of fit
-  bool mirror = true;            // unreached vertices take their mirror image's articulation
+  bool mirror = true;
+  bool cut_lips = true;          // the target's mesh cut along its lip line (copies of the vertices on it)            // unreached vertices take their mirror image's articulation
   double fill_screen = 0.002;  // the fill's fade: motion falls by e over ~1/sqrt(this) edges (36 mm at 1.6 mm)
   bool IsValid(std::string* error) const;
 };
 
 struct TransferResult {
-  model::VisemeSpace space;        // on the target's vertices, head coordinates (mm)
+  model::VisemeSpace space;        // on the target's vertices and then the lip cut's copies, head coordinates (mm)
+  std::vector<uint32_t> copied_from;  // per copy (after the target's own vertices): the target vertex it copies
   FaceFrame frame;
   SurfaceFit fit;
   std::vector<float> reach;        // per target vertex: 1 articulated from the source .. 0 left alone (filled between)

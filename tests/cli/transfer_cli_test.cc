@@ -50,8 +50,10 @@ TEST_F(TransferCli, MovesTheSpaceOntoAnotherFaceThatThenAnimates) {
   ASSERT_TRUE(mesh);
   auto space = model::ReadVisemeSpace((dir_ / "b_space.mcap").string());
   ASSERT_TRUE(space) << space.message();
-  // On the target's own vertices, in head coordinates (mm, y down).
-  EXPECT_EQ(space->vertices.size(), mesh->vertices_mm.size());
+  // On the target's own vertices (and the lip cut's copies after them), in
+  // head coordinates (mm, y down), with the target's triangles.
+  EXPECT_GT(space->vertices.size(), mesh->vertices_mm.size());
+  EXPECT_LT(space->vertices.size(), mesh->vertices_mm.size() + 200);
   EXPECT_EQ(space->faces.size(), 3 * mesh->faces.size());
   EXPECT_EQ(space->provenance.at("transfer"), "onto " + (dir_ / "b.ply").string());
   EXPECT_NEAR(space->shape.mean[1], -1000 * mesh->vertices_mm[0].y(), 20);  // within the articulation's reach

@@ -394,7 +394,11 @@ TEST_F(VisemeProof, TransferAnimatesAnotherPerson) {
   synth::EvaluationOptions options;
   options.identity = b;
   options.voices = {"kal_diphone"};
-  auto scores = synth::EvaluateAnimation(transferred->space, sim::VertexTruth::FromMaterial(face->material), sentences,
+  // The lip cut's copies are the seam's second side; their originals are scored.
+  std::vector<cv::Vec2d> material = face->material;
+  EXPECT_GT(transferred->copied_from.size(), 20u);  // B's lips touch over ~55 mm: a copy every ~2 mm at least
+  material.resize(transferred->space.vertices.size(), cv::Vec2d(std::nan(""), std::nan("")));
+  auto scores = synth::EvaluateAnimation(transferred->space, sim::VertexTruth::FromMaterial(material), sentences,
                                          options);
   ASSERT_TRUE(scores) << scores.message();
   const synth::SentenceScore all = synth::CombineVoice(*scores, "kal_diphone");
