@@ -8,6 +8,7 @@
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
 #include "pipeline/io/atomic_file.h"
+#include "pipeline/io/obj.h"
 #include "pipeline/io/ply.h"
 #include "pipeline/model/space_gltf.h"
 #include "pipeline/model/viseme_space_file.h"
@@ -20,12 +21,12 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kHelp =
-    "usage: articula transfer --space SPACE.mcap --target NEUTRAL.ply -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
+    "usage: articula transfer --space SPACE.mcap --target NEUTRAL.(ply|obj) -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
     "                         [--units mm|m|auto] [--up +y|-y|auto] [--facing +z|-z|auto] [--quiet]\n\n"
     "Moves a viseme space's articulation onto another person's neutral face mesh (its own topology), so\n"
     "`articula animate --space TARGET_SPACE.mcap` animates that face (docs/VISEMES.md, \"Transfer\").\n\n"
     "  --space SPACE.mcap      a viseme space from `articula train`\n"
-    "  --target NEUTRAL.ply    the neutral face: binary PLY with triangles (lips together, mouth closed)\n"
+    "  --target NEUTRAL.ply    the neutral face (lips together, mouth closed): binary PLY or OBJ\n"
     "  -o TARGET_SPACE.mcap    the space on the target's vertices (same format; provenance says transfer)\n"
     "  --gltf TARGET.glb       the target with the space's first 10 components as morph targets\n"
     "  --units, --up, --facing how the target is stored; found from its shape by default (metres or\n"
@@ -58,8 +59,9 @@ int TransferCommand(int argc, char** argv) {
   for (const std::string& p : {out, gltf})
     if (!p.empty() && !fs::path(p).parent_path().empty() && !fs::is_directory(fs::path(p).parent_path()))
       return Fail(p + ": directory " + fs::path(p).parent_path().string() + " does not exist");
-  if (fs::path(target_path).extension() != ".ply")
-    return Fail("--target " + target_path + ": expected a .ply mesh (OBJ and glTF targets are not read yet)");
+  const std::string extension = fs::path(target_path).extension().string();
+  if (extension != ".ply" && extension != ".obj")
+    return Fail("--target " + target_path + ": expected a .ply or .obj mesh (glTF targets are not read yet)");
   transfer::TransferOptions options;
   options.frame.units = args->Get("--units", "auto");
   options.frame.up = args->Get("--up", "auto");
@@ -74,7 +76,7 @@ int TransferCommand(int argc, char** argv) {
   auto t0 = Clock::now();
   auto space = model::ReadVisemeSpace(args->Get("--space"));
   if (!space) return Fail("--space " + space.message());
-  auto target = io::ReadPly(target_path);
+  auto target = extension == ".obj" ? io::ReadObj(target_path) : io::ReadPly(target_path);
   if (!target) return Fail("--target " + target.message());
   say(target_path + ": " + std::to_string(target->vertices_mm.size()) + " vertices, " +
       std::to_string(target->faces.size()) + " triangles");

@@ -68,11 +68,32 @@ TEST_F(TransferCli, MovesTheSpaceOntoAnotherFaceThatThenAnimates) {
   EXPECT_NE(a.out.find("lips closed on 2 of 2 /p b m/"), std::string::npos) << a.out;  // "help", "woman"
 }
 
+// The same face as OBJ (1-based corners, with normals' slashes).
+TEST_F(TransferCli, ReadsTheTargetAsObjToo) {
+  auto mesh = io::ReadPly((dir_ / "b.ply").string());
+  ASSERT_TRUE(mesh);
+  {
+    std::ofstream obj(dir_ / "b.obj");
+    obj << "# person B\n";
+    for (const Eigen::Vector3f& v : mesh->vertices_mm) obj << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+    for (const Eigen::Vector3i& f : mesh->faces) obj << "f " << f[0] + 1 << "//1 " << f[1] + 1 << "//1 " << f[2] + 1 << "//1\n";
+  }
+  const auto r = RunCli("transfer --space " + (dir_ / "space.mcap").string() + " --target " + (dir_ / "b.obj").string() +
+                            " -o " + (dir_ / "b_obj.mcap").string(),
+                        dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("metres, up +y, facing +z"), std::string::npos) << r.out;
+  auto space = model::ReadVisemeSpace((dir_ / "b_obj.mcap").string());
+  ASSERT_TRUE(space) << space.message();
+  EXPECT_EQ(space->faces.size(), 3 * mesh->faces.size());
+}
+
 TEST_F(TransferCli, BadInputIsOneErrorAndNothingIsWritten) {
   const std::string space = (dir_ / "space.mcap").string();
   const std::string outputs = " -o " + (dir_ / "x.mcap").string() + " --gltf " + (dir_ / "x.glb").string();
   std::ofstream(dir_ / "text.ply") << "not a mesh\n";
-  std::ofstream(dir_ / "face.obj") << "v 0 0 0\n";
+  std::ofstream(dir_ / "face.obj") << "v 0 0 0\nv 1 0 0\nf 1 2 3\n";
+  std::ofstream(dir_ / "face.glb") << "glTF";
   // A flat sheet of triangles: no nose.
   Mesh flat;
   for (int r = 0; r < 60; ++r)
@@ -88,7 +109,8 @@ TEST_F(TransferCli, BadInputIsOneErrorAndNothingIsWritten) {
     EXPECT_FALSE(fs::exists(dir_ / "x.glb")) << args;
   };
   expect_error("--space " + space + " --target " + (dir_ / "text.ply").string() + outputs, "text.ply");
-  expect_error("--space " + space + " --target " + (dir_ / "face.obj").string() + outputs, "expected a .ply mesh");
+  expect_error("--space " + space + " --target " + (dir_ / "face.obj").string() + outputs, "face.obj:3: face corner 3");
+  expect_error("--space " + space + " --target " + (dir_ / "face.glb").string() + outputs, "expected a .ply or .obj mesh");
   expect_error("--space " + space + " --target " + (dir_ / "flat.ply").string() + outputs, "pass --facing");
   expect_error("--space " + (dir_ / "b.ply").string() + " --target " + (dir_ / "b.ply").string() + outputs, "--space");
   expect_error("--space " + space + " --target " + (dir_ / "b.ply").string() + " --units inches" + outputs, "units");
