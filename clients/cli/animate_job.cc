@@ -69,16 +69,12 @@ Status CheckOutputs(const AnimateJob& job) {
 // The synthesized lip gap over time (the space's lip vertices), the 1 mm
 // line the closure measure uses, and the phone tier under it with /p b m/
 // shaded: where the lips must close, and whether they do.
-cv::Mat3b LipGapPlot(const model::VisemeSpace& space, const Eigen::MatrixXf& path, double fps,
+cv::Mat3b LipGapPlot(const std::vector<double>& gap, const Eigen::MatrixXf& path, double fps,
                      const speech::Alignment& alignment, int width) {
   const int plot_h = 180, tier_h = 34, left = 60, right = 20, top = 28;
   cv::Mat3b img(top + plot_h + tier_h + 30, width, cv::Vec3b(255, 255, 255));
-  std::vector<double> gap;
   double top_mm = 2;
-  for (Eigen::Index f = 0; f < path.cols(); ++f) {
-    gap.push_back(model::LipGapMm(space.lips, model::Reconstruct(space.shape, path.col(f))));
-    top_mm = std::max(top_mm, gap.back());
-  }
+  for (double g : gap) top_mm = std::max(top_mm, g);
   top_mm = std::ceil(top_mm);
   const double duration = std::max(alignment.duration_s, static_cast<double>(path.cols()) / fps);
   const int w = width - left - right;
@@ -120,8 +116,8 @@ cv::Mat3b LipGapPlot(const model::VisemeSpace& space, const Eigen::MatrixXf& pat
 
 // A strip of frames, a few a second, each captioned with its time and phone,
 // over the lip gap plot.
-cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, double fps,
-                const speech::Alignment& alignment) {
+cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, const std::vector<double>& gaps,
+                double fps, const speech::Alignment& alignment) {
   io::MeshView view;
   view.width = 180;
   view.height = 204;
@@ -140,12 +136,12 @@ cv::Mat3b Strip(const model::VisemeSpace& space, const Eigen::MatrixXf& path, do
     captions.push_back(cap);
   }
   cv::Mat3b strip = io::Gallery(tiles, captions, 10);
-  if (!space.lips.found() || strip.empty()) return strip;
+  if (gaps.empty() || strip.empty()) return strip;
   const int width = std::max(strip.cols, 720);
   if (strip.cols < width)
     cv::copyMakeBorder(strip, strip, 0, 0, 0, width - strip.cols, cv::BORDER_CONSTANT, strip(0, 0));
   cv::Mat3b out;
-  cv::vconcat(strip, LipGapPlot(space, path, fps, alignment, width), out);
+  cv::vconcat(strip, LipGapPlot(gaps, path, fps, alignment, width), out);
   return out;
 }
 
@@ -208,20 +204,13 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
   std::snprintf(line, sizeof line, "%s path: %d frames at %g fps in %.1f ms", synth::MethodName(*method),
                 summary.frames, job.fps, summary.path_ms);
   say(line);
-  if (space->lips.found()) {
-    std::vector<double> gap;
-    for (Eigen::Index f = 0; f < path->cols(); ++f)
-      gap.push_back(model::LipGapMm(space->lips, model::Reconstruct(space->shape, path->col(f))));
+  const std::vector<double> gaps = synth::PathLipGaps(*space, *path);
+  if (!gaps.empty())
     for (const speech::AlignedPhone& p : alignment->phones) {
       if (p.phone != "P" && p.phone != "B" && p.phone != "M") continue;
       ++summary.bilabials;
-      double least = 1e9;
-      for (size_t f = 0; f < gap.size(); ++f)
-        if (static_cast<double>(f + 1) / job.fps > p.start_s && static_cast<double>(f) / job.fps < p.end_s)
-          least = std::min(least, gap[f]);
-      summary.closed += least <= 1.0 ? 1 : 0;
+      summary.closed += synth::LeastWithin(gaps, job.fps, p.start_s, p.end_s) <= synth::kClosedGapMm ? 1 : 0;
     }
-  }
 
   // Everything to temporaries first, renamed once all were written.
   t = Clock::now();
@@ -270,7 +259,7 @@ Expected<AnimateSummary> RunAnimate(const AnimateJob& job) {
   }
   if (!job.picture.empty()) {
     files.emplace_back(job.picture);
-    if (!cv::imwrite(files.back().temp_path(), Strip(*space, *path, job.fps, *alignment))) {
+    if (!cv::imwrite(files.back().temp_path(), Strip(*space, *path, gaps, job.fps, *alignment))) {
       cleanup();
       return Status::Error("--picture " + job.picture + ": cannot write the picture");
     }

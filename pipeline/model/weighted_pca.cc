@@ -44,10 +44,13 @@ Expected<WeightedPca> FitWeightedPca(const Eigen::MatrixXf& samples, const Eigen
   const Eigen::MatrixXd components =
       w.cwiseInverse().asDiagonal() * (weighted * (svd.matrixV().leftCols(k) * s.head(k).cwiseInverse().asDiagonal()));
   pca.components = components.cast<float>();
-  // The dual basis: (C^T C)^-1 C^T, solved on the k x k Gram matrix.
-  const Eigen::MatrixXd gram = components.transpose() * components;
-  pca.dual = gram.ldlt().solve(components.transpose()).cast<float>();
+  pca.dual = DualBasis(components);
   return pca;
+}
+
+Eigen::MatrixXf DualBasis(const Eigen::MatrixXd& components) {
+  const Eigen::MatrixXd gram = components.transpose() * components;
+  return gram.ldlt().solve(components.transpose()).cast<float>();
 }
 
 std::vector<double> PlainVarianceShares(const Eigen::MatrixXf& samples, int components) {

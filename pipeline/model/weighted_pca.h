@@ -48,6 +48,9 @@ std::vector<double> PlainVarianceShares(const Eigen::MatrixXf& samples, int comp
 
 // Coordinates of x (d) in the space, and back.
 Eigen::VectorXf Project(const WeightedPca& pca, const Eigen::VectorXf& x);
+// The dual basis of components C (d x k): (C^T C)^-1 C^T, solved on the
+// k x k Gram matrix, so that Project returns a basis's own coordinates.
+Eigen::MatrixXf DualBasis(const Eigen::MatrixXd& components);
 Eigen::VectorXf Reconstruct(const WeightedPca& pca, const Eigen::VectorXf& coordinates);
 
 }  // namespace articula::model

@@ -1,5 +1,8 @@
 #include "pipeline/synth/animation.h"
 
+#include <algorithm>
+#include <limits>
+
 #include "pipeline/synth/paper_path.h"
 
 namespace articula::synth {
@@ -13,6 +16,22 @@ Expected<Method> MethodNamed(const std::string& name) {
 
 const char* MethodName(Method method) {
   return method == Method::kPaper ? "paper" : method == Method::kTrajectory ? "trajectory" : "dominance";
+}
+
+std::vector<double> PathLipGaps(const model::VisemeSpace& space, const Eigen::MatrixXf& path) {
+  std::vector<double> gaps;
+  if (!space.lips.found()) return gaps;
+  for (Eigen::Index f = 0; f < path.cols(); ++f)
+    gaps.push_back(model::LipGapMm(space.lips, model::Reconstruct(space.shape, path.col(f))));
+  return gaps;
+}
+
+double LeastWithin(const std::vector<double>& per_frame, double fps, double start_s, double end_s) {
+  double least = std::numeric_limits<double>::infinity();
+  for (size_t f = 0; f < per_frame.size(); ++f)
+    if (static_cast<double>(f + 1) / fps > start_s && static_cast<double>(f) / fps < end_s)
+      least = std::min(least, per_frame[f]);
+  return least;
 }
 
 Expected<MethodModels> PrepareMethod(const model::VisemeSpace& space, Method method,

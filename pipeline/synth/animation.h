@@ -7,6 +7,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -31,6 +32,14 @@ struct MethodModels {
 // The dominance model is learned only when `method` needs it.
 Expected<MethodModels> PrepareMethod(const model::VisemeSpace& space, Method method,
                                      const TrajectoryOptions& trajectory = {}, const DominanceOptions& dominance = {});
+
+// A /p b m/ counts as closed when the lip gap falls to this within the phone.
+inline constexpr double kClosedGapMm = 1.0;
+// The lip gap (model::LipGapMm) of every frame of a path; empty without lip vertices.
+std::vector<double> PathLipGaps(const model::VisemeSpace& space, const Eigen::MatrixXf& path);
+// The least of per-frame values over the frames at `fps` that overlap
+// [start_s, end_s); infinite when none does.
+double LeastWithin(const std::vector<double>& per_frame, double fps, double start_s, double end_s);
 
 // k x frames; frame f covers [f / fps, (f + 1) / fps) of the alignment.
 Expected<Eigen::MatrixXf> AnimatePath(const model::VisemeSpace& space, const speech::Alignment& alignment, Method method,

@@ -345,15 +345,8 @@ Expected<std::vector<SentenceScore>> EvaluateAnimation(const model::VisemeSpace&
         for (const speech::Phone& p : u->phones) {
           if (p.name != "p" && p.name != "b" && p.name != "m") continue;
           ++s.bilabials;
-          double synth_min = 1e9, true_min = 1e9;
-          for (Eigen::Index f = 0; f < n_frames; ++f) {
-            const double t0 = static_cast<double>(f) / options.fps, t1 = static_cast<double>(f + 1) / options.fps;
-            if (t1 <= p.start_s || t0 >= p.end_s) continue;
-            synth_min = std::min(synth_min, scorer.synth_gap[static_cast<size_t>(f)]);
-            true_min = std::min(true_min, scorer.true_gap[static_cast<size_t>(f)]);
-          }
-          s.closed += synth_min <= 1.0 ? 1 : 0;
-          s.truth_closed += true_min <= 1.0 ? 1 : 0;
+          s.closed += LeastWithin(scorer.synth_gap, options.fps, p.start_s, p.end_s) <= kClosedGapMm ? 1 : 0;
+          s.truth_closed += LeastWithin(scorer.true_gap, options.fps, p.start_s, p.end_s) <= kClosedGapMm ? 1 : 0;
         }
         *scores[m] = s;
       }

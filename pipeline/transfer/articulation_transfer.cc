@@ -142,15 +142,18 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   constexpr float kBin = 2;
   std::vector<float> upper_low(kBins, -1e9f), lower_high(kBins, 1e9f);
   const auto bin_of = [&](float x) { return static_cast<int>(std::floor((x - cx) / kBin)) + kBins / 2; };
+  std::vector<float> rise(m);  // each source vertex's vertical motion as the mouth opens (< 0: up)
+  for (size_t i = 0; i < m; ++i)
+    rise[i] = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
   for (size_t i = 0; i < m; ++i) {
-    const float dy = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
+    const float dy = rise[i];
     const int b = bin_of(out.fit.fitted[i].x());
     if (b < 0 || b >= kBins) continue;
     const float y = out.fit.fitted[i].y();
     if (dy < -0.5f) upper_low[static_cast<size_t>(b)] = std::max(upper_low[static_cast<size_t>(b)], y);
   }
   for (size_t i = 0; i < m; ++i) {
-    const float dy = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
+    const float dy = rise[i];
     const int b = bin_of(out.fit.fitted[i].x());
     if (b < 0 || b >= kBins || dy <= 0.5f) continue;
     const float y = out.fit.fitted[i].y();
@@ -210,6 +213,8 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   for (size_t f = 0; f < source_mesh.faces.size(); ++f)
     for (int c = 0; c < 3; ++c) faces_of[static_cast<size_t>(source_mesh.faces[f][c])].push_back(static_cast<uint32_t>(f));
   const PointIndex index(out.fit.fitted);
+  std::vector<int> source_side(m);
+  for (size_t i = 0; i < m; ++i) source_side[i] = side(out.fit.fitted[i]);
   const Eigen::Matrix3f rotation = out.fit.similarity.rotation.cast<float>();
   const size_t n = target_head.vertices_mm.size();
   const Eigen::Index cols = 3 * (k + 1) + 2;  // mean xyz, components xyz, weight, reach
@@ -233,7 +238,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
         if (target_side[j] >= 0) {  // across the lip line: only the corners on this vertex's side
           Eigen::Vector3f kept = b;
           for (int c = 0; c < 3; ++c)
-            if (side(out.fit.fitted[static_cast<size_t>(fv[c])]) != target_side[j]) kept[c] = 0;
+            if (source_side[static_cast<size_t>(fv[c])] != target_side[j]) kept[c] = 0;
           if (kept.sum() <= 1e-6f) continue;
           b = kept / kept.sum();
         }
@@ -429,11 +434,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   s.shape.weights.resize(3 * static_cast<Eigen::Index>(total));
   for (size_t j = 0; j < total; ++j) s.shape.weights.segment<3>(3 * static_cast<Eigen::Index>(j)).setConstant(weights[j]);
   s.shape.total_weighted_variance = source.shape.total_weighted_variance;
-  {
-    const Eigen::MatrixXd c = components.cast<double>();
-    const Eigen::MatrixXd gram = c.transpose() * c;
-    s.shape.dual = gram.ldlt().solve(c.transpose()).cast<float>();
-  }
+  s.shape.dual = model::DualBasis(components.cast<double>());
   s.plain_variance_share = source.plain_variance_share;
   s.clusters = source.clusters;
   s.cluster_visemes = source.cluster_visemes;

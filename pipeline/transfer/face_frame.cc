@@ -20,9 +20,6 @@ Eigen::Vector3f FaceFrame::ToHead(const Eigen::Vector3f& t) const {
 Eigen::Vector3f FaceFrame::ToTarget(const Eigen::Vector3f& h) const {
   return (rotation.transpose() * h) / static_cast<float>(to_mm);
 }
-Eigen::Vector3f FaceFrame::DirectionToTarget(const Eigen::Vector3f& h) const {
-  return (rotation.transpose() * h) / static_cast<float>(to_mm);
-}
 
 namespace {
 

@@ -38,8 +38,6 @@ struct FaceFrame {
   double profile_asymmetry_mm = 0;                          // how much deeper below the tip than above it
   Eigen::Vector3f ToHead(const Eigen::Vector3f& target) const;
   Eigen::Vector3f ToTarget(const Eigen::Vector3f& head) const;
-  // A direction (a displacement), without the scale's translation.
-  Eigen::Vector3f DirectionToTarget(const Eigen::Vector3f& head) const;
 };
 
 // `name` names the mesh in errors, which say what to pass when the shape

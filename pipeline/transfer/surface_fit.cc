@@ -69,28 +69,34 @@ Expected<SurfaceFit> FitSurface(const Mesh& source, const Mesh& target, const Ei
   // 1. Similarity by trimmed ICP from the nose tips.
   Similarity& s = fit.similarity;
   s.translation = (target_tip - source_tip).cast<double>();
-  std::vector<std::pair<float, size_t>> pairs;
+  struct Pair {
+    float distance_sq;
+    size_t source;
+    uint32_t target;
+  };
+  std::vector<Pair> pairs;
   for (int it = 0; it < options.rigid_iterations; ++it) {
     pairs.clear();
     for (size_t i = 0; i < n; i += 2) {
       const PointIndex::Hit h = index.Nearest(s(source.vertices_mm[i]));
-      pairs.emplace_back(h.distance_sq, i);
+      pairs.push_back({h.distance_sq, i, h.index});
     }
     const size_t keep = std::max<size_t>(3, static_cast<size_t>(options.rigid_trim * static_cast<double>(pairs.size())));
-    std::nth_element(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(keep - 1), pairs.end());
+    std::nth_element(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(keep - 1), pairs.end(),
+                     [](const Pair& a, const Pair& b) { return a.distance_sq < b.distance_sq; });
     Eigen::MatrixXd src(3, static_cast<Eigen::Index>(keep)), dst(3, static_cast<Eigen::Index>(keep));
     double sq = 0;
     for (size_t k = 0; k < keep; ++k) {
-      const size_t i = pairs[k].second;
+      const size_t i = pairs[k].source;
       src.col(static_cast<Eigen::Index>(k)) = source.vertices_mm[i].cast<double>();
       // The foot on the nearest target vertex's tangent plane: pairs that
       // do not pull the surfaces along each other (point-to-plane).
       const Eigen::Vector3f x = s(source.vertices_mm[i]);
-      const uint32_t c = index.Nearest(x).index;
+      const uint32_t c = pairs[k].target;
       const float along = target_normals[c].dot(x - target.vertices_mm[c]);
       const Eigen::Index col = static_cast<Eigen::Index>(k);
       for (Eigen::Index a = 0; a < 3; ++a) dst(a, col) = static_cast<double>(x[a] - along * target_normals[c][a]);
-      sq += pairs[k].first;
+      sq += pairs[k].distance_sq;
     }
     fit.rigid_rms_mm = std::sqrt(sq / static_cast<double>(keep));
     const Eigen::Matrix4d t = Eigen::umeyama(src, dst, true);

@@ -155,15 +155,12 @@ TEST_F(AnimateCli, APersonsBilabialsClose) {
     ASSERT_TRUE(alignment) << text << ": " << alignment.message();
     auto path = synth::AnimatePath(*space, *alignment, synth::Method::kDominance, 25, *models);
     ASSERT_TRUE(path) << path.message();
+    const std::vector<double> gaps = synth::PathLipGaps(*space, *path);
+    ASSERT_EQ(gaps.size(), static_cast<size_t>(path->cols()));
     for (const speech::AlignedPhone& p : alignment->phones) {
       if (p.phone != "P" && p.phone != "B" && p.phone != "M") continue;
       ++bilabials;
-      double gap = 1e9;
-      for (Eigen::Index f = 0; f < path->cols(); ++f) {
-        if ((f + 1) / 25.0 <= p.start_s || f / 25.0 >= p.end_s) continue;
-        gap = std::min(gap, model::LipGapMm(space->lips, model::Reconstruct(space->shape, path->col(f))));
-      }
-      EXPECT_LE(gap, 1.0) << text << ": /" << p.phone << "/ at " << p.start_s << " s";
+      EXPECT_LE(synth::LeastWithin(gaps, 25, p.start_s, p.end_s), 1.0) << text << ": /" << p.phone << "/ at " << p.start_s << " s";
     }
   }
   EXPECT_EQ(bilabials, 6);  // pepperoni's two /p/, umbrella's /m b/, mushroom's two /m/

@@ -278,7 +278,10 @@ TEST(Trainer, AWeightFileOfOnesIsPlainPcaAndABadOneIsNamed) {
   o.weights = (dir / "ones.txt").string();
   auto ones = TrainVisemeSpace({{(dir / "r.mcap").string(), {0}}}, {Labels(frames)}, o, &counts);
   ASSERT_TRUE(ones) << ones.message();
-  for (int j = 0; j < 3; ++j) EXPECT_NEAR(ones->shape.variance[j], plain->shape.variance[j], 1e-6 * plain->shape.variance[0]);
+  ASSERT_EQ(ones->shape.variance.size(), plain->shape.variance.size());
+  ASSERT_GE(plain->shape.variance.size(), 1);
+  for (Eigen::Index j = 0; j < plain->shape.variance.size(); ++j)
+    EXPECT_NEAR(ones->shape.variance[j], plain->shape.variance[j], 1e-6 * plain->shape.variance[0]);
   { std::ofstream(dir / "short.txt") << "1 1 1\n"; }
   o.weights = (dir / "short.txt").string();
   auto short_file = TrainVisemeSpace({{(dir / "r.mcap").string(), {0}}}, {Labels(frames)}, o, &counts);
