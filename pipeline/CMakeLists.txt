@@ -83,7 +83,7 @@ add_library(articula_synth STATIC synth/phone_slots.cc synth/paper_path.cc synth
 target_link_libraries(articula_synth PUBLIC articula_model articula_speech articula_sim)
 
 # Articulation transfer: a viseme space moved onto another neutral face mesh.
-add_library(articula_transfer STATIC transfer/point_index.cc transfer/face_frame.cc transfer/surface_fit.cc transfer/articulation_transfer.cc)
+add_library(articula_transfer STATIC transfer/point_index.cc transfer/face_frame.cc transfer/surface_fit.cc transfer/lip_line.cc transfer/articulation_transfer.cc)
 target_include_directories(articula_transfer PRIVATE ${NANOFLANN_INCLUDE_DIR})
 target_link_libraries(articula_transfer PUBLIC articula_core articula_model)
 

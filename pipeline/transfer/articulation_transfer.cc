@@ -75,20 +75,25 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   Mesh target_head = target;
   for (Eigen::Vector3f& v : target_head.vertices_mm) v = out.frame.ToHead(v);
 
-  // The source face: the closures' cores (lips together), and the opening (the widest-open core).
+  // The source face: the face at rest (silence's core), or without a
+  // silence cluster the closures' cores (lips together); and the opening
+  // (the widest-open core).
   const Eigen::Index k = source.components();
   Eigen::VectorXd neutral = Eigen::VectorXd::Zero(k);
   int n_neutral = 0;
   const model::PhoneCluster* open = nullptr;
-  for (const model::PhoneCluster& c : source.clusters) {
-    if (std::find(options.neutral_phones.begin(), options.neutral_phones.end(), c.phone) != options.neutral_phones.end() &&
-        c.core_mean.size() == k) {
-      neutral += c.core_mean;
-      ++n_neutral;
-    }
-    if (c.core_mean.size() == k && (open == nullptr || c.core_aperture_mean_mm > open->core_aperture_mean_mm)) open = &c;
+  for (const std::vector<std::string>& phones : {options.neutral_phones, std::vector<std::string>{"P", "B", "M"}}) {
+    for (const model::PhoneCluster& c : source.clusters)
+      if (std::find(phones.begin(), phones.end(), c.phone) != phones.end() && c.core_mean.size() == k) {
+        neutral += c.core_mean;
+        ++n_neutral;
+      }
+    if (n_neutral > 0) break;
   }
-  if (n_neutral == 0) return Status::Error("the viseme space has no /p b m/ cluster to take the neutral face from");
+  for (const model::PhoneCluster& c : source.clusters)
+    if (c.core_mean.size() == k && (open == nullptr || c.core_aperture_mean_mm > open->core_aperture_mean_mm)) open = &c;
+  if (n_neutral == 0 || open == nullptr)
+    return Status::Error("the viseme space has no silence and no /p b m/ cluster to take the neutral face from");
   out.neutral = (neutral / n_neutral).cast<float>();
   const Eigen::VectorXf open_shape = model::Reconstruct(source.shape, open->core_mean.cast<float>());
   const size_t m = source.vertices.size();
@@ -97,7 +102,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     source_mesh.faces.emplace_back(static_cast<int>(source.faces[f]), static_cast<int>(source.faces[f + 1]),
                                    static_cast<int>(source.faces[f + 2]));
   Eigen::VectorXf neutral_shape;
-  // Fitted twice: from the closures' cores, then from the target's own
+  // Fitted twice: from the face at rest, then from the target's own
   // pose in the space (its fitted shape projected, a ridge in standard
   // deviations), so the jaw and lips of the face fitted are the target's.
   for (int pass = 0; pass < 2; ++pass) {
@@ -113,7 +118,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     auto fit = FitSurface(source_mesh, target_head, source_frame->nose_tip_head, out.frame.nose_tip_head, options.fit);
     if (!fit) return fit.status();
     out.fit = std::move(*fit);
-    if (pass == 1) break;
+    if (pass == 1 || !options.estimate_pose) break;
     // The fitted source, back in the source's frame, projected: weighted ridge.
     const Similarity& sim = out.fit.similarity;
     Eigen::VectorXd x(3 * static_cast<Eigen::Index>(m));
@@ -125,7 +130,8 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     for (size_t i = 0; i < m; ++i) w2.segment<3>(3 * static_cast<Eigen::Index>(i)).setConstant(source.vertex_weights[i] * source.vertex_weights[i]);
     Eigen::MatrixXd normal = c.transpose() * w2.asDiagonal() * c;
     for (Eigen::Index j = 0; j < k; ++j) normal(j, j) += options.pose_ridge / std::max(source.shape.variance[j], 1e-12);
-    const Eigen::VectorXd a = normal.ldlt().solve(c.transpose() * (w2.asDiagonal() * (x - source.shape.mean.cast<double>())));
+    const Eigen::VectorXd rhs = c.transpose() * (w2.asDiagonal() * (x - source.shape.mean.cast<double>()));
+    const Eigen::VectorXd a = normal.ldlt().solve(rhs);
     out.neutral = a.cast<float>();
   }
   if (out.fit.plausible < 0.5)
@@ -133,78 +139,14 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
                          "% of the space's face found a surface on it: not a face like the space's (landmarks or "
                          "--up/--facing may help)");
 
-  // The lip line on the fitted source: per 2 mm of x, midway between the
-  // lowest point that rises as the mouth opens (the upper lip) and the
-  // highest that falls (the lower lip). Within the mouth's extent and 10 mm
-  // of the line a vertex is on the upper or the lower side.
+  // The lip line: from the fitted source, then the target's own texture.
   const float cx = out.frame.nose_tip_head.x();
-  constexpr int kBins = 50;
-  constexpr float kBin = 2;
-  std::vector<float> upper_low(kBins, -1e9f), lower_high(kBins, 1e9f);
-  const auto bin_of = [&](float x) { return static_cast<int>(std::floor((x - cx) / kBin)) + kBins / 2; };
   std::vector<float> rise(m);  // each source vertex's vertical motion as the mouth opens (< 0: up)
   for (size_t i = 0; i < m; ++i)
     rise[i] = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
-  for (size_t i = 0; i < m; ++i) {
-    const float dy = rise[i];
-    const int b = bin_of(out.fit.fitted[i].x());
-    if (b < 0 || b >= kBins) continue;
-    const float y = out.fit.fitted[i].y();
-    if (dy < -0.5f) upper_low[static_cast<size_t>(b)] = std::max(upper_low[static_cast<size_t>(b)], y);
-  }
-  for (size_t i = 0; i < m; ++i) {
-    const float dy = rise[i];
-    const int b = bin_of(out.fit.fitted[i].x());
-    if (b < 0 || b >= kBins || dy <= 0.5f) continue;
-    const float y = out.fit.fitted[i].y();
-    if (y > upper_low[static_cast<size_t>(b)] - 3) lower_high[static_cast<size_t>(b)] = std::min(lower_high[static_cast<size_t>(b)], y);
-  }
-  // Where both lips are seen, the line is midway; where the source lost the
-  // lower lip (a shadow, the slit's rim), it lies below the upper lip's
-  // lowest rising point by the median of that distance where both are seen.
-  std::vector<float> line(kBins, std::numeric_limits<float>::quiet_NaN());
-  std::vector<float> offsets;
-  int first = kBins, last = -1;
-  for (int b = 0; b < kBins; ++b) {
-    const size_t i = static_cast<size_t>(b);
-    if (upper_low[i] < -1e8f) continue;
-    first = std::min(first, b);
-    last = std::max(last, b);
-    if (lower_high[i] < 1e8f && lower_high[i] - upper_low[i] < 12) offsets.push_back(0.5f * (lower_high[i] - upper_low[i]));
-  }
-  float offset = 2;
-  if (!offsets.empty()) {
-    std::nth_element(offsets.begin(), offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2), offsets.end());
-    offset = offsets[offsets.size() / 2];
-  }
-  for (int b = first; b <= last; ++b) {
-    const size_t i = static_cast<size_t>(b);
-    if (upper_low[i] < -1e8f) continue;
-    line[i] = lower_high[i] < 1e8f && lower_high[i] - upper_low[i] < 12 ? 0.5f * (upper_low[i] + lower_high[i])
-                                                                       : upper_low[i] + offset;
-  }
-  for (int b = first + 1; b < last; ++b)  // gaps inside the mouth: linear between neighbours
-    if (std::isnan(line[static_cast<size_t>(b)])) {
-      int l = b - 1, r = b + 1;
-      while (r < last && std::isnan(line[static_cast<size_t>(r)])) ++r;
-      line[static_cast<size_t>(b)] = line[static_cast<size_t>(l)] +
-                                     (line[static_cast<size_t>(r)] - line[static_cast<size_t>(l)]) * static_cast<float>(b - l) / static_cast<float>(r - l);
-    }
-  // The corners: the line carried on flat for 4 mm each side.
-  for (int e = 1; e <= 2; ++e) {
-    if (first - e >= 0 && first <= last) line[static_cast<size_t>(first - e)] = line[static_cast<size_t>(first)];
-    if (last + e < kBins && first <= last) line[static_cast<size_t>(last + e)] = line[static_cast<size_t>(last)];
-  }
-  first = std::max(0, first - 2);
-  last = std::min(kBins - 1, last + 2);
-  // -1: not near the mouth; 0: below the line; 1: above it.
-  const auto side = [&](const Eigen::Vector3f& p) {
-    const int b = bin_of(p.x());
-    if (b < first || b > last) return -1;
-    const float y = line[static_cast<size_t>(b)];
-    if (std::isnan(y) || std::abs(p.y() - y) > 10) return -1;
-    return p.y() < y ? 1 : 0;
-  };
+  out.lip_line = LipLineFromSource(out.fit.fitted, rise, cx);
+  RefineLipLineOnTexture(target_head, options.lip_texture, &out.lip_line);
+  const auto side = [&](const Eigen::Vector3f& p) { return out.lip_line.Side(p); };
 
   // Each target vertex near the fitted source: the nearest point there (a
   // triangle and its weights, only its own side's corners across the lip

@@ -362,8 +362,8 @@ TEST_F(VisemeProof, SynthesisClosesTheBilabialsAndFollowsTheTrueLips) {
 // person B's neutral face (the rig's head model with another identity,
 // exported in metres, y up, facing +z, a topology of its own), B animated
 // on the held-out sentences and compared with B articulated by the rig with
-// the same phones. What holds so far is asserted; the mouth's 95th
-// percentile (measured 2.12 mm against the 2.0 asked) and the LVE are printed.
+// the same phones, with the bounds; A's own figures (the space on
+// the person it was trained on) are printed beside B's.
 #include "pipeline/sim/neutral_mesh.h"
 #include "pipeline/transfer/articulation_transfer.h"
 
@@ -409,7 +409,24 @@ TEST_F(VisemeProof, TransferAnimatesAnotherPerson) {
   EXPECT_EQ(d.truth_closed, d.bilabials);
   EXPECT_GE(d.closed, d.bilabials * 95 / 100);  // the 95%
   EXPECT_LE(d.mouth_median_mm, 0.8);             // the bound (measured 0.61)
-  EXPECT_LE(d.aperture_rms_mm, 1.5);             // the bound (measured 1.24)
+  EXPECT_LE(d.mouth_p95_mm, 2.0);                // the bound (measured 1.60)
+  EXPECT_LE(d.aperture_rms_mm, 1.5);             // the bound (measured 0.92)
+  EXPECT_GT(transferred->lip_line.from_texture, 20);  // B's lip band across ~55 mm, in 2 mm columns
+
+  // A's own figures, beside B's: the space animating the person it was trained on.
+  auto reference = synth::ReadReferenceTruth((kCorpus / "gt_train").string(), space_->reference.frame_index());
+  ASSERT_TRUE(reference) << reference.message();
+  const sim::HeadModel head_a;
+  auto truth_a = synth::SpaceVertexTruth(*space_, head_a, *reference);
+  ASSERT_TRUE(truth_a) << truth_a.message();
+  synth::EvaluationOptions options_a;
+  options_a.voices = {"kal_diphone"};
+  auto scores_a = synth::EvaluateAnimation(*space_, *truth_a, sentences, options_a);
+  ASSERT_TRUE(scores_a) << scores_a.message();
+  const synth::AnimationScore a = synth::CombineVoice(*scores_a, "kal_diphone").dominance;
+  std::printf("A (its own space): mouth median %.2f p95 %.2f mm, lip gap RMS %.2f mm, r %.3f, closed %d/%d, LVE %.2f mm\n",
+              a.mouth_median_mm, a.mouth_p95_mm, a.aperture_rms_mm, a.aperture_r, a.closed, a.bilabials, a.lve_mm);
+  EXPECT_EQ(a.closed, a.bilabials);
 }
 
 }  // namespace
