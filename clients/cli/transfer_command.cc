@@ -7,6 +7,7 @@
 
 #include "clients/cli/args.h"
 #include "clients/cli/commands.h"
+#include "clients/cli/transfer_pictures.h"
 #include "pipeline/io/atomic_file.h"
 #include "pipeline/io/obj.h"
 #include "pipeline/io/ply.h"
@@ -22,13 +23,15 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: articula transfer --space SPACE.mcap --target NEUTRAL.(ply|obj) -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
-    "                         [--units mm|m|auto] [--up +y|-y|auto] [--facing +z|-z|auto] [--quiet]\n\n"
+    "                         [--pictures DIR] [--units mm|m|auto] [--up +y|-y|auto] [--facing +z|-z|auto] [--quiet]\n\n"
     "Moves a viseme space's articulation onto another person's neutral face mesh (its own topology), so\n"
     "`articula animate --space TARGET_SPACE.mcap` animates that face (docs/VISEMES.md, \"Transfer\").\n\n"
     "  --space SPACE.mcap      a viseme space from `articula train`\n"
     "  --target NEUTRAL.ply    the neutral face (lips together, mouth closed): binary PLY or OBJ\n"
     "  -o TARGET_SPACE.mcap    the space on the target's vertices (same format; provenance says transfer)\n"
     "  --gltf TARGET.glb       the target with the space's first 10 components as morph targets\n"
+    "  --pictures DIR          visemes.png (the space's face and the target at the same visemes) and\n"
+    "                          correspondence.png (the space's texture carried onto the target)\n"
     "  --units, --up, --facing how the target is stored; found from its shape by default (metres or\n"
     "                          millimetres by its size, the facing by its nose, up by the nose's profile)\n"
     "  --quiet                 no progress lines\n";
@@ -42,7 +45,7 @@ int Fail(const std::string& message) {
 
 int TransferCommand(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
-  auto args = ParseArgs(argc, argv, 1, {"--space", "--target", "-o", "--gltf", "--units", "--up", "--facing"},
+  auto args = ParseArgs(argc, argv, 1, {"--space", "--target", "-o", "--gltf", "--units", "--up", "--facing", "--pictures"},
                         {"--help", "-h", "--quiet"}, {});
   if (!args) return Fail(args.message() + " (see articula transfer --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -96,6 +99,12 @@ int TransferCommand(int argc, char** argv) {
         !s)
       return Fail(s.message());
   }
+  std::vector<std::string> pictures;
+  if (args->Has("--pictures")) {
+    auto written = WriteTransferPictures(*space, *result, args->Get("--pictures"));
+    if (!written) return Fail(written.message());
+    pictures = *written;
+  }
   for (io::AtomicFile& f : files)
     if (Status s = f.Commit(); !s) return Fail(s.message());
   const transfer::TransferResult& r = *result;
@@ -106,6 +115,11 @@ int TransferCommand(int argc, char** argv) {
               r.frame.facing.c_str(), r.fit.similarity.scale, r.fit.rigid_rms_mm, r.fit.rms_mm, 100 * r.fit.plausible,
               r.articulated, target->vertices_mm.size(), r.mirrored, r.copied_from.size(), seconds, out.c_str(), gltf.empty() ? "" : " ",
               gltf.c_str());
+  if (!pictures.empty()) {
+    std::printf("pictures in %s:", args->Get("--pictures").c_str());
+    for (const std::string& p : pictures) std::printf(" %s", p.c_str());
+    std::printf("\n");
+  }
   return 0;
 }
 

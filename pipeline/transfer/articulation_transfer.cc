@@ -164,6 +164,9 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   std::vector<bool> known(n, false);
   out.reach.assign(n, 0);
   out.upper_lip.assign(n, false);
+  out.source_triangle.assign(n, -1);
+  out.source_weights.assign(n, Eigen::Vector3f::Zero());
+  out.mirrored_from_other_side.assign(n, false);
   std::vector<int> target_side(n, -1);
   for (size_t j = 0; j < n; ++j) {
     const Eigen::Vector3f t = target_head.vertices_mm[j];
@@ -196,6 +199,8 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
       }
     if (!(best <= options.reach_mm)) continue;
     known[j] = true;
+    out.source_triangle[j] = static_cast<int32_t>(tri);
+    out.source_weights[j] = bary;
     const Eigen::Vector3i& fv = source_mesh.faces[tri];
     Eigen::Vector3f delta_mean = Eigen::Vector3f::Zero();
     for (int c = 0; c < 3; ++c) {
@@ -226,6 +231,9 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
       values.row(static_cast<Eigen::Index>(j)) = values.row(h.index);
       for (Eigen::Index q = 0; q <= k; ++q) values(static_cast<Eigen::Index>(j), 3 * q) *= -1;  // x flips
       known[j] = true;
+      out.source_triangle[j] = out.source_triangle[h.index];
+      out.source_weights[j] = out.source_weights[h.index];
+      out.mirrored_from_other_side[j] = true;
       ++out.mirrored;
     }
   }
@@ -320,10 +328,11 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     }
     const size_t copies = out.copied_from.size();
     values.conservativeResize(static_cast<Eigen::Index>(n + copies), cols);
+    const bool grey = cut.grey.size() == n;
     for (size_t q = 0; q < copies; ++q) {
       values.row(static_cast<Eigen::Index>(n + q)) = sums[q] / counts[q];
       cut.vertices_mm.push_back(target_head.vertices_mm[out.copied_from[q]]);
-      if (cut.grey.size() == n) cut.grey.push_back(cut.grey[out.copied_from[q]]);
+      if (grey) cut.grey.push_back(cut.grey[out.copied_from[q]]);
       out.upper_lip.push_back(!out.upper_lip[out.copied_from[q]]);
     }
   }

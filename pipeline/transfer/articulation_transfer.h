@@ -63,6 +63,13 @@ struct TransferResult {
   LipLine lip_line;                // where the target's mesh was cut
   std::vector<float> reach;        // per target vertex: 1 articulated from the source .. 0 left alone (filled between)
   std::vector<bool> upper_lip;     // per target vertex: on the upper side of the lip line (where it matters)
+  // Per target vertex (before the copies): the fitted source triangle its
+  // articulation came from (the source's faces, three per triangle) and the
+  // weights of its corners; -1 where it was filled. A mirrored vertex has
+  // its mirror image's (mirrored true).
+  std::vector<int32_t> source_triangle;
+  std::vector<Eigen::Vector3f> source_weights;
+  std::vector<bool> mirrored_from_other_side;
   Eigen::VectorXf neutral;         // the coordinates of the source face that was fitted (k)
   int articulated = 0;             // target vertices near the fitted source, or mirror images of such
   int mirrored = 0;                // of those, mirror images

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/io/ply.h"
 #include "pipeline/io/wav_io.h"
@@ -42,10 +43,17 @@ class TransferCli : public ::testing::Test {
 
 TEST_F(TransferCli, MovesTheSpaceOntoAnotherFaceThatThenAnimates) {
   const auto r = RunCli("transfer --space " + (dir_ / "space.mcap").string() + " --target " + (dir_ / "b.ply").string() +
-                            " -o " + (dir_ / "b_space.mcap").string() + " --gltf " + (dir_ / "b.glb").string(),
+                            " -o " + (dir_ / "b_space.mcap").string() + " --gltf " + (dir_ / "b.glb").string() +
+                            " --pictures " + (dir_ / "pics").string(),
                         dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("metres, up +y, facing +z"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("pictures in"), std::string::npos) << r.out;
+  for (const char* name : {"visemes.png", "correspondence.png"}) {
+    const cv::Mat picture = cv::imread((dir_ / "pics" / name).string());
+    EXPECT_FALSE(picture.empty()) << name;
+    EXPECT_GE(picture.cols, 600) << name;  // several faces side by side
+  }
   auto mesh = io::ReadPly((dir_ / "b.ply").string());
   ASSERT_TRUE(mesh);
   auto space = model::ReadVisemeSpace((dir_ / "b_space.mcap").string());
@@ -58,6 +66,10 @@ TEST_F(TransferCli, MovesTheSpaceOntoAnotherFaceThatThenAnimates) {
   EXPECT_EQ(space->provenance.at("transfer"), "onto " + (dir_ / "b.ply").string());
   EXPECT_NEAR(space->shape.mean[1], -1000 * mesh->vertices_mm[0].y(), 20);  // within the articulation's reach
   EXPECT_TRUE(fs::is_regular_file(dir_ / "b.glb"));
+  // The target's own texture kept, the copies taking their originals'.
+  const std::string& grey = space->reference.grey();
+  ASSERT_EQ(grey.size(), space->vertices.size());
+  for (size_t i = 0; i < mesh->grey.size(); ++i) ASSERT_EQ(static_cast<uint8_t>(grey[i]), mesh->grey[i]) << i;
   auto u = speech::Synthesize("Help the woman.");
   ASSERT_TRUE(u) << u.message();
   ASSERT_TRUE(io::WriteWav(u->audio, (dir_ / "help.wav").string()));
