@@ -59,6 +59,7 @@ find_package(zstd REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)  # libnanoflann-dev: k-d trees, header only
+find_package(nlohmann_json 3 REQUIRED)  # nlohmann-json3-dev: JSON (glTF, landmark files), header only
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)  # Debian ships no CMake config for lz4
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)      # resampling to 16 kHz (pipeline/speech/resample.h)

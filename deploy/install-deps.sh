@@ -11,6 +11,7 @@ packages=(
   libzstd-dev liblz4-dev zlib1g-dev libsndfile1-dev libsoxr-dev
   libzmq3-dev libsystemd-dev
   libnanoflann-dev  # k-d trees for articulation transfer's fits
+  nlohmann-json3-dev  # JSON: glTF targets and landmark files
   python3 python3-zmq python3-protobuf python3-numpy python3-zstandard
   festival festvox-kallpc16k festvox-kdlpc16k  # kd: the second voice of the animation evaluation
   ffmpeg  # articula animate --video encodes with it

@@ -28,9 +28,10 @@ add_library(articula_io STATIC
   io/calibration_io.cc io/calibration_proto.cc io/image_io.cc io/pcd.cc io/ply.cc io/obj.cc
   io/surface_picture.cc io/mesh_picture.cc io/plot_picture.cc io/atomic_file.cc io/output_files.cc
   io/mcap_writer.cc io/mcap_reader.cc io/proto_schema.cc io/session.cc io/wav_io.cc io/npy.cc io/depth_encoding.cc
-  io/gltf_morph.cc)
+  io/gltf_morph.cc io/gltf_read.cc)
 target_link_libraries(articula_io PUBLIC articula_core articula_codec articula_mesh articula_sync articula_proto
-  OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::SNDFILE ZLIB::ZLIB)
+  OpenCV::imgproc OpenCV::imgcodecs PRIVATE zstd::libzstd_shared PkgConfig::LZ4 PkgConfig::SNDFILE ZLIB::ZLIB
+  nlohmann_json::nlohmann_json)
 
 
 
@@ -83,9 +84,9 @@ add_library(articula_synth STATIC synth/phone_slots.cc synth/paper_path.cc synth
 target_link_libraries(articula_synth PUBLIC articula_model articula_speech articula_sim)
 
 # Articulation transfer: a viseme space moved onto another neutral face mesh.
-add_library(articula_transfer STATIC transfer/point_index.cc transfer/face_frame.cc transfer/surface_fit.cc transfer/lip_line.cc transfer/articulation_transfer.cc)
+add_library(articula_transfer STATIC transfer/point_index.cc transfer/face_frame.cc transfer/surface_fit.cc transfer/lip_line.cc transfer/landmarks.cc transfer/articulation_transfer.cc)
 target_include_directories(articula_transfer PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(articula_transfer PUBLIC articula_core articula_model)
+target_link_libraries(articula_transfer PUBLIC articula_core articula_model PRIVATE nlohmann_json::nlohmann_json)
 
 # Whole recorded sessions offline: grouped as the daemon grouped them,
 # reconstructed, labelled for speech.

@@ -38,7 +38,7 @@ articula_test(mesh_test SOURCES mesh/grid_mesh_test.cc LIBS articula_mesh)
 articula_test(model_test SOURCES model/weighted_pca_test.cc model/phone_clusters_test.cc model/trainer_test.cc
   model/viseme_projector_test.cc LIBS articula_model)
 articula_test(synth_test SOURCES synth/synth_test.cc LIBS articula_synth)
-articula_test(transfer_test SOURCES transfer/face_frame_test.cc transfer/surface_fit_test.cc transfer/lip_line_test.cc LIBS articula_transfer articula_sim)
+articula_test(transfer_test SOURCES transfer/face_frame_test.cc transfer/surface_fit_test.cc transfer/lip_line_test.cc transfer/landmarks_test.cc LIBS articula_transfer articula_sim)
 articula_test(preprocess_test SOURCES preprocess/hole_fill_test.cc preprocess/mouth_interior_test.cc
   LIBS articula_preprocess articula_sim articula_codec articula_triangulate)
 articula_test(register_test SOURCES register/rigid_align_test.cc register/markers_test.cc register/cylinder_map_test.cc
@@ -46,7 +46,7 @@ articula_test(register_test SOURCES register/rigid_align_test.cc register/marker
   register/reference_self_test.cc
   LIBS articula_register articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/obj_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc io/depth_encoding_test.cc
-  io/gltf_test.cc io/picture_test.cc
+  io/gltf_test.cc io/gltf_read_test.cc io/picture_test.cc
   LIBS articula_io articula_sim articula_triangulate)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
 articula_test(festival_test SOURCES speech/festival_test.cc LIBS articula_speech)

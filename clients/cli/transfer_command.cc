@@ -9,6 +9,7 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/transfer_pictures.h"
 #include "pipeline/io/atomic_file.h"
+#include "pipeline/io/gltf_read.h"
 #include "pipeline/io/obj.h"
 #include "pipeline/io/ply.h"
 #include "pipeline/model/space_gltf.h"
@@ -22,16 +23,22 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kHelp =
-    "usage: articula transfer --space SPACE.mcap --target NEUTRAL.(ply|obj) -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
-    "                         [--pictures DIR] [--units mm|m|auto] [--up +y|-y|auto] [--facing +z|-z|auto] [--quiet]\n\n"
+    "usage: articula transfer --space SPACE.mcap --target NEUTRAL.(ply|obj|glb) -o TARGET_SPACE.mcap [--gltf TARGET.glb]\n"
+    "                         [--landmarks FILE.json] [--pictures DIR] [--units mm|m|auto] [--up +y|-y|auto]\n"
+    "                         [--facing +z|-z|auto] [--quiet]\n\n"
     "Moves a viseme space's articulation onto another person's neutral face mesh (its own topology), so\n"
     "`articula animate --space TARGET_SPACE.mcap` animates that face (docs/VISEMES.md, \"Transfer\").\n\n"
     "  --space SPACE.mcap      a viseme space from `articula train`\n"
-    "  --target NEUTRAL.ply    the neutral face (lips together, mouth closed): binary PLY or OBJ\n"
+    "  --target NEUTRAL.ply    the neutral face (lips together, mouth closed): PLY (ascii or binary), OBJ or\n"
+    "                          glTF binary (.glb)\n"
     "  -o TARGET_SPACE.mcap    the space on the target's vertices (same format; provenance says transfer)\n"
     "  --gltf TARGET.glb       the target with the space's first 10 components as morph targets\n"
-    "  --pictures DIR          visemes.png (the space's face and the target at the same visemes) and\n"
-    "                          correspondence.png (the space's texture carried onto the target)\n"
+    "  --landmarks FILE.json   {\"nose_tip\": [x,y,z], \"mouth_corners\": [[x,y,z],[x,y,z]], \"chin\": [x,y,z]}, any of\n"
+    "                          them, in the target's own coordinates: the fit starts at the nose tip, the mouth is\n"
+    "                          cut from corner to corner; found on the shape and texture when not given\n"
+    "  --pictures DIR          visemes.png (the space's face and the target at the same visemes),\n"
+    "                          correspondence.png (the space's texture carried onto the target) and\n"
+    "                          landmarks.json (the landmarks used, in the form --landmarks reads)\n"
     "  --units, --up, --facing how the target is stored; found from its shape by default (metres or\n"
     "                          millimetres by its size, the facing by its nose, up by the nose's profile)\n"
     "  --quiet                 no progress lines\n";
@@ -45,7 +52,7 @@ int Fail(const std::string& message) {
 
 int TransferCommand(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
-  auto args = ParseArgs(argc, argv, 1, {"--space", "--target", "-o", "--gltf", "--units", "--up", "--facing", "--pictures"},
+  auto args = ParseArgs(argc, argv, 1, {"--space", "--target", "-o", "--gltf", "--units", "--up", "--facing", "--pictures", "--landmarks"},
                         {"--help", "-h", "--quiet"}, {});
   if (!args) return Fail(args.message() + " (see articula transfer --help)");
   if (args->Has("--help") || args->Has("-h")) {
@@ -63,14 +70,19 @@ int TransferCommand(int argc, char** argv) {
     if (!p.empty() && !fs::path(p).parent_path().empty() && !fs::is_directory(fs::path(p).parent_path()))
       return Fail(p + ": directory " + fs::path(p).parent_path().string() + " does not exist");
   const std::string extension = fs::path(target_path).extension().string();
-  if (extension != ".ply" && extension != ".obj")
-    return Fail("--target " + target_path + ": expected a .ply or .obj mesh (glTF targets are not read yet)");
+  if (extension != ".ply" && extension != ".obj" && extension != ".glb")
+    return Fail("--target " + target_path + ": expected a .ply, .obj or .glb mesh");
   transfer::TransferOptions options;
   options.frame.units = args->Get("--units", "auto");
   options.frame.up = args->Get("--up", "auto");
   options.frame.facing = args->Get("--facing", "auto");
   std::string error;
   if (!options.frame.IsValid(&error)) return Fail(error);
+  if (args->Has("--landmarks")) {
+    auto landmarks = transfer::ReadLandmarks(args->Get("--landmarks"));
+    if (!landmarks) return Fail("--landmarks " + landmarks.message());
+    options.landmarks = *landmarks;
+  }
   const bool quiet = args->Has("--quiet");
   const auto say = [&](const std::string& line) {
     if (!quiet) std::fprintf(stderr, "[transfer] %s\n", line.c_str());
@@ -79,7 +91,9 @@ int TransferCommand(int argc, char** argv) {
   auto t0 = Clock::now();
   auto space = model::ReadVisemeSpace(args->Get("--space"));
   if (!space) return Fail("--space " + space.message());
-  auto target = extension == ".obj" ? io::ReadObj(target_path) : io::ReadPly(target_path);
+  auto target = extension == ".obj"   ? io::ReadObj(target_path)
+                : extension == ".glb" ? io::ReadGlb(target_path)
+                                      : io::ReadPly(target_path);
   if (!target) return Fail("--target " + target.message());
   say(target_path + ": " + std::to_string(target->vertices_mm.size()) + " vertices, " +
       std::to_string(target->faces.size()) + " triangles");
@@ -104,6 +118,14 @@ int TransferCommand(int argc, char** argv) {
     auto written = WriteTransferPictures(*space, *result, args->Get("--pictures"));
     if (!written) return Fail(written.message());
     pictures = *written;
+    const std::string json = (fs::path(args->Get("--pictures")) / "landmarks.json").string();
+    io::AtomicFile landmarks(json);
+    std::FILE* f = std::fopen(landmarks.temp_path().c_str(), "w");
+    const std::string text = transfer::LandmarksJson(result->landmarks);
+    if (f == nullptr || std::fwrite(text.data(), 1, text.size(), f) != text.size() || std::fclose(f) != 0)
+      return Fail(json + ": cannot write");
+    if (Status s = landmarks.Commit(); !s) return Fail(s.message());
+    pictures.push_back("landmarks.json");
   }
   for (io::AtomicFile& f : files)
     if (Status s = f.Commit(); !s) return Fail(s.message());
@@ -115,6 +137,18 @@ int TransferCommand(int argc, char** argv) {
               r.frame.facing.c_str(), r.fit.similarity.scale, r.fit.rigid_rms_mm, r.fit.rms_mm, 100 * r.fit.plausible,
               r.articulated, target->vertices_mm.size(), r.mirrored, r.copied_from.size(), seconds, out.c_str(), gltf.empty() ? "" : " ",
               gltf.c_str());
+  const auto point = [&](const Eigen::Vector3f& p) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, r.frame.units == "m" ? "(%.4f, %.4f, %.4f)" : "(%.1f, %.1f, %.1f)", p.x(), p.y(), p.z());
+    return std::string(buf);
+  };
+  std::printf("landmarks%s: nose tip %s", args->Has("--landmarks") ? " (given, and found where not)" : " (found)",
+              r.landmarks.nose_tip ? point(*r.landmarks.nose_tip).c_str() : "none");
+  if (r.landmarks.mouth_corners.size() == 2)
+    std::printf(", mouth corners %s %s", point(r.landmarks.mouth_corners[0]).c_str(), point(r.landmarks.mouth_corners[1]).c_str());
+  if (r.landmarks.chin) std::printf(", chin %s", point(*r.landmarks.chin).c_str());
+  std::printf("; lip line placed by the texture in %d of %d columns\n", r.lip_line.from_texture,
+              r.lip_line.empty() ? 0 : r.lip_line.last - r.lip_line.first + 1);
   if (!pictures.empty()) {
     std::printf("pictures in %s:", args->Get("--pictures").c_str());
     for (const std::string& p : pictures) std::printf(" %s", p.c_str());

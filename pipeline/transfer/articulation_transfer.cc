@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <limits>
@@ -60,6 +61,68 @@ Eigen::Vector3f Barycentric(const Eigen::Vector3f& p, const Eigen::Vector3f& a, 
 
 Eigen::Vector3f At(const Eigen::VectorXf& shape, uint32_t v) { return shape.segment<3>(3 * static_cast<Eigen::Index>(v)); }
 
+// The lip line ended at given mouth corners: columns beyond them dropped,
+// columns up to them carried linearly from the line's end to the corner's
+// height. A corner far above or below the line's end contradicts it.
+Status EndLipLineAtCorners(const Eigen::Vector3f& left, const Eigen::Vector3f& right, const std::string& name,
+                           float max_off_mm, LipLine* line) {
+  if (line->empty()) return Status::Ok();
+  const int first = std::max(0, line->Column(left.x())), last = std::min(static_cast<int>(line->y.size()) - 1, line->Column(right.x()));
+  if (first >= last) return Status::Error(name + ": landmarks mouth_corners are in one column of the lip line");
+  for (const Eigen::Vector3f* corner : {&left, &right}) {
+    const int c = std::clamp(line->Column(corner->x()), line->first, line->last);
+    const float off = corner->y() - line->y[static_cast<size_t>(c)];
+    if (std::abs(off) > max_off_mm) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, ": landmark mouth corner (%.1f, %.1f) mm is %.1f mm %s the lip line found on the mesh",
+                    corner->x(), corner->y(), std::abs(off), off > 0 ? "below" : "above");
+      return Status::Error(name + buf);
+    }
+  }
+  std::vector<float> y(line->y.size(), std::numeric_limits<float>::quiet_NaN());
+  const int known_first = line->first, known_last = line->last;
+  for (int c = first; c <= last; ++c) {
+    if (c >= known_first && c <= known_last && !std::isnan(line->y[static_cast<size_t>(c)])) {
+      y[static_cast<size_t>(c)] = line->y[static_cast<size_t>(c)];
+      continue;
+    }
+    const bool before = c < known_first;
+    const int end = before ? known_first : known_last;
+    const Eigen::Vector3f& corner = before ? left : right;
+    const float t = (line->ColumnX(c) - line->ColumnX(end)) / (corner.x() - line->ColumnX(end));
+    y[static_cast<size_t>(c)] = line->y[static_cast<size_t>(end)] + std::clamp(t, 0.0f, 1.0f) * (corner.y() - line->y[static_cast<size_t>(end)]);
+  }
+  line->y = y;
+  line->first = first;
+  line->last = last;
+  return Status::Ok();
+}
+
+// The landmarks the transfer used, in the target's own coordinates: the nose
+// tip, and the lip line's ends as the mouth's corners (the vertex nearest
+// each end seen from the front, within 50 mm of the nose tip's depth).
+FaceLandmarks FoundLandmarks(const Mesh& target_head, const FaceFrame& frame, const LipLine& line) {
+  FaceLandmarks out;
+  out.nose_tip = frame.ToTarget(frame.nose_tip_head);
+  if (line.empty()) return out;
+  for (int c : {line.first, line.last}) {
+    const float x = line.ColumnX(c) + (c == line.first ? -0.5f : 0.5f) * LipLine::kBinMm;
+    const float y = line.y[static_cast<size_t>(c)];
+    const Eigen::Vector3f* best = nullptr;
+    float best_d = std::numeric_limits<float>::infinity();
+    for (const Eigen::Vector3f& v : target_head.vertices_mm) {
+      const float d = std::hypot(v.x() - x, v.y() - y);
+      if (d < best_d && v.z() - frame.nose_tip_head.z() < 50) {  // the face's front, not the head's back
+        best_d = d;
+        best = &v;
+      }
+    }
+    if (best != nullptr) out.mouth_corners.push_back(frame.ToTarget(*best));
+  }
+  if (out.mouth_corners.size() != 2) out.mouth_corners.clear();
+  return out;
+}
+
 }  // namespace
 
 Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const Mesh& target, const std::string& name,
@@ -74,6 +137,14 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   out.frame = *frame;
   Mesh target_head = target;
   for (Eigen::Vector3f& v : target_head.vertices_mm) v = out.frame.ToHead(v);
+  FaceLandmarks given;  // in head coordinates
+  if (options.landmarks.nose_tip) given.nose_tip = out.frame.ToHead(*options.landmarks.nose_tip);
+  if (options.landmarks.chin) given.chin = out.frame.ToHead(*options.landmarks.chin);
+  for (const Eigen::Vector3f& c : options.landmarks.mouth_corners) given.mouth_corners.push_back(out.frame.ToHead(c));
+  std::sort(given.mouth_corners.begin(), given.mouth_corners.end(),
+            [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return a.x() < b.x(); });
+  if (Status s = CheckLandmarks(target_head, given, name, options.landmark_check); !s) return s;
+  if (given.nose_tip) out.frame.nose_tip_head = *given.nose_tip;
 
   // The source face: the face at rest (silence's core), or without a
   // silence cluster the closures' cores (lips together); and the opening
@@ -135,9 +206,9 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     out.neutral = a.cast<float>();
   }
   if (out.fit.plausible < 0.5)
-    return Status::Error(name + ": only " + std::to_string(static_cast<int>(100 * out.fit.plausible)) +
-                         "% of the space's face found a surface on it: not a face like the space's (landmarks or "
-                         "--up/--facing may help)");
+    return Status::Error(name + ": no face-like shape: only " + std::to_string(static_cast<int>(100 * out.fit.plausible)) +
+                         "% of the space's face found a surface on it after the fit (a face gives over 90%; "
+                         "--landmarks or --up/--facing may help)");
 
   // The lip line: from the fitted source, then the target's own texture.
   const float cx = out.frame.nose_tip_head.x();
@@ -146,6 +217,14 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     rise[i] = At(open_shape, static_cast<uint32_t>(i)).y() - At(neutral_shape, static_cast<uint32_t>(i)).y();
   out.lip_line = LipLineFromSource(out.fit.fitted, rise, cx);
   RefineLipLineOnTexture(target_head, options.lip_texture, &out.lip_line);
+  if (given.mouth_corners.size() == 2) {
+    if (Status s = EndLipLineAtCorners(given.mouth_corners[0], given.mouth_corners[1], name,
+                                       options.landmark_check.corner_to_line_mm, &out.lip_line);
+        !s)
+      return s;
+  }
+  out.landmarks = FoundLandmarks(target_head, out.frame, out.lip_line);
+  if (given.chin) out.landmarks.chin = out.frame.ToTarget(*given.chin);
   const auto side = [&](const Eigen::Vector3f& p) { return out.lip_line.Side(p); };
 
   // Each target vertex near the fitted source: the nearest point there (a

@@ -36,6 +36,7 @@
 #include "pipeline/core/status.h"
 #include "pipeline/model/viseme_space.h"
 #include "pipeline/transfer/face_frame.h"
+#include "pipeline/transfer/landmarks.h"
 #include "pipeline/transfer/lip_line.h"
 #include "pipeline/transfer/surface_fit.h"
 
@@ -45,6 +46,8 @@ struct TransferOptions {
   FaceFrameOptions frame;
   SurfaceFitOptions fit;
   LipTextureOptions lip_texture;
+  FaceLandmarks landmarks;       // given, in the target's own coordinates (landmarks.h); none: found
+  LandmarkCheckOptions landmark_check;
   std::vector<std::string> neutral_phones = {"SIL"};  // the face at rest; /p b m/ when the space has none
   double reach_mm = 2;         // a target vertex this close to the fitted source takes its articulation
   bool estimate_pose = true;     // the face refitted at the target's own pose in the space
@@ -61,6 +64,7 @@ struct TransferResult {
   FaceFrame frame;
   SurfaceFit fit;
   LipLine lip_line;                // where the target's mesh was cut
+  FaceLandmarks landmarks;         // those used, in the target's own coordinates: given or found
   std::vector<float> reach;        // per target vertex: 1 articulated from the source .. 0 left alone (filled between)
   std::vector<bool> upper_lip;     // per target vertex: on the upper side of the lip line (where it matters)
   // Per target vertex (before the copies): the fitted source triangle its

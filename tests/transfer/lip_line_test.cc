@@ -2,7 +2,9 @@
 // and the highest falling point), and placed by a target's texture (the
 // middle of the lips' dark band) on the rig's second person, whose lips
 // meet at its mouth line.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -65,6 +67,11 @@ TEST(LipLine, TheTargetsTextureMovesItToItsOwnLipsAndCorners) {
     sum += std::abs(line.y[static_cast<size_t>(b)] - head.mouth_y());
   }
   EXPECT_LE(sum / (line.last - line.first + 1), 0.3);
+  double worst = 0;
+  for (int b = line.first; b <= line.last; ++b) worst = std::max(worst, std::abs(line.y[static_cast<size_t>(b)] - head.mouth_y()));
+  std::printf("B's lip line from its texture: %d columns, %.1f to %.1f mm across, off the true line by %.2f mm on average, "
+              "%.2f at worst\n", line.last - line.first + 1, line.ColumnX(line.first), line.ColumnX(line.last),
+              sum / (line.last - line.first + 1), worst);
   // Carried out towards B's corners (27.5 mm from the midline), where the band thins.
   EXPECT_LE(line.ColumnX(line.first), -22);
   EXPECT_GE(line.ColumnX(line.last), 22);
