@@ -1,6 +1,7 @@
 // articula transfer: a viseme space moved onto another person's neutral face
 // mesh (pipeline/transfer/articulation_transfer.h), so `articula animate`
 // animates that face.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -137,6 +138,8 @@ int TransferCommand(int argc, char** argv) {
               r.frame.facing.c_str(), r.fit.similarity.scale, r.fit.rigid_rms_mm, r.fit.rms_mm, 100 * r.fit.plausible,
               r.articulated, target->vertices_mm.size(), r.mirrored, r.copied_from.size(), seconds, out.c_str(), gltf.empty() ? "" : " ",
               gltf.c_str());
+  const size_t still = static_cast<size_t>(std::count(r.not_face.begin(), r.not_face.end(), true));
+  if (still > 0) std::printf("%zu vertices on surfaces apart from the face (eyes, teeth, ...) kept still\n", still);
   const auto point = [&](const Eigen::Vector3f& p) {
     char buf[96];
     std::snprintf(buf, sizeof buf, r.frame.units == "m" ? "(%.4f, %.4f, %.4f)" : "(%.1f, %.1f, %.1f)", p.x(), p.y(), p.z());

@@ -61,6 +61,27 @@ Eigen::Vector3f Barycentric(const Eigen::Vector3f& p, const Eigen::Vector3f& a, 
 
 Eigen::Vector3f At(const Eigen::VectorXf& shape, uint32_t v) { return shape.segment<3>(3 * static_cast<Eigen::Index>(v)); }
 
+// Per vertex its connected surface's number (0, 1, ...; union-find over the
+// triangles' edges).
+std::vector<int> ConnectedComponents(const Mesh& mesh) {
+  std::vector<int> parent(mesh.vertices_mm.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  const auto root = [&](int v) {
+    while (parent[static_cast<size_t>(v)] != v) v = parent[static_cast<size_t>(v)] = parent[static_cast<size_t>(parent[static_cast<size_t>(v)])];
+    return v;
+  };
+  for (const Eigen::Vector3i& f : mesh.faces)
+    for (int c = 1; c < 3; ++c) parent[static_cast<size_t>(root(f[c]))] = root(f[0]);
+  std::vector<int> number(parent.size(), -1), out(parent.size());
+  int parts = 0;
+  for (size_t i = 0; i < parent.size(); ++i) {
+    int& k = number[static_cast<size_t>(root(static_cast<int>(i)))];
+    if (k < 0) k = parts++;
+    out[i] = k;
+  }
+  return out;
+}
+
 // The lip line ended at given mouth corners: columns beyond them dropped,
 // columns up to them carried linearly from the line's end to the corner's
 // height. A corner far above or below the line's end contradicts it.
@@ -246,6 +267,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   out.source_triangle.assign(n, -1);
   out.source_weights.assign(n, Eigen::Vector3f::Zero());
   out.mirrored_from_other_side.assign(n, false);
+  out.not_face.assign(n, false);
   std::vector<int> target_side(n, -1);
   for (size_t j = 0; j < n; ++j) {
     const Eigen::Vector3f t = target_head.vertices_mm[j];
@@ -293,6 +315,31 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
     values.block<1, 3>(static_cast<Eigen::Index>(j), 0) = (rotation * delta_mean).cast<double>().transpose();
     values(static_cast<Eigen::Index>(j), cols - 1) = 1;
   }
+  // Only the face moves: the target's connected surface that holds the nose
+  // tip, and any other that the source reaches over more than half its
+  // vertices (a face modelled in pieces). Eyeballs, teeth, a tongue, the
+  // back of a head modelled apart are left alone, even where the fitted
+  // face passes near them.
+  {
+    const std::vector<int> component = ConnectedComponents(target);
+    const int parts = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
+    std::vector<int> size(static_cast<size_t>(parts), 0), reached(static_cast<size_t>(parts), 0);
+    for (size_t j = 0; j < n; ++j) {
+      ++size[static_cast<size_t>(component[j])];
+      if (known[j]) ++reached[static_cast<size_t>(component[j])];
+    }
+    const int face = component[PointIndex(target_head.vertices_mm).Nearest(out.frame.nose_tip_head).index];
+    for (size_t j = 0; j < n; ++j) {
+      const size_t c = static_cast<size_t>(component[j]);
+      if (component[j] == face || 2 * reached[c] > size[c]) continue;
+      out.not_face[j] = true;
+      target_side[j] = -1;  // not cut either
+      out.upper_lip[j] = false;
+      known[j] = false;
+      values.row(static_cast<Eigen::Index>(j)).setZero();
+      out.source_triangle[j] = -1;
+    }
+  }
   // A face is nearly symmetric and so is its articulation: a vertex the
   // source does not reach takes its mirror image's (across the plane x =
   // the nose tip's), mirrored, when that one is reached (the source's
@@ -305,7 +352,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
       const Eigen::Vector3f& t = target_head.vertices_mm[j];
       const Eigen::Vector3f mirror(2 * cx - t.x(), t.y(), t.z());
       const PointIndex::Hit h = target_index.Nearest(mirror);
-      if (!reached[h.index] || h.distance_sq > options.reach_mm * options.reach_mm) continue;
+      if (out.not_face[j] || !reached[h.index] || h.distance_sq > options.reach_mm * options.reach_mm) continue;
       if (target_side[j] != target_side[h.index]) continue;
       values.row(static_cast<Eigen::Index>(j)) = values.row(h.index);
       for (Eigen::Index q = 0; q <= k; ++q) values(static_cast<Eigen::Index>(j), 3 * q) *= -1;  // x flips

@@ -74,6 +74,7 @@ struct TransferResult {
   std::vector<int32_t> source_triangle;
   std::vector<Eigen::Vector3f> source_weights;
   std::vector<bool> mirrored_from_other_side;
+  std::vector<bool> not_face;      // per target vertex: on a surface apart from the face (eyeballs, teeth, ...), kept still
   Eigen::VectorXf neutral;         // the coordinates of the source face that was fitted (k)
   int articulated = 0;             // target vertices near the fitted source, or mirror images of such
   int mirrored = 0;                // of those, mirror images

@@ -4,6 +4,7 @@
 // the bad inputs it must refuse, each one error, exit 2, nothing written.
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -13,7 +14,10 @@
 #include "pipeline/io/ply.h"
 #include "pipeline/io/wav_io.h"
 #include "pipeline/model/viseme_space_file.h"
+#include "pipeline/sim/head_model.h"
+#include "pipeline/sim/neutral_mesh.h"
 #include "pipeline/speech/festival.h"
+#include "pipeline/transfer/articulation_transfer.h"
 #include "pipeline/transfer/landmarks.h"
 #include "tests/support/cli_runner.h"
 #include "tests/support/test_data.h"
@@ -101,6 +105,90 @@ TEST_F(TransferCli, ReadsTheTargetAsObjToo) {
   auto space = model::ReadVisemeSpace((dir_ / "b_obj.mcap").string());
   ASSERT_TRUE(space) << space.message();
   EXPECT_EQ(space->faces.size(), 3 * mesh->faces.size());
+}
+
+// What is not the face is left alone: a target with eyeballs in its eye
+// openings, teeth behind its lips and the back of a head (each its own
+// surface, as face models have them) keeps them still, while its lips move.
+TEST_F(TransferCli, LeavesEyesTeethAndTheBackOfTheHeadAlone) {
+  const sim::HeadModel head(sim::Identity::PersonB());
+  auto face = sim::MakeNeutralMesh(head);
+  ASSERT_TRUE(face) << face.message();
+  Mesh target = face->mesh;  // head coordinates (mm, y down, z away)
+  const size_t n_face = target.vertices_mm.size();
+  // Eye centres: the middle of each eye's material on the head model.
+  Eigen::Vector3f eye_sum[2] = {Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()};
+  int eye_count[2] = {0, 0};
+  for (double y = -60; y <= 60; y += 1)
+    for (double x = -70; x <= 70; x += 1) {
+      const sim::SurfacePoint p = head.At(x, y, sim::HeadPose());
+      if (p.hit && (p.material == sim::Material::kEye || p.material == sim::Material::kIris)) {
+        eye_sum[x > 0] += Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(p.z_mm));
+        ++eye_count[x > 0];
+      }
+    }
+  ASSERT_GT(eye_count[0], 20);
+  ASSERT_GT(eye_count[1], 20);
+  std::vector<std::pair<size_t, size_t>> parts;  // [begin, end) of each added surface
+  const auto add_grid = [&](const std::function<Eigen::Vector3f(double, double)>& at, int rows, int cols) {
+    const size_t base = target.vertices_mm.size();
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) target.vertices_mm.push_back(at(r / (rows - 1.0), c / (cols - 1.0)));
+    for (int r = 0; r + 1 < rows; ++r)
+      for (int c = 0; c + 1 < cols; ++c) {
+        const int a = static_cast<int>(base) + r * cols + c;
+        target.faces.emplace_back(a, a + cols, a + 1);
+        target.faces.emplace_back(a + 1, a + cols, a + cols + 1);
+      }
+    parts.emplace_back(base, target.vertices_mm.size());
+  };
+  for (int e = 0; e < 2; ++e) {  // an eyeball of 12 mm radius, its front 3 mm behind the opening
+    const Eigen::Vector3f c = eye_sum[e] / static_cast<float>(eye_count[e]) + Eigen::Vector3f(0, 0, 15);
+    add_grid([&](double u, double v) {
+      const double t = (u - 0.5) * M_PI * 0.8, p = (v - 0.5) * M_PI * 0.8;
+      return Eigen::Vector3f(c.x() + static_cast<float>(12 * std::cos(t) * std::sin(p)), c.y() + static_cast<float>(12 * std::sin(t)),
+                             c.z() - static_cast<float>(12 * std::cos(t) * std::cos(p)));
+    }, 20, 20);
+  }
+  const float lips_z = static_cast<float>(head.NeutralDepthAt(0, head.mouth_y()));
+  add_grid([&](double u, double v) {  // teeth: a curved slab 10 mm behind the lips
+    const double x = (v - 0.5) * 40;
+    return Eigen::Vector3f(static_cast<float>(x), static_cast<float>(head.mouth_y() + (u - 0.5) * 16),
+                           lips_z + 10 + static_cast<float>(0.02 * x * x));
+  }, 12, 30);
+  add_grid([&](double u, double v) {  // the back of the head, 100-180 mm behind the face
+    const double t = (u - 0.5) * M_PI * 0.9, p = (v - 0.5) * M_PI * 0.9;
+    return Eigen::Vector3f(static_cast<float>(80 * std::cos(t) * std::sin(p)), static_cast<float>(100 * std::sin(t)),
+                           static_cast<float>(180 - 80 * std::cos(t) * std::cos(p)));
+  }, 40, 40);
+  target.grey.resize(target.vertices_mm.size(), 150);
+  auto space = model::ReadVisemeSpace((dir_ / "space.mcap").string());
+  ASSERT_TRUE(space) << space.message();
+  transfer::TransferOptions options;
+  options.frame.units = "mm";  // the head frame: y down, facing -z
+  options.frame.up = "-y";
+  options.frame.facing = "-z";
+  auto result = transfer::TransferSpace(*space, target, "B with eyes, teeth and a head", options);
+  ASSERT_TRUE(result) << result.message();
+  // The widest-open phone's core against rest: the lips move centimetres,
+  // each added surface not at all (a tenth of a millimetre: the fill's
+  // floating point).
+  const model::PhoneCluster* open = &space->clusters[0];
+  for (const model::PhoneCluster& c : space->clusters)
+    if (c.core_aperture_mean_mm > open->core_aperture_mean_mm) open = &c;
+  const std::vector<Eigen::Vector3f> rest = model::FaceAt(result->space, result->neutral);
+  const std::vector<Eigen::Vector3f> wide = model::FaceAt(result->space, open->core_mean.cast<float>());
+  float lips = 0;
+  for (size_t i = 0; i < n_face; ++i)
+    if (std::abs(face->material[i][1] - head.mouth_y()) < 8 && std::abs(face->material[i][0]) < 15)
+      lips = std::max(lips, (wide[i] - rest[i]).norm());
+  EXPECT_GT(lips, 5) << open->phone;
+  const char* names[] = {"the right eyeball", "the left eyeball", "the teeth", "the back of the head"};
+  for (size_t p = 0; p < parts.size(); ++p) {
+    float moved = 0;
+    for (size_t i = parts[p].first; i < parts[p].second; ++i) moved = std::max(moved, (wide[i] - rest[i]).norm());
+    EXPECT_LT(moved, 0.1) << names[p];
+  }
 }
 
 // The same face as glTF binary (written by the trainer's own glTF writer,
