@@ -391,14 +391,27 @@ TEST(DaemonReplay, ControlErrorsNameTheProblemAndTheDaemonGoesOn) {
     EXPECT_FALSE(refused->status().recording());
     EXPECT_FALSE(fs::exists("/proc/articula/cannot.mcap"));
 
+    // Still capturing: the frame count rises (polled, so a loaded machine's
+    // slow start or scheduling does not matter; the replay lasts 3 s).
     proto::ControlRequest status;
     status.mutable_status();
-    auto before = ctl.Request(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    auto after = ctl.Request(status);
-    ASSERT_TRUE(before && after);
-    EXPECT_TRUE(after->ok());
-    EXPECT_GT(after->status().frames(), before->status().frames());  // still capturing
+    const auto frames_now = [&]() -> int64_t {
+      auto r = ctl.Request(status);
+      return r && r->ok() ? static_cast<int64_t>(r->status().frames()) : -1;
+    };
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    int64_t before = frames_now();
+    while (before <= 0 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      before = frames_now();
+    }
+    ASSERT_GT(before, 0) << "no frame counted in 20 s";
+    int64_t after = frames_now();
+    while (after <= before && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      after = frames_now();
+    }
+    EXPECT_GT(after, before);
 
     proto::ControlRequest schemas;
     schemas.mutable_schemas();
