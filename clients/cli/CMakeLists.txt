@@ -1,7 +1,7 @@
 add_library(articula_cli_lib STATIC args.cc reconstruct_job.cc speech_script.cc
   ground_truth_writer.cc simulate_job.cc background_writer.cc
   register_session.cc register_preview.cc align_job.cc align_evaluation.cc align_picture.cc train_job.cc
-  space_pictures.cc transfer_pictures.cc inspect_space.cc animate_job.cc animate_video.cc)
+  picture_files.cc space_pictures.cc transfer_pictures.cc inspect_space.cc animate_job.cc animate_video.cc)
 target_link_libraries(articula_cli_lib PUBLIC articula_codec articula_triangulate articula_mesh articula_io articula_sync articula_speech articula_sim
   articula_reconstruct articula_register_io articula_model articula_synth articula_transfer)
 

@@ -4,18 +4,13 @@
 #include <cstring>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <map>
 
-#include <opencv2/imgcodecs.hpp>
-
-#include "pipeline/io/atomic_file.h"
+#include "clients/cli/picture_files.h"
 #include "pipeline/io/mesh_picture.h"
 #include "pipeline/io/plot_picture.h"
 
 namespace articula::cli {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -35,9 +30,6 @@ std::string Sd(double s) {
 }  // namespace
 
 Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& space, const std::string& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (!fs::is_directory(dir)) return Status::Error("--pictures " + dir + ": cannot create the directory");
   const int k = space.components();
   const Eigen::VectorXf zero = Eigen::VectorXf::Zero(k);
   const std::vector<cv::Vec3f> mean = model::FacePointsAt(space, zero);
@@ -45,12 +37,8 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
   view.width = 300;
   view.height = 340;
   view.box_mm = PaddedBox(mean);
-  std::map<std::string, cv::Mat3b> pictures;
-  std::vector<std::string> order;
-  const auto add = [&](const std::string& name, cv::Mat3b image) {
-    order.push_back(name);
-    pictures[name] = std::move(image);
-  };
+  std::vector<Picture> pictures;
+  const auto add = [&](const std::string& name, cv::Mat3b image) { pictures.push_back({name, std::move(image)}); };
 
   {  // The reference head: all its vertices, its grey as the tint.
     const proto::RegistrationReference& r = space.reference;
@@ -158,15 +146,7 @@ Expected<std::vector<std::string>> WriteSpacePictures(const model::VisemeSpace& 
                                        "component 2", {1000, 760}));
   }
 
-  std::vector<io::AtomicFile> files;
-  for (const std::string& name : order) {
-    files.emplace_back((fs::path(dir) / name).string());
-    if (!cv::imwrite(files.back().temp_path(), pictures[name]))
-      return Status::Error("--pictures " + dir + ": cannot write " + name);
-  }
-  for (io::AtomicFile& f : files)
-    if (Status s = f.Commit(); !s) return s;
-  return order;
+  return WritePictures(dir, pictures);
 }
 
 }  // namespace articula::cli

@@ -120,12 +120,7 @@ int TransferCommand(int argc, char** argv) {
     if (!written) return Fail(written.message());
     pictures = *written;
     const std::string json = (fs::path(args->Get("--pictures")) / "landmarks.json").string();
-    io::AtomicFile landmarks(json);
-    std::FILE* f = std::fopen(landmarks.temp_path().c_str(), "w");
-    const std::string text = transfer::LandmarksJson(result->landmarks);
-    if (f == nullptr || std::fwrite(text.data(), 1, text.size(), f) != text.size() || std::fclose(f) != 0)
-      return Fail(json + ": cannot write");
-    if (Status s = landmarks.Commit(); !s) return Fail(s.message());
+    if (Status s = io::WriteFileAtomically(json, transfer::LandmarksJson(result->landmarks)); !s) return Fail(s.message());
     pictures.push_back("landmarks.json");
   }
   for (io::AtomicFile& f : files)

@@ -1,17 +1,11 @@
 #include "clients/cli/transfer_pictures.h"
 
 #include <algorithm>
-#include <filesystem>
-#include <map>
 
-#include <opencv2/imgcodecs.hpp>
-
-#include "pipeline/io/atomic_file.h"
+#include "clients/cli/picture_files.h"
 #include "pipeline/io/mesh_picture.h"
 
 namespace articula::cli {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -43,17 +37,10 @@ cv::Rect2d Padded(const cv::Rect2d& b) {
 Expected<std::vector<std::string>> WriteTransferPictures(const model::VisemeSpace& source,
                                                          const transfer::TransferResult& result,
                                                          const std::string& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (!fs::is_directory(dir)) return Status::Error("--pictures " + dir + ": cannot create the directory");
   const model::VisemeSpace& target = result.space;
   const std::vector<cv::Vec3b> source_tint = GreyTint(source), target_tint = GreyTint(target);
-  std::map<std::string, cv::Mat3b> pictures;
-  std::vector<std::string> order;
-  const auto add = [&](const std::string& name, cv::Mat3b image) {
-    order.push_back(name);
-    pictures[name] = std::move(image);
-  };
+  std::vector<Picture> pictures;
+  const auto add = [&](const std::string& name, cv::Mat3b image) { pictures.push_back({name, std::move(image)}); };
   const std::vector<cv::Vec3f> rest_source = model::FacePointsAt(source, result.neutral);
   const std::vector<cv::Vec3f> rest_target = model::FacePointsAt(target, result.neutral);
   io::MeshView source_view, target_view;
@@ -131,15 +118,7 @@ Expected<std::vector<std::string>> WriteTransferPictures(const model::VisemeSpac
                     3));
   }
 
-  std::vector<io::AtomicFile> files;
-  for (const std::string& name : order) {
-    files.emplace_back((fs::path(dir) / name).string());
-    if (!cv::imwrite(files.back().temp_path(), pictures[name]))
-      return Status::Error("--pictures " + dir + ": cannot write " + name);
-  }
-  for (io::AtomicFile& f : files)
-    if (Status s = f.Commit(); !s) return s;
-  return order;
+  return WritePictures(dir, pictures);
 }
 
 }  // namespace articula::cli

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <optional>
 #include <set>
@@ -14,6 +12,8 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+
+#include "pipeline/io/file_bytes.h"
 
 namespace articula::io {
 
@@ -536,18 +536,10 @@ Expected<Mesh> GlbReader::Read() {
   return std::move(mesh_);
 }
 
-Expected<std::string> ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(path + ": cannot open mesh");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Status::Error(path + ": cannot read mesh");
-  return bytes;
-}
-
 }  // namespace
 
 Expected<Mesh> ReadGlb(const std::string& path) {
-  Expected<std::string> bytes = ReadBytes(path);
+  Expected<std::string> bytes = ReadFileBytes(path, "mesh");
   if (!bytes) return bytes.status();
   Expected<Glb> glb = SplitGlb(*bytes, path);
   if (!glb) return glb.status();

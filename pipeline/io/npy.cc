@@ -2,12 +2,11 @@
 
 #include <bit>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <vector>
 
 #include "pipeline/io/atomic_file.h"
+#include "pipeline/io/file_bytes.h"
 
 namespace articula::io {
 
@@ -51,9 +50,9 @@ Status WriteNpy(const cv::Mat& array, const std::string& path) {
 }
 
 Expected<cv::Mat> ReadNpy(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(path + ": cannot open");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Expected<std::string> read = ReadFileBytes(path, "the NumPy array file");
+  if (!read) return read.status();
+  const std::string& bytes = *read;
   const auto bad = [&](const std::string& what) { return Status::Error(path + ": not a NumPy array file (" + what + ")"); };
   if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0 || bytes[6] != 1) return bad("expected version 1.0 magic");
   const size_t len = static_cast<unsigned char>(bytes[8]) | (static_cast<size_t>(static_cast<unsigned char>(bytes[9])) << 8);

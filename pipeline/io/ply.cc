@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "pipeline/io/atomic_file.h"
+#include "pipeline/io/file_bytes.h"
 
 namespace articula::io {
 
@@ -537,18 +538,10 @@ Expected<Mesh> ReadData(const Header& h, const Layout& l, Values& in) {
   return mesh;
 }
 
-Expected<std::string> ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(path + ": cannot open mesh");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Status::Error(path + ": cannot read mesh");
-  return bytes;
-}
-
 }  // namespace
 
 Expected<Mesh> ReadPly(const std::string& path) {
-  Expected<std::string> bytes = ReadBytes(path);
+  Expected<std::string> bytes = ReadFileBytes(path, "mesh");
   if (!bytes) return bytes.status();
   Expected<Header> header = ParseHeader(*bytes, path);
   if (!header) return header.status();
