@@ -9,6 +9,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "pipeline/io/file_bytes.h"
+#include "pipeline/io/storage_text.h"
+
 namespace articula::daemon {
 
 namespace {
@@ -161,10 +164,13 @@ Expected<Config> ReadConfig(const std::string& path) {
     if (first.rfind("%YAML", 0) != 0)
       return Status::Error(path + ": the first line must be %YAML:1.0 (OpenCV's YAML, as deploy/articulad.yaml)");
   }
+  auto text = io::ReadFileBytes(path, "the config file");
+  if (!text) return text.status();
+  if (Status s = io::CheckStorageText(*text, path); !s) return s;
   Config c;
   cv::FileStorage fs;
   try {
-    if (!fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML))
+    if (!fs.open(*text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML))
       return Status::Error(path + ": not a readable YAML file");
   } catch (const cv::Exception& e) {
     return Status::Error(path + ": not a YAML file OpenCV can read (" + e.err + ")");
@@ -179,7 +185,11 @@ Expected<Config> ReadConfig(const std::string& path) {
       for (const auto& [name, field] : Fields()) known += (known.empty() ? "" : ", ") + name;
       return Status::Error(path + ": unknown field '" + key + "' (known: " + known + ")");
     }
-    if (Status s = it->second.from_file(n, &c); !s) return Status::Error(path + ": field '" + key + "': expected " + s.message());
+    try {
+      if (Status s = it->second.from_file(n, &c); !s) return Status::Error(path + ": field '" + key + "': expected " + s.message());
+    } catch (const cv::Exception& e) {
+      return Status::Error(path + ": field '" + key + "': OpenCV cannot read it (" + e.err + ")");
+    }
   }
   return c;
 }

@@ -12,7 +12,8 @@ function(articula_test name)
   target_compile_definitions(${name} PRIVATE
     ARTICULA_SHARED_DIR="${ARTICULA_SHARED_DIR}"
     ARTICULA_CLI="$<TARGET_FILE:articula>"
-    ARTICULA_INTEROP_DIR="${PROJECT_SOURCE_DIR}/tests/interop")
+    ARTICULA_INTEROP_DIR="${PROJECT_SOURCE_DIR}/tests/interop"
+    ARTICULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(T_SERIAL)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
   else()
@@ -46,7 +47,7 @@ articula_test(register_test SOURCES register/rigid_align_test.cc register/marker
   register/reference_self_test.cc
   LIBS articula_register articula_sim articula_codec articula_triangulate OpenCV::imgcodecs)
 articula_test(io_test SOURCES io/calibration_io_test.cc io/pcd_ply_test.cc io/obj_test.cc io/output_files_test.cc io/mcap_test.cc io/session_test.cc io/npy_test.cc io/depth_encoding_test.cc
-  io/gltf_test.cc io/gltf_read_test.cc io/picture_test.cc
+  io/gltf_test.cc io/gltf_read_test.cc io/storage_text_test.cc io/picture_test.cc
   LIBS articula_io articula_sim articula_triangulate)
 articula_test(real_data_test SOURCES real_data/skull_test.cc LIBS articula_triangulate articula_io)
 articula_test(festival_test SOURCES speech/festival_test.cc LIBS articula_speech)

@@ -6,6 +6,8 @@
 #include <opencv2/core/persistence.hpp>
 
 #include "pipeline/io/atomic_file.h"
+#include "pipeline/io/file_bytes.h"
+#include "pipeline/io/storage_text.h"
 
 namespace articula::io {
 
@@ -88,26 +90,21 @@ Expected<Calibration> ReadCalibration(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     return Status::Error(path + ": calibration file not found");
-  if (!std::ifstream(path)) return Status::Error(path + ": calibration file is not readable");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ))
-      return Status::Error(path + ": not an OpenCV FileStorage file (expected XML or YAML)");
-  } catch (const cv::Exception&) {
-    return Status::Error(path + ": not a valid OpenCV FileStorage file (expected XML or YAML): parse error");
-  }
-  return FromStorage(fs, path);
+  auto text = ReadFileBytes(path, "the calibration file");
+  if (!text) return Status::Error(path + ": calibration file is not readable");
+  return ParseCalibration(*text, path);
 }
 
 Expected<Calibration> ParseCalibration(const std::string& text, const std::string& name) {
-  cv::FileStorage fs;
+  if (Status s = CheckStorageText(text, name); !s) return s;
   try {
+    cv::FileStorage fs;
     if (text.empty() || !fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       return Status::Error(name + ": not an OpenCV FileStorage calibration (expected XML or YAML)");
-  } catch (const cv::Exception&) {
-    return Status::Error(name + ": not a valid OpenCV FileStorage calibration: parse error");
+    return FromStorage(fs, name);
+  } catch (const cv::Exception& e) {
+    return Status::Error(name + ": not a valid OpenCV FileStorage calibration (" + e.err + ")");
   }
-  return FromStorage(fs, name);
 }
 
 Expected<std::string> EncodeCalibration(const Calibration& c, bool yaml) {

@@ -3,6 +3,7 @@
 // output file.
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -111,6 +112,20 @@ TEST_F(ReconstructCli, BrokenCalibration) {
                  "broken.xml");
   ExpectBadInput("reconstruct --calibration " + (dir_ / "absent.xml").string() + " --codec ps3+2" + Outputs() + images_,
                  "absent.xml: calibration file not found");
+  // What crashed OpenCV's parser (a hostile tester's finds): the rig's own
+  // calibration cut in half inside a tag, and 50,000 nested brackets.
+  {
+    std::ifstream in(dir_ / "rig.xml");
+    std::string rig((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t rp = rig.find("<Rp type_id=");
+    ASSERT_NE(rp, std::string::npos);
+    std::ofstream(dir_ / "cut.xml") << rig.substr(0, rp + 12);
+  }
+  ExpectBadInput("reconstruct --calibration " + (dir_ / "cut.xml").string() + " --codec ps3+2" + Outputs() + images_,
+                 "the tag <Rp> is not closed (the file is cut off?)");
+  std::ofstream(dir_ / "deep.yml") << "%YAML:1.0\nKc: " << std::string(50000, '[');
+  ExpectBadInput("reconstruct --calibration " + (dir_ / "deep.yml").string() + " --codec ps3+2" + Outputs() + images_,
+                 "deep.yml:2: nested deeper than 32 levels");
 }
 
 TEST_F(ReconstructCli, UnknownCodecAndOutputType) {

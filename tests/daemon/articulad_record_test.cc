@@ -416,12 +416,18 @@ TEST(ArticuladReplay, SighupAppliesTheReloadableFieldsAndNamesTheRest) {
   std::ofstream(config) << "%YAML:1.0\nlog_interval_s: -1\n";  // invalid: refused, the running config kept
   ASSERT_EQ(kill(pid, SIGHUP), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::ofstream(config) << "%YAML:1.0\n" << std::string(50000, '[');  // crashed OpenCV's parser, and the daemon
+  ASSERT_EQ(kill(pid, SIGHUP), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   ASSERT_EQ(kill(pid, SIGTERM), 0);
   EXPECT_EQ(WaitExit(pid, 15), 0);
   const std::string log = Read(dir.path / "daemon.txt");
   EXPECT_NE(log.find("reload: log_interval_s updated"), std::string::npos) << log;
   EXPECT_NE(log.find("reload: codec changed; it takes effect at the next restart"), std::string::npos) << log;
   EXPECT_NE(log.find("reload refused, keeping the running config: config: log_interval_s"), std::string::npos) << log;
+  EXPECT_NE(log.find("reload refused, keeping the running config: " + config.string() + ":2: nested deeper than 32"),
+            std::string::npos)
+      << log;
   // Status lines every 0.2 s after the reload: several in that second.
   size_t lines = 0;
   for (size_t at = log.find("articulad: status:"); at != std::string::npos; at = log.find("articulad: status:", at + 1))

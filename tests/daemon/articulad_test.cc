@@ -79,7 +79,10 @@ TEST(Articulad, BadConfigsAndFlagsGiveOneErrorAndExitTwo) {
     std::ofstream(dir.path / "typo.yaml") << "%YAML:1.0\npublish_hwn: 3\n";
     std::ofstream(dir.path / "type.yaml") << "%YAML:1.0\nsim_seconds: \"ten\"\n";
     std::ofstream(dir.path / "junk.yaml") << "this is not yaml: [\n";
+    std::ofstream(dir.path / "deep.yaml") << "%YAML:1.0\n" << std::string(50000, '[');  // crashed OpenCV's parser
   }
+  EXPECT_EQ(RunDaemon({"--config", (dir.path / "deep.yaml").string(), "--check-config"}, log), 2);
+  EXPECT_NE(Read(log).find("deep.yaml:2: nested deeper than 32 levels"), std::string::npos) << Read(log);
   EXPECT_EQ(RunDaemon({"--config", (dir.path / "typo.yaml").string()}, log), 2);
   EXPECT_NE(Read(log).find("unknown field 'publish_hwn'"), std::string::npos) << Read(log);
   EXPECT_EQ(RunDaemon({"--config", (dir.path / "type.yaml").string()}, log), 2);

@@ -126,7 +126,7 @@ INSTANTIATE_TEST_SUITE_P(
         Broken{"text_width", "<frameWidth>1688</frameWidth>", "<frameWidth>wide</frameWidth>", "'frameWidth'"},
         Broken{"distortion_length", "<rows>5</rows><cols>1</cols><dt>f</dt><data>-5.80352657e-02 0. 0. 0. 0.</data>",
                "<rows>3</rows><cols>1</cols><dt>f</dt><data>-5.80352657e-02 0. 0.</data>", "'kc' has 3 coefficients"},
-        Broken{"garbage", "<opencv_storage>", "<opencv_storage><<<not xml", "not a valid OpenCV FileStorage"}),
+        Broken{"garbage", "<opencv_storage>", "<opencv_storage><<<not xml", "not valid XML"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(CalibrationIo, MissingAndEmptyFiles) {
