@@ -17,19 +17,46 @@ struct ZstdDctxFree {
 
 // Decompresses an LZ4 frame as far as its bytes go (a cut frame yields its
 // complete 64 KiB blocks); returns the bytes produced.
-size_t Lz4FrameDecompress(std::string_view in, std::string* out) {
-  LZ4F_dctx* ctx = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) return 0;
+// A chunk's records decompressed (lz4 or zstd frames), at most `limit`
+// bytes (the size its header claims). The buffer grows with what really
+// comes out, so a header claiming more than the data holds costs nothing.
+std::string Decompress(const std::string& compression, std::string_view in, uint64_t limit, ZSTD_DCtx* zstd) {
+  std::string out;
+  size_t cap = static_cast<size_t>(std::min<uint64_t>(limit, std::max<uint64_t>(64 << 10, 8 * static_cast<uint64_t>(in.size()))));
+  out.resize(cap);
   size_t produced = 0, consumed = 0;
-  while (consumed < in.size() && produced < out->size()) {
-    size_t dst = out->size() - produced, src = in.size() - consumed;
-    const size_t rc = LZ4F_decompress(ctx, out->data() + produced, &dst, in.data() + consumed, &src, nullptr);
-    produced += dst;
-    consumed += src;
-    if (LZ4F_isError(rc) || rc == 0 || (dst == 0 && src == 0)) break;
+  const auto grow = [&] {  // true when there is room again
+    if (produced < cap) return true;
+    if (cap >= limit) return false;
+    cap = static_cast<size_t>(std::min<uint64_t>(limit, 2 * static_cast<uint64_t>(cap)));
+    out.resize(cap);
+    return true;
+  };
+  if (compression == "lz4") {
+    LZ4F_dctx* ctx = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) return {};
+    while (consumed < in.size() && grow()) {
+      size_t dst = cap - produced, src = in.size() - consumed;
+      const size_t rc = LZ4F_decompress(ctx, out.data() + produced, &dst, in.data() + consumed, &src, nullptr);
+      produced += dst;
+      consumed += src;
+      if (LZ4F_isError(rc) || rc == 0 || (dst == 0 && src == 0)) break;
+    }
+    LZ4F_freeDecompressionContext(ctx);
+  } else {
+    ZSTD_DCtx_reset(zstd, ZSTD_reset_session_only);
+    ZSTD_inBuffer zin{in.data(), in.size(), 0};
+    while (zin.pos < zin.size && grow()) {
+      ZSTD_outBuffer zout{out.data(), cap, produced};
+      const size_t before = zin.pos;
+      const size_t rc = ZSTD_decompressStream(zstd, &zout, &zin);
+      const bool progress = zout.pos > produced || zin.pos > before;
+      produced = zout.pos;
+      if (ZSTD_isError(rc) || !progress) break;
+    }
   }
-  LZ4F_freeDecompressionContext(ctx);
-  return produced;
+  out.resize(produced);
+  return out;
 }
 
 // Delivers the records of a data section or chunk body; returns false at the
@@ -179,19 +206,8 @@ Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const R
         std::string records;
         if (compression.empty()) {
           records.assign(payload);
-        } else if (compression == "lz4") {
-          records.resize(uncompressed_size);
-          records.resize(Lz4FrameDecompress(payload, &records));
         } else {
-          records.resize(uncompressed_size);
-          ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
-          ZSTD_inBuffer zin{payload.data(), payload.size(), 0};
-          ZSTD_outBuffer zout{records.data(), records.size(), 0};
-          while (zin.pos < zin.size && zout.pos < zout.size) {
-            const size_t rc = ZSTD_decompressStream(dctx.get(), &zout, &zin);
-            if (ZSTD_isError(rc)) break;
-          }
-          records.resize(zout.pos);
+          records = Decompress(compression, payload, uncompressed_size, dctx.get());
         }
         const bool whole = !cut && records.size() == uncompressed_size;
         if (!cut && !whole) {

@@ -4,6 +4,10 @@
 #include <fstream>
 #include <random>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "pipeline/io/mcap_reader.h"
@@ -195,6 +199,57 @@ TEST(Mcap, CorruptChunkIsSkippedWithAWarning) {
   EXPECT_NE(r->warning.find("CRC"), std::string::npos) << r->warning;
   EXPECT_LT(got.messages.size(), 300u);
   EXPECT_GT(got.messages.size(), 250u);
+}
+
+// Every chunk claiming 256 MiB of records (the hostile tester's file): each
+// is reported corrupt, and reading costs what the data holds, not what the
+// headers claim (it allocated and zeroed 256 MiB per chunk). Measured in a
+// child process: its peak resident memory above the parent's.
+TEST(Mcap, ChunksClaimingMoreThanTheyHoldCostNothing) {
+  const fs::path dir = ::articula::testing::TempDir("mcap_claims");
+  for (const char* compression : {"zstd", "lz4"}) {
+    const std::string path = (dir / (std::string(compression) + ".mcap")).string();
+    WriteSample(path, compression);
+    std::string bytes;
+    {
+      std::ifstream in(path, std::ios::binary);
+      bytes.assign((std::istreambuf_iterator<char>(in)), {});
+    }
+    int chunks = 0;
+    for (size_t at = 8; at + 9 <= bytes.size();) {
+      uint64_t len = 0;
+      std::memcpy(&len, bytes.data() + at + 1, 8);
+      if (static_cast<uint8_t>(bytes[at]) == kChunk) {
+        const uint64_t claim = 1ull << 28;
+        std::memcpy(bytes.data() + at + 9 + 16, &claim, 8);  // after the start and end times
+        ++chunks;
+      }
+      at += 9 + len;
+    }
+    ASSERT_GT(chunks, 50) << compression;
+    std::ofstream(path, std::ios::binary) << bytes;
+    const auto rss_kb = [] {
+      std::ifstream statm("/proc/self/statm");
+      long pages = 0, resident = 0;
+      statm >> pages >> resident;
+      return resident * (sysconf(_SC_PAGESIZE) / 1024);
+    };
+    const long parent_kb = rss_kb();
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      Collected got;
+      auto r = ReadFile(path, &got);
+      const bool reported = r && r->warning.find("is corrupt (decompressed") != std::string::npos;
+      _exit(reported ? 0 : 3);
+    }
+    int status = 0;
+    rusage usage{};
+    ASSERT_EQ(wait4(child, &status, 0, &usage), child);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << compression << ": the chunks were not reported corrupt";
+    EXPECT_LT(usage.ru_maxrss - parent_kb, 64 * 1024) << compression << ": the reader's peak, KiB above the parent's";
+  }
 }
 
 TEST(Mcap, NonMcapInputIsRefused) {
