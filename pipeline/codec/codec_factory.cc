@@ -1,5 +1,7 @@
 #include "pipeline/codec/codec_factory.h"
 
+#include <cmath>
+
 #include "pipeline/codec/gray_code.h"
 #include "pipeline/codec/phase_shift_2x3.h"
 #include "pipeline/codec/phase_shift_3.h"
@@ -35,6 +37,7 @@ bool CodecOptions::IsValid(std::string* error) const {
       return fail("codec gray: bits must be 1.." + std::to_string(column_bits) + " for a " +
                   std::to_string(projector_size.width) + "-column projector, got " + std::to_string(bits));
   }
+  if (!std::isfinite(threshold)) return fail("codec " + name + ": threshold must be a finite number (negative: the codec's default)");
   if (threshold > 765) return fail("codec " + name + ": threshold " + std::to_string(threshold) + " exceeds any 8-bit signal");
   return true;
 }

@@ -21,9 +21,25 @@ cv::Vec3d Calibration::ProjectorCentreInCam() const {
 
 namespace {
 
-Status CheckIntrinsics(const cv::Matx33d& k, const char* name) {
-  if (!(k(0, 0) > 0 && k(1, 1) > 0) || !std::isfinite(k(0, 2)) || !std::isfinite(k(1, 2)))
-    return Status::Error(std::string(name) + ": expected positive finite focal lengths fx, fy");
+// Bounds no real rig comes near, so that a corrupt or hostile value is
+// refused before anything is allocated or computed from it.
+constexpr int kMinSide = 16, kMaxSide = 8192;     // pixels, camera and projector
+constexpr double kMaxFocalPx = 1e6;               // a focal length of 1,000,000 px
+constexpr double kMaxDistortion = 1e6;            // per coefficient
+constexpr double kMaxBaselineMm = 1e5;            // 100 m
+
+Status CheckSize(const cv::Size& size, const char* name) {
+  if (size.width < kMinSide || size.height < kMinSide || size.width > kMaxSide || size.height > kMaxSide)
+    return Status::Error(std::string(name) + ": expected " + std::to_string(kMinSide) + ".." + std::to_string(kMaxSide) +
+                         " pixels a side, got " + std::to_string(size.width) + "x" + std::to_string(size.height));
+  return Status::Ok();
+}
+
+Status CheckIntrinsics(const cv::Matx33d& k, const cv::Size& size, const char* name) {
+  if (!(k(0, 0) > 0 && k(1, 1) > 0 && k(0, 0) <= kMaxFocalPx && k(1, 1) <= kMaxFocalPx))
+    return Status::Error(std::string(name) + ": expected positive finite focal lengths fx, fy up to 1e6 px");
+  if (!(std::abs(k(0, 2)) <= 10.0 * size.width && std::abs(k(1, 2)) <= 10.0 * size.height && std::abs(k(0, 1)) <= k(0, 0)))
+    return Status::Error(std::string(name) + ": expected a principal point near the image and a skew below fx");
   if (k(1, 0) != 0 || k(2, 0) != 0 || k(2, 1) != 0 || k(2, 2) != 1)
     return Status::Error(std::string(name) +
                          ": expected an upper-triangular camera matrix with last row [0 0 1]");
@@ -33,12 +49,10 @@ Status CheckIntrinsics(const cv::Matx33d& k, const char* name) {
 }  // namespace
 
 Status Calibration::Validate() const {
-  if (camera_size.width <= 0 || camera_size.height <= 0)
-    return Status::Error("frameWidth/frameHeight: expected a positive camera image size");
-  if (projector_size.width <= 0 || projector_size.height <= 0)
-    return Status::Error("screenResX/screenResY: expected a positive projector resolution");
-  if (Status s = CheckIntrinsics(camera_matrix, "Kc (camera matrix)"); !s) return s;
-  if (Status s = CheckIntrinsics(projector_matrix, "Kp (projector matrix)"); !s) return s;
+  if (Status s = CheckSize(camera_size, "frameWidth/frameHeight (camera image size)"); !s) return s;
+  if (Status s = CheckSize(projector_size, "screenResX/screenResY (projector resolution)"); !s) return s;
+  if (Status s = CheckIntrinsics(camera_matrix, camera_size, "Kc (camera matrix)"); !s) return s;
+  if (Status s = CheckIntrinsics(projector_matrix, projector_size, "Kp (projector matrix)"); !s) return s;
   if (!IsSupportedDistortionLength(camera_distortion.size()))
     return Status::Error("kc (camera distortion): expected 4, 5, 8, 12 or 14 coefficients, got " +
                          std::to_string(camera_distortion.size()));
@@ -46,7 +60,9 @@ Status Calibration::Validate() const {
     return Status::Error("kp (projector distortion): expected 4, 5, 8, 12 or 14 coefficients, got " +
                          std::to_string(projector_distortion.size()));
   for (double k : camera_distortion)
-    if (!std::isfinite(k)) return Status::Error("kc (camera distortion): expected finite values");
+    if (!(std::abs(k) <= kMaxDistortion)) return Status::Error("kc (camera distortion): expected finite values up to 1e6");
+  for (double k : projector_distortion)
+    if (!(std::abs(k) <= kMaxDistortion)) return Status::Error("kp (projector distortion): expected finite values up to 1e6");
 
   // A calibration stored in single precision (SLStudio writes floats) is
   // orthonormal to about 1e-7; 1e-4 still rejects anything that is not a
@@ -61,8 +77,10 @@ Status Calibration::Validate() const {
     return Status::Error(msg.str());
   }
   const cv::Vec3d& t = proj_from_cam_translation_mm;
-  if (!std::isfinite(t[0]) || !std::isfinite(t[1]) || !std::isfinite(t[2]) || cv::norm(t) < 1e-6)
-    return Status::Error("Tp (proj_from_cam translation): expected a finite, non-zero baseline in mm");
+  const double baseline = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+  if (!(std::abs(t[0]) <= kMaxBaselineMm && std::abs(t[1]) <= kMaxBaselineMm && std::abs(t[2]) <= kMaxBaselineMm) ||
+      !(baseline >= 1e-6 && baseline <= kMaxBaselineMm))
+    return Status::Error("Tp (proj_from_cam translation): expected a finite, non-zero baseline up to 100 m, in mm");
   return Status::Ok();
 }
 

@@ -2,6 +2,7 @@
 // camera aligned with it) back to the projector column, and refuses bad groups.
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -157,6 +158,13 @@ TEST(CodecFactory, NamesTheProblem) {
   o.bits = 10;
   o.periods = 2000;
   EXPECT_FALSE(CreateCodec(o));
+  o.periods = 0;
+  for (double t : {std::nan(""), std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()}) {
+    o.threshold = t;  // a session's rig description said so: every pixel masked before
+    c = CreateCodec(o);
+    ASSERT_FALSE(c) << t;
+    EXPECT_NE(c.message().find("threshold must be a finite number"), std::string::npos) << c.message();
+  }
 }
 
 TEST(PhaseShift3Plus2, MostOfADesynchronisedGroupIsRejected) {
