@@ -1,7 +1,10 @@
 // articula inspect: what a session holds: channels, counts, duration, frame
 // rate, gaps in the camera's sequence numbers and the rig description.
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "clients/cli/args.h"
@@ -19,32 +22,51 @@ int Fail(const std::string& message) {
   return 2;
 }
 
-// Collects the camera's sequence numbers and pattern indices.
+// Counts what the session really holds: a frame, trigger or audio block
+// stored twice (a duplicated chunk) is counted once, and reported.
 struct FrameStats final : io::SessionVisitor {
   uint64_t frames = 0, first_seq = 0, last_seq = 0, missing = 0, triggers = 0, audio_samples = 0;
+  uint64_t duplicate_frames = 0, duplicate_triggers = 0, duplicate_audio_blocks = 0;
   int64_t first_time = 0, last_time = 0;
   int audio_rate = 0;
   std::vector<std::pair<uint64_t, uint64_t>> gaps;  // (last sequence before, frames missing)
   std::vector<std::string> transcript;
-  void OnFrame(const CameraFrame& f) override {
-    if (frames > 0 && f.sequence > last_seq + 1) {
-      missing += f.sequence - last_seq - 1;
-      gaps.emplace_back(last_seq, f.sequence - last_seq - 1);
-    }
-    if (frames == 0) {
-      first_seq = f.sequence;
-      first_time = f.sensor_time_ns;
-    }
-    last_seq = f.sequence;
-    last_time = f.sensor_time_ns;
-    ++frames;
+  std::vector<std::pair<uint64_t, int64_t>> seen;  // (sequence, sensor time) of every frame read
+  std::set<uint64_t> trigger_sequences;
+  std::map<uint64_t, uint64_t> audio_blocks;       // first sample -> samples
+
+  void OnFrame(const CameraFrame& f) override { seen.emplace_back(f.sequence, f.sensor_time_ns); }
+  void OnTrigger(const io::TriggerEvent& t) override {
+    if (trigger_sequences.insert(t.sequence).second) ++triggers; else ++duplicate_triggers;
   }
-  void OnTrigger(const io::TriggerEvent&) override { ++triggers; }
   void OnAudio(const io::AudioBlock& a) override {
     audio_rate = a.sample_rate_hz;
-    audio_samples += a.samples.size() / std::max(a.channels, 1);
+    if (!audio_blocks.emplace(a.first_sample, a.samples.size() / static_cast<size_t>(std::max(a.channels, 1))).second)
+      ++duplicate_audio_blocks;
   }
   void OnTranscript(const io::TranscriptEntry& t) override { transcript.push_back(t.text); }
+  // The counts, gaps and ends, by sequence.
+  void Finish() {
+    std::sort(seen.begin(), seen.end());
+    for (size_t i = 0; i < seen.size(); ++i) {
+      if (i > 0 && seen[i].first == seen[i - 1].first) {
+        ++duplicate_frames;
+        continue;
+      }
+      if (frames > 0 && seen[i].first > last_seq + 1) {
+        missing += seen[i].first - last_seq - 1;
+        gaps.emplace_back(last_seq, seen[i].first - last_seq - 1);
+      }
+      if (frames == 0) {
+        first_seq = seen[i].first;
+        first_time = seen[i].second;
+      }
+      last_seq = seen[i].first;
+      last_time = seen[i].second;
+      ++frames;
+    }
+    for (const auto& [first, samples] : audio_blocks) audio_samples += samples;
+  }
 };
 
 }  // namespace
@@ -63,6 +85,7 @@ int InspectCommand(int argc, char** argv) {
   FrameStats stats;
   auto info = io::ReadSession(path, &stats);
   if (!info) return Fail(info.message());
+  stats.Finish();
   if (!info->file.warning.empty()) std::fprintf(stderr, "articula inspect: warning: %s\n", info->file.warning.c_str());
 
   uint64_t t0 = UINT64_MAX, t1 = 0;
@@ -88,7 +111,9 @@ int InspectCommand(int argc, char** argv) {
       << ",\"last_sequence\":" << stats.last_seq << ",\"missing_frames\":" << stats.missing << ",\"gaps\":[";
     for (size_t i = 0; i < stats.gaps.size(); ++i)
       j << (i ? "," : "") << "{\"after\":" << stats.gaps[i].first << ",\"missing\":" << stats.gaps[i].second << "}";
-    j << "],\"triggers\":" << stats.triggers << ",\"audio_samples\":" << stats.audio_samples
+    j << "],\"duplicate_frames\":" << stats.duplicate_frames << ",\"triggers\":" << stats.triggers
+      << ",\"duplicate_triggers\":" << stats.duplicate_triggers << ",\"audio_samples\":" << stats.audio_samples
+      << ",\"duplicate_audio_blocks\":" << stats.duplicate_audio_blocks
       << ",\"audio_rate_hz\":" << stats.audio_rate << ",\"channels\":[";
     for (size_t i = 0; i < info->channels.size(); ++i) {
       const auto& c = info->channels[i];
@@ -124,6 +149,9 @@ int InspectCommand(int argc, char** argv) {
   std::printf("  projector triggers: %" PRIu64 "; audio: %.2f s at %d Hz; transcript: %zu entries\n", stats.triggers,
               stats.audio_rate ? static_cast<double>(stats.audio_samples) / stats.audio_rate : 0.0, stats.audio_rate,
               stats.transcript.size());
+  if (stats.duplicate_frames + stats.duplicate_triggers + stats.duplicate_audio_blocks > 0)
+    std::printf("  stored twice and counted once: %" PRIu64 " frames, %" PRIu64 " triggers, %" PRIu64 " audio blocks\n",
+                stats.duplicate_frames, stats.duplicate_triggers, stats.duplicate_audio_blocks);
   if (info->has_rig) {
     // The codec's options as stored; 0 periods and a negative threshold mean
     // the codec's defaults, bits apply to gray only.
