@@ -10,7 +10,7 @@ add_library(articula_daemon_net STATIC bound_socket.cc publisher.cc control_serv
 target_link_libraries(articula_daemon_net PUBLIC articula_daemon_core articula_io articula_proto PRIVATE PkgConfig::ZMQ)
 
 add_library(articula_daemon_config STATIC config.cc)
-target_link_libraries(articula_daemon_config PUBLIC articula_core OpenCV::core)
+target_link_libraries(articula_daemon_config PUBLIC articula_core articula_io OpenCV::core)
 
 # The optional live registration stage: its own thread, fed from the output
 # thread.
@@ -19,7 +19,7 @@ target_link_libraries(articula_daemon_registration PUBLIC articula_daemon_core a
 
 # The daemon assembled (sources, sockets, recorder, registration), used by
 # main and tests.
-add_library(articula_daemon STATIC daemon.cc config_options.cc output_stage.cc status_report.cc)
+add_library(articula_daemon STATIC daemon.cc config_options.cc output_stage.cc status_report.cc recording_path.cc)
 target_link_libraries(articula_daemon PUBLIC articula_daemon_net articula_daemon_config articula_sources
   articula_daemon_registration articula_reconstruct articula_register_io articula_model)
 

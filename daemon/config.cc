@@ -107,6 +107,8 @@ const std::map<std::string, Field>& Fields() {
       {"control_endpoint", Text(&Config::control_endpoint)},
       {"wait_subscribers", Number(&Config::wait_subscribers)},
       {"record_path", Text(&Config::record_path)},
+      {"record_dir", Text(&Config::record_dir)},
+      {"record_min_free_mb", Number(&Config::record_min_free_mb)},
       {"lossless", Flag(&Config::lossless)},
       {"status_interval_s", Number(&Config::status_interval_s)},
       {"log_interval_s", Number(&Config::log_interval_s)},
@@ -142,6 +144,8 @@ const std::map<std::string, std::string>& FlagNames() {
       {"--control", "control_endpoint"},
       {"--wait-subscribers", "wait_subscribers"},
       {"--record", "record_path"},
+      {"--record-dir", "record_dir"},
+      {"--record-min-free-mb", "record_min_free_mb"},
       {"--lossless", "lossless"},
       {"--status-interval", "status_interval_s"},
       {"--log-interval", "log_interval_s"},
@@ -246,6 +250,14 @@ Status Validate(const Config& c) {
     return s;
   if (Status s = Expect(c.sim_seconds >= 0 && c.sim_seconds <= 1e7, "sim_seconds", "0 (endless) to 1e7"); !s) return s;
   if (Status s = Expect(c.publish_hwm >= 1, "publish_hwm", ">= 1"); !s) return s;
+  if (Status s = Expect(std::filesystem::is_directory(c.record_dir), "record_dir '" + c.record_dir + "'",
+                        "an existing directory (where control requests may record)");
+      !s)
+    return s;
+  if (Status s = Expect(c.record_min_free_mb >= 0 && c.record_min_free_mb <= 1e7, "record_min_free_mb",
+                        "0 (no minimum) to 1e7 MB");
+      !s)
+    return s;
   if (Status s = Expect(c.publish_linger_s >= 0 && c.publish_linger_s <= 60, "publish_linger_s", "0..60 seconds"); !s)
     return s;
   if (Status s = Expect(!c.publish_endpoint.empty(), "publish_endpoint", "a ZeroMQ endpoint"); !s) return s;
@@ -310,6 +322,8 @@ std::vector<std::string> ChangedFields(const Config& a, const Config& b) {
   cmp("control_endpoint", a.control_endpoint != b.control_endpoint);
   cmp("wait_subscribers", a.wait_subscribers != b.wait_subscribers);
   cmp("record_path", a.record_path != b.record_path);
+  cmp("record_dir", a.record_dir != b.record_dir);
+  cmp("record_min_free_mb", a.record_min_free_mb != b.record_min_free_mb);
   cmp("lossless", a.lossless != b.lossless);
   cmp("status_interval_s", a.status_interval_s != b.status_interval_s);
   cmp("log_interval_s", a.log_interval_s != b.log_interval_s);

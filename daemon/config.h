@@ -51,6 +51,11 @@ struct Config {
   // frame then reaches them (a PUB socket sends nothing to no one).
   int wait_subscribers = 0;
   std::string record_path;       // non-empty: record from the start to this file
+  // Where control requests may record (daemon/recording_path.h): a relative
+  // name lands here, nothing outside it. The unit's working directory,
+  // /var/lib/articula, by default.
+  std::string record_dir = ".";
+  double record_min_free_mb = 1024;  // a recording is refused, or stopped, below this much free space
   // Every group processed, the source waiting (replay only); the publisher
   // then waits for each subscriber's queue instead of dropping for it.
   bool lossless = false;

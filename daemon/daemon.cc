@@ -8,7 +8,9 @@
 
 #include "daemon/clock.h"
 #include "daemon/config_options.h"
+#include "daemon/recording_path.h"
 #include "drivers/open_source.h"
+#include "pipeline/core/json_string.h"
 #include "pipeline/io/proto_schema.h"
 #include "pipeline/model/viseme_space_file.h"
 #include "pipeline/reconstruct/session_depth.h"
@@ -245,6 +247,13 @@ void Daemon::Tick(int timeout_ms) {
     if (!r.error.empty()) Log("recording ended: " + r.error + " (" + std::to_string(r.frames) + " frames kept)");
   }
   if (now >= next_status_) {
+    if (const RecordingStatus r = recorder_->status(); r.active) {  // stopped before the disk fills
+      if (Status space = CheckFreeSpace(r.path, config_.record_min_free_mb); !space) {
+        auto stopped = recorder_->Stop();
+        Log(space.message() + ": recording stopped" +
+            (stopped ? ", " + std::to_string(stopped->frames) + " frames kept" : ": " + stopped.message()));
+      }
+    }
     const DataflowStatus s = flow_->status();
     if (s.decode_error != decode_error_) {
       decode_error_ = s.decode_error;
@@ -344,15 +353,21 @@ void Daemon::Handle(const proto::ControlRequest& request, proto::ControlReply* r
       publisher_->set_streaming(request.streaming().enabled());
       Log(std::string("control: streaming ") + (request.streaming().enabled() ? "on" : "off"));
       break;
-    case proto::ControlRequest::kRecordStart:
-      if (Status s = recorder_->Start(request.record_start().path()); !s) {
+    case proto::ControlRequest::kRecordStart: {
+      // The path comes from the network: confined to record_dir, quoted in
+      // the log, refused when the disk is nearly full.
+      auto path = ResolveRecordingPath(config_.record_dir, request.record_start().path());
+      Status s = path ? CheckFreeSpace(*path, config_.record_min_free_mb) : path.status();
+      if (s) s = recorder_->Start(*path);
+      if (!s) {
         reply->set_ok(false);
         reply->set_error(s.message());
         Log("control: " + s.message());
       } else {
-        Log("control: recording to " + request.record_start().path());
+        Log("control: recording to " + JsonString(*path));
       }
       break;
+    }
     case proto::ControlRequest::kRecordStop: {
       auto r = recorder_->Stop();
       if (!r) {

@@ -81,5 +81,7 @@ viseme_space: ""
 
 # --- Recording and logs -------------------------------------------------
 record_path: ""         # non-empty: record every frame and trigger from the start (an existing file is kept: NAME-2.mcap, ...)
+record_dir: "."          # control requests record here only (relative names land here; ".." and paths outside refused)
+record_min_free_mb: 1024  # a recording is refused below this much free space, and stopped when it falls below
 status_interval_s: 1    # the status topic and systemd's STATUS= this often
 log_interval_s: 10      # a status line to the log (journal) this often

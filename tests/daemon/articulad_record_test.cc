@@ -131,7 +131,7 @@ TEST(ArticuladReplay, RecordsOnRequestAndClosesTheFileOnSigterm) {
   const std::string ctl = Ipc(dir, "ctl");
   const fs::path file = dir.path / "take1.mcap";
   const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", Ipc(dir, "pub"),
-                           "--control", ctl},
+                           "--control", ctl, "--record-dir", dir.path.string()},
                           dir.path / "daemon.txt");
   ASSERT_GT(pid, 0);
   ASSERT_EQ(RunCli({"ctl", ctl, "record", "start", file.string()}, dir.path / "ctl1.txt"), 0)
@@ -158,7 +158,7 @@ TEST(ArticuladReplay, RecordStopReportsWhatWasRecorded) {
   const std::string ctl = Ipc(dir, "ctl");
   const fs::path file = dir.path / "take.mcap";
   const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", Ipc(dir, "pub"),
-                           "--control", ctl},
+                           "--control", ctl, "--record-dir", dir.path.string()},
                           dir.path / "daemon.txt");
   ASSERT_GT(pid, 0);
   ASSERT_EQ(RunCli({"ctl", ctl, "record", "start", file.string()}, dir.path / "ctl1.txt"), 0);
@@ -216,7 +216,8 @@ TEST(ArticuladReplay, ARecordingThatHitsAFullDiskEndsWithAnErrorAndTheDaemonGoes
   limit.rlim_cur = 24 << 20;  // about 100 frames
   setrlimit(RLIMIT_FSIZE, &limit);
   const pid_t pid =
-      Start({"--source", "replay", "--replay", session, "--loop", "1", "--publish", pub, "--control", ctl},
+      Start({"--source", "replay", "--replay", session, "--loop", "1", "--publish", pub, "--control", ctl,
+             "--record-dir", dir.path.string()},
             dir.path / "daemon.txt");
   setrlimit(RLIMIT_FSIZE, &old);
   ASSERT_GT(pid, 0);
@@ -362,33 +363,42 @@ TEST(ArticuladReplay, StreamingOffStopsDepthAndMeshButNotStatus) {
   void* sub = zmq_socket(ctx, ZMQ_SUB);
   zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0);
   zmq_connect(sub, pub.c_str());
-  // Messages per topic over `seconds`; the last status seen.
-  const auto count = [&](double seconds, proto::DaemonStatus* last_status) {
-    std::map<std::string, int> n;
+  // Messages per topic until `done` says so or `seconds` pass; the last
+  // status seen. Counted, not timed, so that a loaded machine only waits.
+  using Counts = std::map<std::string, int>;
+  const auto receive = [&](double seconds, const std::function<bool(const Counts&)>& done, proto::DaemonStatus* last) {
+    Counts n;
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < until) {
+    while (std::chrono::steady_clock::now() < until && !done(n)) {
       const auto parts = stream::ReceiveMessage(sub, 50);
       if (parts.empty()) continue;
       ++n[parts[0]];
-      if (parts[0] == "status" && parts.size() == 2) last_status->ParseFromString(parts[1]);
+      if (parts[0] == "status" && parts.size() == 2) last->ParseFromString(parts[1]);
     }
     return n;
   };
   proto::DaemonStatus status;
   ASSERT_TRUE(WaitForStatus(ctl, [](const proto::DaemonStatus& s) { return s.depth_published() > 0; }));
-  auto on = count(1.0, &status);
+  auto on = receive(20, [](const Counts& n) { return n.count("depth") && n.at("depth") >= 20 && n.count("mesh") && n.at("mesh") >= 20; },
+                    &status);
   EXPECT_GE(on["depth"], 20);
   EXPECT_GE(on["mesh"], 20);
   ASSERT_EQ(RunCli({"ctl", ctl, "stream", "off"}, dir.path / "off.txt"), 0) << Read(dir.path / "off.txt");
-  count(0.2, &status);  // what was on its way
-  auto off = count(1.0, &status);
+  // What was on its way drains: two statuses in a row with no depth between.
+  int quiet = 0;
+  for (int k = 0; k < 200 && quiet < 2; ++k) {
+    auto n = receive(5, [](const Counts& c) { return c.count("status") > 0; }, &status);
+    quiet = n.count("depth") || n.count("mesh") ? 0 : quiet + 1;
+  }
+  ASSERT_EQ(quiet, 2) << "depth kept coming after stream off";
+  auto off = receive(20, [](const Counts& n) { return n.count("status") && n.at("status") >= 5; }, &status);
   EXPECT_EQ(off["depth"], 0);
   EXPECT_EQ(off["mesh"], 0);
-  EXPECT_GE(off["status"], 3);
+  EXPECT_GE(off["status"], 5);
   EXPECT_FALSE(status.streaming());
   EXPECT_GT(status.frames_out(), 0u);  // still processing
   ASSERT_EQ(RunCli({"ctl", ctl, "stream", "on"}, dir.path / "on.txt"), 0) << Read(dir.path / "on.txt");
-  auto again = count(1.0, &status);
+  auto again = receive(20, [](const Counts& n) { return n.count("depth") && n.at("depth") >= 20; }, &status);
   EXPECT_GE(again["depth"], 20);
   EXPECT_TRUE(status.streaming());
   const int linger = 0;

@@ -226,6 +226,7 @@ Config ReplayConfig(const fs::path& dir, const std::string& session) {
   c.control_endpoint = "ipc://" + (dir / "ctl").string();
   c.status_interval_s = 0.2;
   c.log_interval_s = 60;
+  c.record_dir = dir.string();  // control requests record in the test's directory
   return c;
 }
 
@@ -455,6 +456,80 @@ Offline ReconstructOffline(const std::string& path) {
   EXPECT_TRUE(stats) << stats.message();
   if (stats) o.stats = *stats;
   return o;
+}
+
+// record_start comes from the network: it records under record_dir only.
+// The hostile tester's paths ("../../x" wrote 25 MB to /tmp, a newline
+// forged a log line, a NUL was taken as part of the name) are refused, each
+// naming the request; a relative name lands in record_dir; the log quotes
+// it; a disk with less than record_min_free_mb free refuses.
+TEST(DaemonReplay, RecordingsStayInTheRecordDirectory) {
+  const fs::path dir = testing::TempDir("daemon_record_dir");
+  const fs::path records = dir / "records";
+  fs::create_directories(records);
+  Config c = ReplayConfig(dir, WriteFaultySession(dir));
+  c.lossless = false;
+  c.replay_rate = 0.25;
+  c.record_dir = records.string();
+  ::testing::internal::CaptureStderr();
+  const DaemonRun run = RunDaemon(c, [&](Daemon&) {
+    stream::ControlClient ctl(c.control_endpoint, 5000);
+    const auto start = [&](const std::string& path) {
+      proto::ControlRequest q;
+      q.mutable_record_start()->set_path(path);
+      return ctl.Request(q);
+    };
+    const auto refused = [&](const std::string& path, const std::string& needle) {
+      auto r = start(path);
+      ASSERT_TRUE(r) << r.message();
+      EXPECT_FALSE(r->ok()) << path;
+      EXPECT_NE(r->error().find(needle), std::string::npos) << r->error();
+      EXPECT_FALSE(r->status().recording());
+    };
+    refused("../../escaped.mcap", "outside the recording directory");
+    refused((dir / "beside.mcap").string(), "outside the recording directory");
+    refused("/tmp/articula-anywhere.mcap", "outside the recording directory");
+    refused("take\narticulad: forged line.mcap", "control characters");
+    refused(std::string("take\0.mcap", 10), "control characters");
+    refused("take.txt", "expected a .mcap file name");
+    refused("", "expected a file name");
+    fs::create_symlink(dir, records / "out");  // a link out of the directory does not lead out
+    refused("out/linked.mcap", "outside the recording directory");
+    auto ok = start("sub/../take.mcap");
+    ASSERT_TRUE(ok) << ok.message();
+    EXPECT_TRUE(ok->ok()) << ok->error();
+    proto::ControlRequest stop;
+    stop.mutable_record_stop();
+    auto stopped = ctl.Request(stop);
+    ASSERT_TRUE(stopped && stopped->ok());
+    EXPECT_EQ(stopped->recording().path(), (fs::weakly_canonical(records) / "take.mcap").string());
+  });
+  const std::string log = ::testing::internal::GetCapturedStderr();
+  EXPECT_TRUE(fs::exists(records / "take.mcap"));
+  EXPECT_FALSE(fs::exists(dir / "escaped.mcap"));
+  EXPECT_FALSE(fs::exists(dir / "beside.mcap"));
+  EXPECT_FALSE(fs::exists("/tmp/articula-anywhere.mcap"));
+  EXPECT_EQ(log.find("\narticulad: forged line"), std::string::npos) << log;  // quoted: "take\narticulad..."
+  EXPECT_NE(log.find("control: recording to \"" + (fs::weakly_canonical(records) / "take.mcap").string() + "\""),
+            std::string::npos)
+      << log;
+
+  // Less free space than required: refused, naming how much there is.
+  c.record_min_free_mb = 1e7;
+  const fs::path dir2 = testing::TempDir("daemon_record_full");
+  c.publish_endpoint = "ipc://" + (dir2 / "pub").string();
+  c.control_endpoint = "ipc://" + (dir2 / "ctl").string();
+  RunDaemon(c, [&](Daemon&) {
+    stream::ControlClient ctl(c.control_endpoint, 5000);
+    proto::ControlRequest q;
+    q.mutable_record_start()->set_path("full.mcap");
+    auto r = ctl.Request(q);
+    ASSERT_TRUE(r) << r.message();
+    EXPECT_FALSE(r->ok());
+    EXPECT_NE(r->error().find("MB free where 10000000 MB are kept free (record_min_free_mb)"), std::string::npos)
+        << r->error();
+  });
+  EXPECT_FALSE(fs::exists(records / "full.mcap"));
 }
 
 // Starts a recording once `frames` camera frames are in (an arbitrary
