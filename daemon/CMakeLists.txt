@@ -30,5 +30,5 @@ add_library(articula_daemon_service STATIC service_notify.cc liveness.cc)
 target_include_directories(articula_daemon_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(articula_daemon_service PUBLIC articula_core PRIVATE PkgConfig::SYSTEMD)
 
-add_executable(articulad main.cc)
+add_executable(articulad main.cc protobuf_log.cc)
 target_link_libraries(articulad PRIVATE articula_daemon articula_daemon_service)

@@ -25,6 +25,7 @@
 #include "daemon/config.h"
 #include "daemon/daemon.h"
 #include "daemon/liveness.h"
+#include "daemon/protobuf_log.h"
 #include "daemon/service_notify.h"
 
 namespace {
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   // set up must not kill it (their default action).
   std::signal(SIGTERM, OnStop);
   std::signal(SIGINT, OnStop);
+  daemon::FoldProtobufLog();  // what arrives from the network must not flood the journal
   std::signal(SIGHUP, OnReload);
   std::signal(SIGPIPE, SIG_IGN);
   // A file-size limit (ulimit -f, LimitFSIZE=) must end a recording with an

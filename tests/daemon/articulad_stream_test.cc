@@ -19,6 +19,7 @@
 #include <zmq.h>
 
 #include "articula/stream.pb.h"
+#include "clients/stream/control_client.h"
 #include "clients/stream/depth_stream.h"
 #include "tests/daemon/daemon_process.h"
 
@@ -151,6 +152,37 @@ TEST(Articulad, AControlRequestOver64KiBIsRefusedNamingItsSizeAndTheDaemonGoesOn
   EXPECT_NE(Read(dir.path / "after.txt").find("camera"), std::string::npos);
   kill(pid, SIGTERM);
   EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+}
+
+// Requests libprotobuf complains about (a string that is not UTF-8): one
+// ERROR line each flooded the journal. Now the first few are logged and the
+// rest counted; every request is still answered.
+TEST(Articulad, ProtobufComplaintsAboutRequestsDoNotFloodTheLog) {
+  TempDir dir("_utf8_flood");
+  const std::string pub = Ipc(dir, "pub"), ctl = Ipc(dir, "ctl");
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", pub, "--control",
+                           ctl},
+                          dir.path / "daemon.txt");
+  ASSERT_GT(pid, 0);
+  for (int tries = 0; tries < 40 && RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "up.txt") != 0;)
+    ++tries;
+  articula::stream::ControlClient client(ctl, 5000);
+  // record_start { path: "\xff\xfe.mcap" }: field 3 holding field 1, 7 bytes not UTF-8.
+  const std::string bad("\x1a\x09\x0a\x07\xff\xfe.mcap", 11);
+  int answered = 0;
+  for (int i = 0; i < 200; ++i) {
+    auto r = client.RequestBytes(bad);
+    if (r && !r->ok()) ++answered;
+  }
+  EXPECT_EQ(answered, 200);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  const std::string log = Read(dir.path / "daemon.txt");
+  size_t complaints = 0;
+  for (size_t at = log.find("protobuf"); at != std::string::npos; at = log.find("protobuf", at + 1)) ++complaints;
+  EXPECT_GE(complaints, 1u) << log;  // they are not hidden ...
+  EXPECT_LE(complaints, 5u) << log;  // ... but folded: 3 as they come, then a count a minute at most
+  EXPECT_NE(log.find("more such complaints are counted"), std::string::npos) << log;
 }
 
 TEST(Articulad, CtlWithNobodyAtTheEndpointFailsWithOneLineNamingIt) {
