@@ -164,6 +164,8 @@ Expected<std::unique_ptr<SessionSource>> SessionSource::Open(const std::string& 
 
   std::unique_ptr<SessionSource> s(new SessionSource());
   s->path_ = path;
+  s->file_.open(path, std::ios::binary);  // kept open: every pass reads it, descriptors or not
+  if (!s->file_) return Status::Error(path + ": session file is not readable");
   s->options_ = options;
   s->rig_ = header->rig;
   s->has_triggers_ = probe.triggers();
@@ -221,7 +223,7 @@ void SessionSource::ReadLoop() {
   Reader reader(this);
   Status end = Status::Ok();
   for (;;) {
-    auto info = io::ReadSession(path_, &reader, &cancel_);
+    auto info = io::ReadSession(path_, &reader, &cancel_, &file_);
     if (!info) {
       end = info.status();
       break;

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <atomic>
+#include <fstream>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -93,6 +94,7 @@ class SessionSource final : public FrameSource, public AudioSource {
   int AcquireBuffer();  // -1 when interrupted
 
   std::string path_;
+  std::ifstream file_;  // open for the source's life
   SessionSourceOptions options_;
   io::RigDescription rig_;
   bool has_triggers_ = false;

@@ -106,11 +106,21 @@ bool ParseRecords(std::string_view bytes, Visitor* v, uint64_t* messages, size_t
 
 Expected<ReadResult> ReadFile(const std::string& path, Visitor* visitor, const ReadOptions& options) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return Status::Error(path + ": session file not found");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(path + ": session file is not readable");
+  std::ifstream own;
   ReadResult result;
-  result.file_size = std::filesystem::file_size(path, ec);
+  if (options.opened == nullptr) {
+    if (!std::filesystem::is_regular_file(path, ec)) return Status::Error(path + ": session file not found");
+    own.open(path, std::ios::binary);
+    if (!own) return Status::Error(path + ": session file is not readable");
+    result.file_size = std::filesystem::file_size(path, ec);
+  } else {
+    options.opened->clear();
+    options.opened->seekg(0, std::ios::end);
+    result.file_size = static_cast<uint64_t>(std::max<std::streamoff>(0, options.opened->tellg()));
+    options.opened->seekg(0);
+    if (!*options.opened) return Status::Error(path + ": session file is not readable");
+  }
+  std::istream& in = options.opened != nullptr ? *options.opened : own;
 
   char magic[8];
   in.read(magic, 8);

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <atomic>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,10 @@ struct ReadOptions {
   // Checked before each record: when it becomes true the read ends there
   // (Ok, result.cancelled set), e.g. a replay source being stopped.
   const std::atomic<bool>* cancel = nullptr;
+  // Read from this stream, rewound, instead of opening the path (which then
+  // only names the file in messages): a replay that loops keeps its file
+  // open, so running out of descriptors cannot end it.
+  std::istream* opened = nullptr;
 };
 
 // Fails (nothing readable) on a missing file, a file that is not MCAP, or one

@@ -300,9 +300,11 @@ Expected<SessionInfo> Read(const std::string& path, SessionVisitor* visitor, con
 
 }  // namespace
 
-Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor, const std::atomic<bool>* cancel) {
+Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor, const std::atomic<bool>* cancel,
+                                  std::istream* opened) {
   mcap::ReadOptions options;
   options.cancel = cancel;
+  options.opened = opened;
   return Read(path, visitor, options);
 }
 

@@ -12,7 +12,9 @@
 // attachment "calibration.yml" (OpenCV FileStorage).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <istream>
 #include <map>
 #include <memory>
 #include <span>
@@ -116,8 +118,9 @@ struct SessionInfo {
 // on a message that does not decode; a truncated file reads up to the cut,
 // with info.file.warning saying what was lost.
 // `cancel` (optional) ends the read early when it becomes true.
+// `opened`: the file already open (path then only names it), read from its start.
 Expected<SessionInfo> ReadSession(const std::string& path, SessionVisitor* visitor,
-                                  const std::atomic<bool>* cancel = nullptr);
+                                  const std::atomic<bool>* cancel = nullptr, std::istream* opened = nullptr);
 // Only the rig description and channel list, skipping every chunk (fast).
 Expected<SessionInfo> ReadSessionHeader(const std::string& path);
 

@@ -8,6 +8,14 @@
 //  - a control request over 64 KiB is refused naming its size, and the
 //    daemon goes on answering; `articula ctl` with nobody at the endpoint
 //    fails with one line naming it within its timeout.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <regex>
@@ -183,6 +191,63 @@ TEST(Articulad, ProtobufComplaintsAboutRequestsDoNotFloodTheLog) {
   EXPECT_GE(complaints, 1u) << log;  // they are not hidden ...
   EXPECT_LE(complaints, 5u) << log;  // ... but folded: 3 as they come, then a count a minute at most
   EXPECT_NE(log.find("more such complaints are counted"), std::string::npos) << log;
+}
+
+// Idle TCP connections that use up the daemon's descriptors (the hostile
+// tester's 1,100 raw connections against a limit of 1,024 ended articulad:
+// its looping replay could not reopen its file). The replay keeps its file
+// open, so capture goes on; once the connections go, control answers again.
+TEST(Articulad, IdleConnectionsThatUseUpDescriptorsDoNotStopCapture) {
+  TempDir dir("_fd_flood");
+  int port = 0;
+  {
+    const int probe = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(bind(probe, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    socklen_t len = sizeof a;
+    getsockname(probe, reinterpret_cast<sockaddr*>(&a), &len);
+    port = ntohs(a.sin_port);
+    close(probe);
+  }
+  const std::string ctl = "tcp://127.0.0.1:" + std::to_string(port), pub = Ipc(dir, "pub");
+  rlimit old{};
+  getrlimit(RLIMIT_NOFILE, &old);
+  rlimit limit = old;
+  limit.rlim_cur = 128;  // the daemon's own: a few dozen in use, the rest for clients
+  setrlimit(RLIMIT_NOFILE, &limit);
+  const pid_t pid = Start({"--source", "replay", "--replay", Session(), "--loop", "1", "--publish", pub, "--control", ctl},
+                          dir.path / "daemon.txt");
+  setrlimit(RLIMIT_NOFILE, &old);
+  ASSERT_GT(pid, 0);
+  for (int tries = 0; tries < 40 && RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "up.txt") != 0;)
+    ++tries;
+  ASSERT_EQ(RunCli({"ctl", ctl, "status"}, dir.path / "up.txt"), 0) << Read(dir.path / "up.txt");
+  std::vector<int> idle;
+  for (int i = 0; i < 300; ++i) {  // more than the daemon has descriptors
+    const int fd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK, 0);  // a full backlog must not block the test
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (fd >= 0 && (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 || errno == EINPROGRESS))
+      idle.push_back(fd);
+    else if (fd >= 0)
+      close(fd);
+  }
+  EXPECT_GT(idle.size(), 128u);
+  // Several passes of the replay (a few hundred frames each) with no descriptor to spare.
+  std::this_thread::sleep_for(std::chrono::seconds(4));
+  EXPECT_EQ(waitpid(pid, nullptr, WNOHANG), 0) << "articulad ended:\n" << Read(dir.path / "daemon.txt");
+  for (int fd : idle) close(fd);
+  bool answered = false;
+  for (int tries = 0; tries < 40 && !answered; ++tries)
+    answered = RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "after.txt") == 0;
+  EXPECT_TRUE(answered) << Read(dir.path / "after.txt");
+  kill(pid, SIGTERM);
+  EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
+  EXPECT_EQ(Read(dir.path / "daemon.txt").find("replay: "), std::string::npos) << Read(dir.path / "daemon.txt");
 }
 
 TEST(Articulad, CtlWithNobodyAtTheEndpointFailsWithOneLineNamingIt) {
