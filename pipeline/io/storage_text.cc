@@ -67,9 +67,16 @@ Status CheckXml(std::string_view t, const std::string& name, int max_depth) {
     if (j >= t.size()) return cut(i, "the tag <" + std::string(tag.substr(0, 40)) + ">");
     const bool empty_element = !closing && t[j - 1] == '/';
     if (closing) {
-      if (open.empty() || open.back() != tag)
+      if (open.empty() || open.back() != tag) {
+        std::string closes = "nothing";  // appended, not "<" + string: GCC 12 warns falsely (-Wrestrict) on that
+        if (!open.empty()) {
+          closes = "<";
+          closes += open.back();
+          closes += ">";
+        }
         return Status::Error(name + ":" + std::to_string(LineOf(t, i)) + ": not valid XML: </" + std::string(tag.substr(0, 40)) +
-                             "> closes " + (open.empty() ? std::string("nothing") : "<" + std::string(open.back()) + ">"));
+                             "> closes " + closes);
+      }
       open.pop_back();
     } else if (!empty_element) {
       if (open.empty() && root_seen)
