@@ -255,6 +255,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   for (size_t f = 0; f < source_mesh.faces.size(); ++f)
     for (int c = 0; c < 3; ++c) faces_of[static_cast<size_t>(source_mesh.faces[f][c])].push_back(static_cast<uint32_t>(f));
   const PointIndex index(out.fit.fitted);
+  const PointIndex target_index(target_head.vertices_mm);  // the face's component, mirror images, the lips
   std::vector<int> source_side(m);
   for (size_t i = 0; i < m; ++i) source_side[i] = side(out.fit.fitted[i]);
   const Eigen::Matrix3f rotation = out.fit.similarity.rotation.cast<float>();
@@ -328,7 +329,7 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
       ++size[static_cast<size_t>(component[j])];
       if (known[j]) ++reached[static_cast<size_t>(component[j])];
     }
-    const int face = component[PointIndex(target_head.vertices_mm).Nearest(out.frame.nose_tip_head).index];
+    const int face = component[target_index.Nearest(out.frame.nose_tip_head).index];
     for (size_t j = 0; j < n; ++j) {
       const size_t c = static_cast<size_t>(component[j]);
       if (component[j] == face || 2 * reached[c] > size[c]) continue;
@@ -345,7 +346,6 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   // the nose tip's), mirrored, when that one is reached (the source's
   // shadows and holes are mostly on one side).
   if (options.mirror) {
-    const PointIndex target_index(target_head.vertices_mm);
     const std::vector<bool> reached = known;
     for (size_t j = 0; j < n; ++j) {
       if (reached[j]) continue;
@@ -521,7 +521,6 @@ Expected<TransferResult> TransferSpace(const model::VisemeSpace& source, const M
   s.provenance["transfer"] = "onto " + name;
   // The lips: the target vertices nearest the source's lip vertices once fitted, each on its side.
   if (source.lips.found()) {
-    const PointIndex target_index(target_head.vertices_mm);
     const auto nearest_on = [&](int source_vertex, bool upper) {
       for (const PointIndex::Hit& h : target_index.Nearest(out.fit.fitted[static_cast<size_t>(source_vertex)], 16))
         if (out.reach[h.index] > 0 && out.upper_lip[h.index] == upper) return static_cast<int>(h.index);

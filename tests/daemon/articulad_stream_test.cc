@@ -138,6 +138,14 @@ TEST(ArticuladReplay, OnSigtermASlowLosslessSubscriberGetsEveryThreeDFrameOut) {
   EXPECT_EQ(log.find("ran out"), std::string::npos) << log;
 }
 
+// Until the daemon answers on `ctl` at all (a loaded machine starts it
+// slowly): true when it did within 40 tries of 1 s; `log` holds the last try.
+bool AwaitControl(const std::string& ctl, const fs::path& log) {
+  for (int tries = 0; tries < 40; ++tries)
+    if (RunCli({"ctl", ctl, "status", "--timeout", "1"}, log) == 0) return true;
+  return false;
+}
+
 TEST(Articulad, AControlRequestOver64KiBIsRefusedNamingItsSizeAndTheDaemonGoesOn) {
   TempDir dir("_big_request");
   const std::string pub = Ipc(dir, "pub"), ctl = Ipc(dir, "ctl");
@@ -145,9 +153,7 @@ TEST(Articulad, AControlRequestOver64KiBIsRefusedNamingItsSizeAndTheDaemonGoesOn
                            ctl},
                           dir.path / "daemon.txt");
   ASSERT_GT(pid, 0);
-  // Until it answers at all (a loaded machine starts it slowly).
-  for (int tries = 0; tries < 40 && RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "up.txt") != 0;)
-    ++tries;
+  AwaitControl(ctl, dir.path / "up.txt");
   ASSERT_EQ(RunCli({"ctl", ctl, "status"}, dir.path / "up.txt"), 0) << Read(dir.path / "up.txt");
   // A record_start whose path makes the request about 100 KiB.
   const std::string path = (dir.path / std::string(100 * 1024, 'p')).string();
@@ -172,8 +178,7 @@ TEST(Articulad, ProtobufComplaintsAboutRequestsDoNotFloodTheLog) {
                            ctl},
                           dir.path / "daemon.txt");
   ASSERT_GT(pid, 0);
-  for (int tries = 0; tries < 40 && RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "up.txt") != 0;)
-    ++tries;
+  AwaitControl(ctl, dir.path / "up.txt");
   articula::stream::ControlClient client(ctl, 5000);
   // record_start { path: "\xff\xfe.mcap" }: field 3 holding field 1, 7 bytes not UTF-8.
   const std::string bad("\x1a\x09\x0a\x07\xff\xfe.mcap", 11);
@@ -221,8 +226,7 @@ TEST(Articulad, IdleConnectionsThatUseUpDescriptorsDoNotStopCapture) {
                           dir.path / "daemon.txt");
   setrlimit(RLIMIT_NOFILE, &old);
   ASSERT_GT(pid, 0);
-  for (int tries = 0; tries < 40 && RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "up.txt") != 0;)
-    ++tries;
+  AwaitControl(ctl, dir.path / "up.txt");
   ASSERT_EQ(RunCli({"ctl", ctl, "status"}, dir.path / "up.txt"), 0) << Read(dir.path / "up.txt");
   std::vector<int> idle;
   for (int i = 0; i < 300; ++i) {  // more than the daemon has descriptors
@@ -241,10 +245,7 @@ TEST(Articulad, IdleConnectionsThatUseUpDescriptorsDoNotStopCapture) {
   std::this_thread::sleep_for(std::chrono::seconds(4));
   EXPECT_EQ(waitpid(pid, nullptr, WNOHANG), 0) << "articulad ended:\n" << Read(dir.path / "daemon.txt");
   for (int fd : idle) close(fd);
-  bool answered = false;
-  for (int tries = 0; tries < 40 && !answered; ++tries)
-    answered = RunCli({"ctl", ctl, "status", "--timeout", "1"}, dir.path / "after.txt") == 0;
-  EXPECT_TRUE(answered) << Read(dir.path / "after.txt");
+  EXPECT_TRUE(AwaitControl(ctl, dir.path / "after.txt")) << Read(dir.path / "after.txt");
   kill(pid, SIGTERM);
   EXPECT_EQ(WaitExit(pid, 15), 0) << Read(dir.path / "daemon.txt");
   EXPECT_EQ(Read(dir.path / "daemon.txt").find("replay: "), std::string::npos) << Read(dir.path / "daemon.txt");
